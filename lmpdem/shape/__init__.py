@@ -1,0 +1,25 @@
+"""Aggregate shape from images: PGF and SAR per sieve, and the method's Gaussian fits.
+
+Importing this package is cheap (no OpenCV): the statistics live in :mod:`lmpdem.shape.stats`;
+the image pipeline (:mod:`lmpdem.shape.image`, :mod:`lmpdem.shape.segment`,
+:mod:`lmpdem.shape.polygon`, :mod:`lmpdem.shape.indices`) and the batch analyzer
+(:mod:`lmpdem.shape.batch`) import OpenCV when used. See ``docs/shape.md``.
+"""
+
+from .stats import (
+    GaussFit,
+    SieveStatistics,
+    fit_gauss,
+    published_statistics,
+    sample_pgf,
+    sample_sar,
+)
+
+__all__ = [
+    "GaussFit",
+    "SieveStatistics",
+    "fit_gauss",
+    "published_statistics",
+    "sample_pgf",
+    "sample_sar",
+]
