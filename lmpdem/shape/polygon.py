@@ -1,0 +1,194 @@
+"""Modified Douglas-Peucker polygon fit with an iterated tolerance; PGF = vertex count.
+
+The method fits a polygon to each outline with a Douglas-Peucker algorithm (Douglas and
+Peucker 1973; Ramer 1972) whose tolerance is found by iteration so that single odd pixels do
+not add vertices, judging the fit by polygon area in place of the curved boundary. lmpdem's
+reading of that rule, with every knob in :class:`DPParams`:
+
+1. Tolerances ``eps_k = eps_start_px * eps_step**k`` are tried, up to
+   ``eps_stop_frac * Feret_max``.
+2. For each, the closed outline is simplified with Douglas-Peucker (``cv2.approxPolyDP``),
+   then cleaned: vertices whose turning angle is below ``min_turn_deg`` are removed one at a
+   time (flattest first), since such a vertex is a kink of a straight edge (odd pixels), and
+   edges shorter than ``min_edge_frac * Feret_max`` are collapsed into one corner at the
+   intersection of their neighbouring edges, since a blurred corner is an arc on which
+   Douglas-Peucker may put two vertices.
+3. The vertex count ``n(eps)`` is recorded with the area error
+   ``|A_polygon - A_outline| / A_outline``.
+4. The answer is the *first* (smallest-tolerance) vertex count that stays unchanged while the
+   tolerance grows by at least the factor ``plateau_ratio`` and whose polygon keeps the area
+   error below ``max_area_error``. Noise vertices disappear at small tolerances; a real corner
+   survives a range of tolerances (a plateau); a tolerance so large that real corners are cut
+   changes the area. If no count qualifies, the longest run is used and the result is
+   flagged ``stable=False``.
+
+>>> import numpy as np
+>>> sq = np.array([[0, 0], [100, 0], [100, 100], [0, 100]])
+>>> outline = np.concatenate([np.linspace(sq[i], sq[(i + 1) % 4], 50, endpoint=False)
+...                           for i in range(4)]).round().astype(np.int32)
+>>> fit_polygon(outline).n_vertices
+4
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..checks import check_number
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class DPParams:
+    """Parameters of the iterated-tolerance Douglas-Peucker fit (module docstring)."""
+
+    eps_start_px: float = 1.0
+    eps_step: float = 1.08
+    eps_stop_frac: float = 0.2
+    min_turn_deg: float = 12.0
+    min_edge_frac: float = 0.1
+    plateau_ratio: float = 2.5
+    max_area_error: float = 0.03
+
+    def validate(self) -> DPParams:
+        """Check ranges; returns self."""
+        check_number("eps_start_px", self.eps_start_px, lo=0.0, lo_open=True, unit="px")
+        check_number("eps_step", self.eps_step, lo=1.0, lo_open=True)
+        check_number("eps_stop_frac", self.eps_stop_frac, lo=0.0, lo_open=True, hi=1.0)
+        check_number("min_turn_deg", self.min_turn_deg, lo=0.0, hi=90.0, unit="deg")
+        check_number("min_edge_frac", self.min_edge_frac, lo=0.0, hi=0.5)
+        check_number("plateau_ratio", self.plateau_ratio, lo=1.0)
+        check_number("max_area_error", self.max_area_error, lo=0.0, lo_open=True)
+        return self
+
+
+@dataclass
+class PolygonFit:
+    """Result of :func:`fit_polygon`: vertices (n, 2) in pixels, the chosen tolerance."""
+
+    vertices: np.ndarray
+    eps_px: float
+    area_error: float
+    stable: bool
+    trace: list[tuple[float, int]] = field(default_factory=list)
+
+    @property
+    def n_vertices(self) -> int:
+        """PGF: the number of vertices (= edges) of the fitted polygon."""
+        return int(len(self.vertices))
+
+
+def turning_angles_deg(v: np.ndarray) -> np.ndarray:
+    """Signed turning angle at each vertex of a closed polygon, degrees (CCW positive)."""
+    v = np.asarray(v, float)
+    e_in = v - np.roll(v, 1, axis=0)
+    e_out = np.roll(v, -1, axis=0) - v
+    a = np.arctan2(e_out[:, 1], e_out[:, 0]) - np.arctan2(e_in[:, 1], e_in[:, 0])
+    return np.degrees((a + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _polygon_area(v: np.ndarray) -> float:
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def _merge_flat(v: np.ndarray, min_turn_deg: float) -> np.ndarray:
+    """Remove the flattest vertex while its |turn| < min_turn_deg (keeping >= 3)."""
+    v = np.asarray(v, float)
+    while len(v) > 3:
+        t = np.abs(turning_angles_deg(v))
+        i = int(np.argmin(t))
+        if t[i] >= min_turn_deg:
+            break
+        v = np.delete(v, i, axis=0)
+    return v
+
+
+def _line_intersection(p1, p2, p3, p4) -> np.ndarray | None:
+    """Intersection of line p1-p2 with line p3-p4, None if (nearly) parallel."""
+    d1, d2 = p2 - p1, p4 - p3
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(den) < 1e-9 * (np.linalg.norm(d1) * np.linalg.norm(d2) + 1e-30):
+        return None
+    t = ((p3[0] - p1[0]) * d2[1] - (p3[1] - p1[1]) * d2[0]) / den
+    return p1 + t * d1
+
+
+def _collapse_short(v: np.ndarray, min_edge_px: float, min_turn_deg: float) -> np.ndarray:
+    """Collapse edges shorter than ``min_edge_px`` into one corner.
+
+    A blurred corner is an arc; Douglas-Peucker may put two vertices on it, joined by a short
+    edge. The two are replaced by the intersection of the neighbouring edges' lines (their
+    midpoint if those are parallel or the intersection lies far away).
+    """
+    v = _merge_flat(v, min_turn_deg)
+    while len(v) > 3:
+        e = np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1)
+        i = int(np.argmin(e))
+        if e[i] >= min_edge_px:
+            break
+        n = len(v)
+        a, b = v[i], v[(i + 1) % n]
+        q = _line_intersection(v[(i - 1) % n], a, b, v[(i + 2) % n])
+        mid = 0.5 * (a + b)
+        if q is None or np.linalg.norm(q - mid) > 2.0 * min_edge_px:
+            q = mid
+        v = v.copy()
+        v[i] = q
+        v = np.delete(v, (i + 1) % n, axis=0)
+        v = _merge_flat(v, min_turn_deg)
+    return v
+
+
+def fit_polygon(outline: np.ndarray, params: DPParams | None = None) -> PolygonFit:
+    """Fit the polygon to a closed outline (N, 2) in pixels; see the module docstring."""
+    import cv2
+
+    p = (params or DPParams()).validate()
+    pts = np.asarray(outline, np.float32).reshape(-1, 1, 2)
+    a_out = abs(float(cv2.contourArea(pts)))
+    hull = cv2.convexHull(pts).reshape(-1, 2)
+    d = hull[:, None, :] - hull[None, :, :]
+    feret = float(np.sqrt((d**2).sum(-1)).max()) if len(hull) > 1 else 0.0
+    eps_stop = max(p.eps_stop_frac * feret, p.eps_start_px)
+    n_steps = int(math.floor(math.log(eps_stop / p.eps_start_px) / math.log(p.eps_step))) + 1
+    trace: list[tuple[float, int]] = []
+    polys: list[np.ndarray] = []
+    errs: list[float] = []
+    for k in range(n_steps):
+        eps = p.eps_start_px * p.eps_step**k
+        v = cv2.approxPolyDP(pts, eps, True).reshape(-1, 2).astype(float)
+        if len(v) >= 3:
+            v = _collapse_short(v, p.min_edge_frac * feret, p.min_turn_deg)
+        trace.append((eps, len(v)))
+        polys.append(v)
+        errs.append(abs(_polygon_area(v) - a_out) / a_out if a_out > 0 else math.inf)
+    # runs of equal vertex count
+    runs: list[tuple[int, int]] = []  # (start, end) inclusive indices
+    s = 0
+    for k in range(1, len(trace) + 1):
+        if k == len(trace) or trace[k][1] != trace[s][1]:
+            runs.append((s, k - 1))
+            s = k
+    ratio_needed = math.log(p.plateau_ratio) / math.log(p.eps_step)
+    chosen: tuple[int, int] | None = None
+    for a, b in runs:
+        n = trace[a][1]
+        if n < 3:
+            continue
+        mid = (a + b) // 2
+        if (b - a) >= ratio_needed - 1e-9 and errs[mid] <= p.max_area_error:
+            chosen = (a, b)
+            break
+    stable = chosen is not None
+    if chosen is None:
+        ok = [r for r in runs if trace[r[0]][1] >= 3] or runs
+        chosen = max(ok, key=lambda r: r[1] - r[0])
+    a, b = chosen
+    mid = (a + b) // 2
+    return PolygonFit(polys[mid], trace[mid][0], errs[mid], stable, trace)
