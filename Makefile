@@ -1,0 +1,26 @@
+# lmpdem: `make demo` runs the main job, `make test` the tests; both set up through `make install`.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.lmpdem-installed
+
+.PHONY: install demo test bench validate clean
+
+install: $(STAMP)
+	$(PY) -m lmpdem.plugin build
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --upgrade pip
+	$(PY) -m pip install -e .
+	touch $(STAMP)
+
+demo: install
+	$(VENV)/bin/lmpdem run pour --out runs/demo --overwrite
+
+# pytest exits 5 when it collects no test: that is a failure here, like any non-zero code.
+test: install
+	$(PY) -m pytest -q
+
+clean:
+	rm -rf $(VENV) lmpdem/_plugins build *.egg-info

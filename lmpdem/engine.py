@@ -1,0 +1,317 @@
+"""The one module that touches LAMMPS.
+
+A deck (a file inside its run folder) runs in one of three ways behind :func:`run_deck`:
+
+- ``"inprocess"``: the ``lammps`` Python module in this process (mpich's ``libmpi.so.12`` is
+  preloaded so no ``LD_LIBRARY_PATH`` is needed);
+- ``"lmp"``: a subprocess ``lmp -in deck`` with the wheel's launcher;
+- ``"mpiexec"``: ``mpiexec -n N lmp -in deck``, LAMMPS's own domain decomposition.
+
+All three run with the run folder as working directory and write ``log.lammps`` there; the log
+is parsed into thermo arrays afterwards, so the result has the same form whichever way ran it.
+LAMMPS errors (including lost atoms, out-of-range atoms and NaN thermo values) become
+:class:`~lmpdem.errors.EngineError` naming the deck line and quoting LAMMPS.
+
+Example:
+    >>> from lmpdem.engine import run_deck            # doctest: +SKIP
+    >>> out = run_deck("in.lmp", "runs/demo")          # doctest: +SKIP
+    >>> out.thermo[-1]["Step"][-1]                     # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib.metadata as metadata
+import logging
+import os
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from .errors import EngineError, InputError
+from .logparse import LogSummary, parse_log
+from .plugin import plugin_dir
+from .progress import LogProgress
+
+log = logging.getLogger(__name__)
+
+MODES = ("inprocess", "lmp", "mpiexec")
+LOG_NAME = "log.lammps"
+SCREEN_NAME = "screen.txt"
+
+
+@dataclass
+class RunOutput:
+    """What a finished LAMMPS run left behind, parsed.
+
+    Attributes:
+        thermo: one dict per ``run``/``minimize`` command, thermo keyword -> column array.
+        log_path: the LAMMPS log in the run folder.
+        wall_time_s: wall time of the whole deck as seen from Python.
+        loop_time_s: the sum of LAMMPS's own "Loop time" over the runs (time in the run loop).
+        warnings: LAMMPS warnings, in order.
+        mode, np: how it ran.
+    """
+
+    thermo: list[dict[str, np.ndarray]]
+    log_path: Path
+    wall_time_s: float
+    loop_time_s: float
+    warnings: list[str] = field(default_factory=list)
+    mode: str = "inprocess"
+    np: int = 1
+    lammps_version: str = ""
+
+
+@lru_cache(maxsize=1)
+def _mpi_library() -> str:
+    """Path of mpich's ``libmpi.so.12`` from the ``mpich`` wheel."""
+    try:
+        files = metadata.files("mpich") or []
+    except metadata.PackageNotFoundError as exc:  # pragma: no cover - install problem
+        raise EngineError("the mpich wheel is not installed; run `make install`.") from exc
+    for f in files:
+        if f.name == "libmpi.so.12":
+            return str(f.locate())
+    raise EngineError("mpich is installed but holds no libmpi.so; reinstall it (`make install`).")
+
+
+def _bin(name: str) -> str:
+    """An executable of this environment (``lmp``, ``mpiexec``) next to the running Python."""
+    cand = Path(sys.executable).parent / name
+    if cand.exists():
+        return str(cand)
+    found = shutil.which(name)
+    if not found:
+        raise EngineError(f"`{name}` was not found next to {sys.executable} nor on PATH; "
+                          "run `make install`.")
+    return found
+
+
+def _environment() -> dict[str, str]:
+    env = dict(os.environ)
+    paths = [plugin_dir()] + [p for p in env.get("LAMMPS_PLUGIN_PATH", "").split(":") if p]
+    env["LAMMPS_PLUGIN_PATH"] = ":".join(dict.fromkeys(paths))
+    env.setdefault("OMP_NUM_THREADS", "1")
+    return env
+
+
+def _new_lammps(cmdargs: list[str]):
+    """A LAMMPS instance in this process."""
+    ctypes.CDLL(_mpi_library(), mode=ctypes.RTLD_GLOBAL)
+    os.environ.update({k: v for k, v in _environment().items() if k == "LAMMPS_PLUGIN_PATH"})
+    from lammps import lammps  # the only import of lammps in lmpdem
+
+    return lammps(cmdargs=cmdargs)
+
+
+@lru_cache(maxsize=1)
+def lammps_info() -> dict[str, object]:
+    """Version and the styles lmpdem relies on, asked of the engine itself."""
+    lmp = _new_lammps(["-log", "none", "-screen", "none", "-nocite"])
+    try:
+        styles = {
+            "pair granular": lmp.has_style("pair", "granular"),
+            "bond bpm/rotational": lmp.has_style("bond", "bpm/rotational"),
+            "bond burgers": lmp.has_style("bond", "burgers"),
+            "fix rigid/small": lmp.has_style("fix", "rigid/small"),
+        }
+        return {"version": lmp.version(), "version_string": _version_string(lmp), "styles": styles}
+    finally:
+        lmp.close()
+
+
+def _version_string(lmp) -> str:
+    try:
+        return str(lmp.extract_global("lammps_version") or lmp.version())
+    except Exception:  # noqa: BLE001 - older modules lack the global
+        return str(lmp.version())
+
+
+def has_style(category: str, name: str) -> bool:
+    """Whether this LAMMPS (with lmpdem's plugin path) knows a style, e.g. ``("bond", "burgers")``."""
+    lmp = _new_lammps(["-log", "none", "-screen", "none", "-nocite"])
+    try:
+        return bool(lmp.has_style(category, name))
+    finally:
+        lmp.close()
+
+
+def run_deck(
+    deck: str | os.PathLike[str],
+    workdir: str | os.PathLike[str],
+    *,
+    mode: str = "inprocess",
+    np: int = 1,
+    progress: bool | None = None,
+    progress_key: str | None = None,
+    extra_args: list[str] | None = None,
+) -> RunOutput:
+    """Run ``deck`` (a path relative to ``workdir`` or absolute) with ``workdir`` as cwd.
+
+    Args:
+        mode: ``"inprocess"``, ``"lmp"`` or ``"mpiexec"``.
+        np: MPI ranks; more than 1 needs ``mode="mpiexec"``.
+        progress: show a progress bar (default: only when stderr is a terminal).
+        progress_key: a thermo column to show beside the step count (e.g. ``"KinEng"``).
+        extra_args: more LAMMPS command-line arguments (e.g. ``["-var", "seed", "3"]``).
+
+    Raises:
+        InputError: unknown mode, ``np < 1``, or ``np > 1`` outside mpiexec.
+        EngineError: LAMMPS stopped with an error, lost atoms or printed NaN thermo.
+    """
+    if mode not in MODES:
+        raise InputError(f"mode = {mode!r} is not one of: {', '.join(MODES)}.")
+    if isinstance(np, bool) or not isinstance(np, int) or np < 1:
+        raise InputError(f"np = {np!r} MPI ranks is outside the allowed range [1, cores]; give 1 or more.")
+    if np > 1 and mode != "mpiexec":
+        raise InputError(f"np = {np} needs mode = 'mpiexec' (mode = {mode!r} runs one rank).")
+    workdir = Path(workdir).resolve()
+    deck_path = (workdir / deck).resolve()
+    if not deck_path.is_file():
+        raise InputError(f"deck {deck_path} does not exist; write it first (`lmpdem deck ...`).")
+    log_path = workdir / LOG_NAME
+    if log_path.exists():
+        log_path.unlink()
+    args = ["-in", deck_path.name if deck_path.parent == workdir else str(deck_path),
+            "-log", LOG_NAME, "-nocite", *(extra_args or [])]
+
+    bar = LogProgress(log_path, key=progress_key, enabled=progress)
+    t0 = time.perf_counter()
+    lammps_error: str | None = None
+    version = ""
+    with bar:
+        if mode == "inprocess":
+            lammps_error, version = _run_inprocess(args, workdir)
+        else:
+            lammps_error = _run_subprocess(args, workdir, mode, np)
+    wall = time.perf_counter() - t0
+
+    summary = parse_log(log_path) if log_path.exists() else LogSummary()
+    error = lammps_error or summary.error
+    if error is not None:
+        last = summary.last_command or _last_echoed_command(deck_path, log_path)
+        raise _engine_error(error, last, deck_path, workdir)
+    _check_finite(summary, deck_path, workdir)
+    return RunOutput(
+        thermo=summary.thermo,
+        log_path=log_path,
+        wall_time_s=wall,
+        loop_time_s=summary.loop_time_s,
+        warnings=summary.warnings,
+        mode=mode,
+        np=np,
+        lammps_version=version or summary.version,
+    )
+
+
+def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
+    """Run through the Python module; returns (error text or None, version)."""
+    here = os.getcwd()
+    os.chdir(workdir)
+    try:
+        deck = args[1]
+        cmdargs = ["-screen", "none"] + [a for i, a in enumerate(args) if i > 1]
+        lmp = _new_lammps(cmdargs)
+        version = str(lmp.version())
+        try:
+            lmp.file(deck)
+        except Exception as exc:  # noqa: BLE001 - the module raises plain Exception
+            return str(exc), version
+        finally:
+            lmp.close()
+        return None, version
+    finally:
+        os.chdir(here)
+
+
+def _run_subprocess(args: list[str], workdir: Path, mode: str, np: int) -> str | None:
+    cmd = [_bin("lmp"), *args]
+    if mode == "mpiexec":
+        cmd = [_bin("mpiexec"), "-n", str(np), *cmd]
+    log.debug("running %s in %s", " ".join(cmd), workdir)
+    with open(workdir / SCREEN_NAME, "wb") as screen:
+        proc = subprocess.run(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT,
+                              env=_environment(), check=False)
+    if proc.returncode == 0:
+        return None
+    text = (workdir / SCREEN_NAME).read_text(errors="replace")
+    errors = [ln for ln in text.splitlines() if ln.startswith("ERROR")]
+    last = [ln for ln in text.splitlines() if ln.startswith("Last input line:")]
+    if errors:
+        return "\n".join([errors[0], *last[:1]])
+    tail = "\n".join(text.splitlines()[-15:])
+    return f"{Path(cmd[0]).name} exited with code {proc.returncode}; its output ends:\n{tail}"
+
+
+def _normalise(line: str) -> str:
+    return " ".join(line.split("#", 1)[0].split())
+
+
+def _last_echoed_command(deck_path: Path, log_path: Path) -> str | None:
+    """The last deck command that LAMMPS echoed into its log before failing."""
+    if not log_path.exists():
+        return None
+    commands = {_normalise(ln) for ln in deck_path.read_text().splitlines()} - {""}
+    for line in reversed(log_path.read_text(errors="replace").splitlines()):
+        if _normalise(line) in commands:
+            return _normalise(line)
+    return None
+
+
+def _deck_line_number(deck_path: Path, command: str | None) -> int | None:
+    if not command:
+        return None
+    want = _normalise(command)
+    for i, line in enumerate(deck_path.read_text().splitlines(), start=1):
+        if _normalise(line) == want:
+            return i
+    return None
+
+
+def _engine_error(error: str, last_command: str | None, deck_path: Path, workdir: Path) -> EngineError:
+    lines = error.strip().splitlines()
+    lammps_msg = lines[0] if lines else error
+    cmd = last_command
+    for ln in lines:
+        if ln.startswith("Last input line:"):
+            cmd = ln.split(":", 1)[1].strip()
+    lineno = _deck_line_number(deck_path, cmd)
+    where = f"{deck_path.name}:{lineno}" if lineno else deck_path.name
+    hint = _hint(lammps_msg)
+    at = f"`{cmd}`" if cmd else "(the failing line is not in the log)"
+    msg = f"LAMMPS failed at {where}: {at}\n  LAMMPS said: {lammps_msg}"
+    if hint:
+        msg += f"\n  What to do: {hint}"
+    msg += f"\n  Run folder: {workdir} (see {LOG_NAME})"
+    return EngineError(msg, deck_line=cmd, lammps_message=lammps_msg, run_dir=str(workdir))
+
+
+def _hint(msg: str) -> str:
+    low = msg.lower()
+    if "lost atoms" in low or "out of range atoms" in low or "non-numeric" in low:
+        return ("particles moved too far in one step: lower the time step (see the manifest's "
+                "time-step record) or soften the loading.")
+    if "unrecognized bond style" in low and "burgers" in low:
+        return "the Burger's bond plugin is missing: run `make install` (or `python -m lmpdem.plugin build`)."
+    if "unrecognized" in low:
+        return "this LAMMPS build lacks the style; check `lmpdem.engine.lammps_info()`."
+    return ""
+
+
+def _check_finite(summary: LogSummary, deck_path: Path, workdir: Path) -> None:
+    for k, run in enumerate(summary.thermo, start=1):
+        for name, col in run.items():
+            if col.size and not np.all(np.isfinite(col)):
+                step = run.get("Step", np.arange(col.size))[~np.isfinite(col)][0]
+                raise EngineError(
+                    f"LAMMPS printed a non-finite thermo value: {name} at step {int(step)} of run "
+                    f"{k} in {deck_path.name}; the simulation blew up.\n  What to do: lower the "
+                    f"time step or check the contact stiffness.\n  Run folder: {workdir}",
+                    deck_line=None, lammps_message=f"{name} = nan", run_dir=str(workdir))

@@ -1,0 +1,156 @@
+"""Run folders: one folder per run, holding the deck, every file it reads, the LAMMPS log,
+the outputs, ``manifest.json`` and ``result.json``.
+
+Files are written atomically (a temporary file in the same folder, then ``os.replace``), so a
+kill never leaves half a file. The manifest's ``status`` is ``incomplete`` from the moment the
+folder is made, ``running`` while LAMMPS runs, ``failed`` or ``interrupted`` when it stops early
+and ``complete`` only after ``result.json`` has been written.
+
+Example:
+    >>> import tempfile, pathlib
+    >>> rf = RunFolder.create(pathlib.Path(tempfile.mkdtemp()) / "r1")
+    >>> rf.manifest["status"]
+    'incomplete'
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .errors import RunFolderError
+
+INCOMPLETE, RUNNING, COMPLETE, FAILED, INTERRUPTED = (
+    "incomplete", "running", "complete", "failed", "interrupted")
+MANIFEST, RESULT, DECK = "manifest.json", "result.json", "in.lmp"
+
+
+def write_atomic(path: str | Path, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file or the new one, never half."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data.encode() if isinstance(data, str) else data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json_atomic(path: str | Path, obj: Any) -> None:
+    """JSON version of :func:`write_atomic` (sorted keys, numpy scalars as Python numbers)."""
+    write_atomic(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n")
+
+
+def _json_default(o: Any) -> Any:
+    if hasattr(o, "tolist"):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"{type(o).__name__} is not JSON serialisable")
+
+
+def _now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%S%z")
+
+
+class RunFolder:
+    """A run folder and its manifest."""
+
+    def __init__(self, path: Path, manifest: dict[str, Any]) -> None:
+        self.path = path
+        self.manifest = manifest
+
+    @classmethod
+    def create(cls, path: str | Path, *, overwrite: bool = False,
+               command: list[str] | None = None) -> RunFolder:
+        """Make a new run folder; an existing non-empty folder needs ``overwrite=True``."""
+        p = Path(path).resolve()
+        if p.exists() and not p.is_dir():
+            raise RunFolderError(f"run folder {p} is a file; choose another --out.")
+        if p.is_dir() and any(p.iterdir()):
+            if not overwrite:
+                state = _status_of(p)
+                raise RunFolderError(
+                    f"run folder {p} already holds a run (status: {state}); choose another "
+                    "--out or pass --overwrite to replace it.")
+            shutil.rmtree(p)
+        p.mkdir(parents=True, exist_ok=True)
+        manifest = {
+            "status": INCOMPLETE,
+            "created": _now(),
+            "command": command if command is not None else sys.argv,
+            "versions": {"lmpdem": __version__, "python": platform.python_version(),
+                         "platform": platform.platform()},
+        }
+        rf = cls(p, manifest)
+        rf.save()
+        return rf
+
+    @classmethod
+    def open(cls, path: str | Path) -> RunFolder:
+        """An existing run folder (any status)."""
+        p = Path(path).resolve()
+        mf = p / MANIFEST
+        if not mf.is_file():
+            raise RunFolderError(f"{p} is not a run folder: it has no {MANIFEST}.")
+        try:
+            return cls(p, json.loads(mf.read_text()))
+        except json.JSONDecodeError as exc:
+            raise RunFolderError(f"{mf} is corrupt ({exc}); rerun into a new folder.") from None
+
+    def save(self) -> None:
+        write_json_atomic(self.path / MANIFEST, self.manifest)
+
+    def update(self, **fields: Any) -> None:
+        """Merge ``fields`` into the manifest and save it."""
+        self.manifest.update(fields)
+        self.save()
+
+    def write_inputs(self, files: dict[str, str | bytes]) -> None:
+        """Write the deck and the files it reads (names relative to the folder, no '..')."""
+        for name, data in files.items():
+            target = (self.path / name).resolve()
+            if self.path not in target.parents:
+                raise RunFolderError(f"input file {name!r} would land outside {self.path}.")
+            target.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic(target, data)
+
+    def mark(self, status: str, **fields: Any) -> None:
+        """Set the status (and the end time for a final one)."""
+        self.manifest["status"] = status
+        if status in (COMPLETE, FAILED, INTERRUPTED):
+            self.manifest["ended"] = _now()
+        self.update(**fields)
+
+    def write_result(self, result: dict[str, Any]) -> None:
+        """Write ``result.json``, then mark the folder complete (in that order)."""
+        write_json_atomic(self.path / RESULT, result)
+        self.mark(COMPLETE)
+
+    def result(self) -> dict[str, Any]:
+        """The saved result; only a complete run has one."""
+        if self.manifest.get("status") != COMPLETE:
+            raise RunFolderError(
+                f"run in {self.path} is {self.manifest.get('status')!r}, not complete; "
+                "rerun it (or resume it) before reading results.")
+        return json.loads((self.path / RESULT).read_text())
+
+
+def _status_of(p: Path) -> str:
+    try:
+        return str(json.loads((p / MANIFEST).read_text()).get("status", "unknown"))
+    except (OSError, json.JSONDecodeError):
+        return "not an lmpdem run"

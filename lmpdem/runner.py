@@ -1,0 +1,133 @@
+"""The Python API: parameters -> deck in a run folder -> LAMMPS -> result, one call each.
+
+Example:
+    >>> import lmpdem.runner as lr                                   # doctest: +SKIP
+    >>> res = lr.run("pour", {"n_spheres": 500}, out="runs/p500")    # doctest: +SKIP
+    >>> res["porosity"]                                              # doctest: +SKIP
+    >>> lr.Result.load("runs/p500")["packing_fraction"]              # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .engine import run_deck
+from .errors import EngineError, InputError
+from .logparse import parse_log
+from .params import Params, load_toml
+from .runfolder import DECK, FAILED, INTERRUPTED, RUNNING, RunFolder
+from .scenes import Prepared, Scene, get_scene
+
+log = logging.getLogger(__name__)
+
+
+def make_params(scene: str | Scene, params: Params | dict[str, Any] | None = None,
+                config: str | Path | None = None) -> Params:
+    """The scene's parameters from a config file, then a dict of overrides (both optional)."""
+    sc = get_scene(scene) if isinstance(scene, str) else scene
+    if isinstance(params, Params):
+        if config is not None:
+            raise InputError("give either a Params object or a config file, not both.")
+        return params
+    values: dict[str, Any] = {}
+    source = None
+    if config is not None:
+        values.update(load_toml(config))
+        source = str(config)
+    values.update(params or {})
+    return sc.Params.from_mapping(values, source=source)
+
+
+def _prepare(scene: str, params: Params | dict[str, Any] | None, config: str | Path | None,
+             out: str | Path, overwrite: bool, command: list[str] | None
+             ) -> tuple[Scene, Params, Prepared, RunFolder]:
+    sc = get_scene(scene)
+    p = make_params(sc, params, config)
+    t0 = time.perf_counter()
+    prepared = sc.prepare(p)  # all validation happens before the folder is touched
+    rf = RunFolder.create(out, overwrite=overwrite, command=command)
+    rf.write_inputs({DECK: prepared.deck, **prepared.files})
+    rf.update(scene=sc.name, parameters=p.to_dict(), derived=prepared.derived,
+              timestep=prepared.timestep.record(),
+              timings_s={"prepare": time.perf_counter() - t0})
+    return sc, p, prepared, rf
+
+
+def write_deck(scene: str, params: Params | dict[str, Any] | None = None, *,
+               out: str | Path, config: str | Path | None = None, overwrite: bool = False,
+               command: list[str] | None = None) -> RunFolder:
+    """Write the deck and its files into a new run folder without running it.
+
+    The folder's status stays ``incomplete``; ``lmp -in in.lmp`` runs it from inside.
+    """
+    return _prepare(scene, params, config, out, overwrite, command)[3]
+
+
+def run(scene: str, params: Params | dict[str, Any] | None = None, *, out: str | Path,
+        config: str | Path | None = None, np: int = 1, mode: str | None = None,
+        overwrite: bool = False, progress: bool | None = None,
+        command: list[str] | None = None) -> Result:
+    """Render, write, run and analyse a scene; returns its :class:`Result`.
+
+    Args:
+        np: MPI ranks (``np > 1`` runs ``mpiexec -n np lmp``).
+        mode: ``"inprocess"`` (default for one rank), ``"lmp"`` or ``"mpiexec"``.
+    """
+    if isinstance(np, bool) or not isinstance(np, int) or np < 1:
+        raise InputError(f"np = {np!r} MPI ranks is outside the allowed range [1, cores]; give 1 or more.")
+    mode = mode or ("inprocess" if np == 1 else "mpiexec")
+    sc, p, prepared, rf = _prepare(scene, params, config, out, overwrite, command)
+    rf.mark(RUNNING, run={"mode": mode, "np": np})
+    t0 = time.perf_counter()
+    try:
+        output = run_deck(DECK, rf.path, mode=mode, np=np, progress=progress,
+                          progress_key=sc.progress_key)
+        t1 = time.perf_counter()
+        values = sc.analyze(rf.path, output, prepared, p)
+    except EngineError as exc:
+        rf.mark(FAILED, error=str(exc))
+        raise
+    except KeyboardInterrupt:
+        rf.mark(INTERRUPTED, error="interrupted by the user")
+        raise
+    except Exception as exc:
+        rf.mark(FAILED, error=f"{type(exc).__name__}: {exc}")
+        raise
+    timings = dict(rf.manifest.get("timings_s", {}))
+    timings.update(lammps=t1 - t0, lammps_loop=output.loop_time_s, analyze=time.perf_counter() - t1)
+    rf.manifest["versions"]["lammps"] = output.lammps_version
+    rf.update(timings_s=timings)
+    result = {"scene": sc.name, "values": values}
+    rf.write_result(result)
+    log.info("%s finished in %.1f s: %s", sc.name, t1 - t0, rf.path)
+    return Result(rf.path, sc.name, values, rf.manifest)
+
+
+@dataclass
+class Result:
+    """A finished run: its values (``result["porosity"]``), manifest and log, from its folder."""
+
+    run_dir: Path
+    scene: str
+    values: dict[str, Any]
+    manifest: dict[str, Any] = field(repr=False)
+
+    @classmethod
+    def load(cls, run_dir: str | Path) -> Result:
+        """Read a complete run folder back (an incomplete one is an error)."""
+        rf = RunFolder.open(run_dir)
+        data = rf.result()
+        return cls(rf.path, data["scene"], data["values"], rf.manifest)
+
+    def __getitem__(self, key: str) -> Any:
+        return self.values[key]
+
+    def thermo(self) -> list[dict[str, np.ndarray]]:
+        """Thermo tables of the run's log, one per ``run`` command."""
+        return parse_log(self.run_dir / "log.lammps").thermo

@@ -1,0 +1,20 @@
+"""The scenes lmpdem can run, by name."""
+
+from __future__ import annotations
+
+from ..errors import InputError
+from .base import Prepared, Scene
+from .pour import PourParams, PourScene
+
+SCENES: dict[str, type[Scene]] = {cls.name: cls for cls in (PourScene,)}
+
+
+def get_scene(name: str) -> Scene:
+    """The scene called ``name``; an unknown name lists the known ones."""
+    try:
+        return SCENES[name]()
+    except KeyError:
+        raise InputError(f"unknown scene {name!r}; the scenes are: {', '.join(sorted(SCENES))}.") from None
+
+
+__all__ = ["SCENES", "Prepared", "Scene", "get_scene", "PourParams", "PourScene"]
