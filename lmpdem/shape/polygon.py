@@ -86,15 +86,17 @@ class PolygonFit:
 def turning_angles_deg(v: np.ndarray) -> np.ndarray:
     """Signed turning angle at each vertex of a closed polygon, degrees (CCW positive)."""
     v = np.asarray(v, float)
-    e_in = v - np.roll(v, 1, axis=0)
-    e_out = np.roll(v, -1, axis=0) - v
+    nxt = np.concatenate([v[1:], v[:1]])
+    e_out = nxt - v
+    e_in = np.concatenate([e_out[-1:], e_out[:-1]])
     a = np.arctan2(e_out[:, 1], e_out[:, 0]) - np.arctan2(e_in[:, 1], e_in[:, 0])
     return np.degrees((a + np.pi) % (2 * np.pi) - np.pi)
 
 
 def _polygon_area(v: np.ndarray) -> float:
     x, y = v[:, 0], v[:, 1]
-    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    x1, y1 = np.concatenate([x[1:], x[:1]]), np.concatenate([y[1:], y[:1]])
+    return 0.5 * abs(float(np.dot(x, y1) - np.dot(y, x1)))
 
 
 def _merge_flat(v: np.ndarray, min_turn_deg: float) -> np.ndarray:
@@ -128,7 +130,8 @@ def _collapse_short(v: np.ndarray, min_edge_px: float, min_turn_deg: float) -> n
     """
     v = _merge_flat(v, min_turn_deg)
     while len(v) > 3:
-        e = np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1)
+        d = np.concatenate([v[1:], v[:1]]) - v
+        e = np.hypot(d[:, 0], d[:, 1])
         i = int(np.argmin(e))
         if e[i] >= min_edge_px:
             break
@@ -160,6 +163,9 @@ def fit_polygon(outline: np.ndarray, params: DPParams | None = None) -> PolygonF
     trace: list[tuple[float, int]] = []
     polys: list[np.ndarray] = []
     errs: list[float] = []
+    ratio_needed = math.log(p.plateau_ratio) / math.log(p.eps_step)
+    chosen: tuple[int, int] | None = None
+    run_start = 0
     for k in range(n_steps):
         eps = p.eps_start_px * p.eps_step**k
         v = cv2.approxPolyDP(pts, eps, True).reshape(-1, 2).astype(float)
@@ -168,27 +174,25 @@ def fit_polygon(outline: np.ndarray, params: DPParams | None = None) -> PolygonF
         trace.append((eps, len(v)))
         polys.append(v)
         errs.append(abs(_polygon_area(v) - a_out) / a_out if a_out > 0 else math.inf)
-    # runs of equal vertex count
-    runs: list[tuple[int, int]] = []  # (start, end) inclusive indices
-    s = 0
-    for k in range(1, len(trace) + 1):
-        if k == len(trace) or trace[k][1] != trace[s][1]:
-            runs.append((s, k - 1))
-            s = k
-    ratio_needed = math.log(p.plateau_ratio) / math.log(p.eps_step)
-    chosen: tuple[int, int] | None = None
-    for a, b in runs:
-        n = trace[a][1]
-        if n < 3:
-            continue
-        mid = (a + b) // 2
-        if (b - a) >= ratio_needed - 1e-9 and errs[mid] <= p.max_area_error:
-            chosen = (a, b)
+        if k > 0 and len(v) != trace[k - 1][1]:
+            run_start = k
+        # the first plateau long enough and faithful in area ends the search
+        mid = (run_start + k) // 2
+        if len(v) >= 3 and k - run_start >= ratio_needed - 1e-9 and errs[mid] <= p.max_area_error:
+            chosen = (run_start, k)
             break
-    stable = chosen is not None
     if chosen is None:
+        runs: list[tuple[int, int]] = []  # (start, end) inclusive indices
+        s = 0
+        for k in range(1, len(trace) + 1):
+            if k == len(trace) or trace[k][1] != trace[s][1]:
+                runs.append((s, k - 1))
+                s = k
         ok = [r for r in runs if trace[r[0]][1] >= 3] or runs
-        chosen = max(ok, key=lambda r: r[1] - r[0])
-    a, b = chosen
+        best = max(ok, key=lambda r: r[1] - r[0])
+    else:
+        best = chosen
+    stable = chosen is not None
+    a, b = best
     mid = (a + b) // 2
     return PolygonFit(polys[mid], trace[mid][0], errs[mid], stable, trace)

@@ -1,0 +1,464 @@
+"""Batch analysis: a folder of aggregate photos -> per-particle CSV and per-sieve statistics.
+
+Layout: ``PHOTOS_DIR/<sieve>/*.png`` with one subfolder per sieve group, its name the lower
+sieve in mm, optionally with the upper one (``4.75``, ``4.75mm``, ``4.75-9.5``,
+``9.5_13.2mm``); or any layout with a CSV (``image,lower_mm[,upper_mm]``, image paths
+relative to PHOTOS_DIR) given as ``sieve_map``.
+
+Thickness (for SAR and flat-and-elongated ratios), in order of preference:
+
+* a thickness table CSV ``image,particle,thickness_mm`` (``image`` the file name or the path
+  relative to PHOTOS_DIR; ``particle`` the 1-based number of :mod:`lmpdem.shape.segment`);
+* a side-view folder holding, for each top photo, a photo with the same relative path taken
+  from the side (camera axis parallel to the base plane and perpendicular to the top photo's
+  y axis, same pixel size): particles are matched left to right, the height is the vertical
+  extent of each side silhouette;
+* none: SAR is left empty. Every row says which source was used (``thickness_source``).
+
+Writing is safe: the CSV is rewritten through a temporary file and ``os.replace`` after every
+image, the JSON at the end, so an interrupted batch keeps every image already analysed. A bad
+image is reported (logged, listed in the JSON under ``errors``) and skipped.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import math
+import os
+import re
+import sys
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..checks import check_positive
+from ..errors import ImageError, InputError
+from .image import list_images, read_image
+from .indices import ParticleShape, feret, measure, thickness_indices
+from .polygon import DPParams, fit_polygon
+from .segment import Blob, SegmentParams, segment
+from .stats import MIN_STABLE_SAMPLE, PUBLISHED_SOURCE, GaussFit, fit_gauss, published_statistics
+
+log = logging.getLogger(__name__)
+
+#: Standard sieves (mm) of the method; a group's upper sieve defaults to the next one.
+STANDARD_SIEVES_MM = (4.75, 9.5, 13.2, 16.0, 19.0, 26.5, 31.5)
+
+_NUM = r"(\d+(?:[.,]\d+)?)"
+_SIEVE_RE = re.compile(rf"^\s*{_NUM}\s*(?:mm)?\s*(?:[-_~ ]+\s*{_NUM}\s*(?:mm)?)?\s*$", re.I)
+
+
+def parse_sieve_name(name: str, *, source: str | None = None) -> tuple[float, float | None]:
+    """Sieve folder name -> (lower_mm, upper_mm or None).
+
+    >>> parse_sieve_name("4.75-9.5mm")
+    (4.75, 9.5)
+    >>> parse_sieve_name("13.2")
+    (13.2, 16.0)
+    """
+    m = _SIEVE_RE.match(name)
+    where = f" ({source})" if source else ""
+    if not m:
+        raise InputError(
+            f"sieve folder name {name!r}{where} is not a sieve size; name it by its lower "
+            "sieve in mm, e.g. '9.5' or '9.5-13.2', or give a --sieve-map CSV."
+        )
+    lo = float(m.group(1).replace(",", "."))
+    hi = float(m.group(2).replace(",", ".")) if m.group(2) else None
+    if not lo > 0 or (hi is not None and not hi > lo):
+        raise InputError(f"sieve folder name {name!r}{where}: sizes must satisfy 0 < lower < upper.")
+    if hi is None:
+        bigger = [s for s in STANDARD_SIEVES_MM if s > lo + 1e-9]
+        if any(abs(s - lo) < 1e-9 for s in STANDARD_SIEVES_MM) and bigger:
+            hi = bigger[0]
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class PhotoJob:
+    """One photo with its sieve group."""
+
+    path: Path
+    rel: str
+    lower_mm: float
+    upper_mm: float | None
+
+
+def discover(photos_dir: str | Path, sieve_map: str | Path | None = None) -> list[PhotoJob]:
+    """List the photos of a batch with their sieve groups (module docstring)."""
+    root = Path(photos_dir)
+    if not root.exists():
+        raise InputError(f"photos folder {root} does not exist.")
+    if not root.is_dir():
+        raise InputError(f"photos folder {root} is not a folder.")
+    jobs: list[PhotoJob] = []
+    if sieve_map is not None:
+        for rec in _read_csv(Path(sieve_map), ("image", "lower_mm")):
+            lo = _csv_float(rec, "lower_mm", sieve_map)
+            hi = _csv_float(rec, "upper_mm", sieve_map) if rec.get("upper_mm") else None
+            p = root / rec["image"]
+            jobs.append(PhotoJob(p, rec["image"], lo, hi))
+    else:
+        subdirs = sorted(d for d in root.iterdir() if d.is_dir())
+        if not subdirs and list_images(root):
+            raise InputError(
+                f"photos folder {root} holds images but no sieve subfolders; put each sieve "
+                "group's photos in a subfolder named by its lower sieve in mm (e.g. '9.5'), "
+                "or give a --sieve-map CSV (image,lower_mm[,upper_mm])."
+            )
+        for d in subdirs:
+            lo, hi = parse_sieve_name(d.name, source=str(d))
+            for p in list_images(d):
+                jobs.append(PhotoJob(p, str(p.relative_to(root)), lo, hi))
+    if not jobs:
+        raise InputError(f"photos folder {root} holds no images (.png, .jpg, .tif).")
+    return jobs
+
+
+def _read_csv(path: Path, required: tuple[str, ...]) -> list[dict[str, str]]:
+    if not path.is_file():
+        raise InputError(f"CSV file {path} not found.")
+    with path.open(newline="", encoding="utf-8-sig") as fh:
+        reader = csv.DictReader(fh)
+        cols = [c.strip() for c in (reader.fieldnames or [])]
+        missing = [c for c in required if c not in cols]
+        if missing:
+            raise InputError(
+                f"{path}: missing column(s) {', '.join(missing)}; expected header "
+                f"{','.join(required)}."
+            )
+        return [{k.strip(): (v or "").strip() for k, v in r.items() if k} for r in reader]
+
+
+def _csv_float(rec: dict[str, str], key: str, path: Any) -> float:
+    try:
+        v = float(rec[key])
+    except (KeyError, ValueError):
+        raise InputError(f"{path}: {key} = {rec.get(key)!r} is not a number (row {rec}).") from None
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(f"{path}: {key} = {v!r} must be a positive number (row {rec}).")
+    return v
+
+
+def read_thickness_table(path: str | Path) -> dict[tuple[str, int], float]:
+    """Thickness CSV -> {(image name, particle number): thickness_mm}."""
+    out: dict[tuple[str, int], float] = {}
+    for rec in _read_csv(Path(path), ("image", "particle", "thickness_mm")):
+        try:
+            k = int(rec["particle"])
+        except ValueError:
+            raise InputError(f"{path}: particle = {rec['particle']!r} is not a whole number.") from None
+        out[(rec["image"], k)] = _csv_float(rec, "thickness_mm", path)
+    return out
+
+
+def find_scale_bar(blobs: list[Blob], min_ratio: float = 8.0) -> Blob | None:
+    """The longest thin object (Feret max / Feret min >= ``min_ratio``), taken as the bar."""
+    best, best_len = None, 0.0
+    for b in blobs:
+        fmax, fmin = feret(b.contour)
+        if fmax / fmin >= min_ratio and fmax > best_len:
+            best, best_len = b, fmax
+    return best
+
+
+@dataclass(frozen=True)
+class AnalysisParams:
+    """Everything that controls the analysis of one photo."""
+
+    pixel_size_mm: float | None = None
+    scale_bar_mm: float | None = None
+    segment: SegmentParams = field(default_factory=SegmentParams)
+    dp: DPParams = field(default_factory=DPParams)
+
+    def validate(self) -> AnalysisParams:
+        """Check the scale: a positive pixel size, or a positive scale bar length."""
+        if self.pixel_size_mm is None and self.scale_bar_mm is None:
+            raise InputError("give the pixel size in mm per pixel (--pixel-size) or a scale bar "
+                             "length in mm (--scale-bar-mm).")
+        if self.pixel_size_mm is not None:
+            check_positive("pixel size", self.pixel_size_mm, unit="mm/px", source="--pixel-size")
+        if self.scale_bar_mm is not None:
+            check_positive("scale bar length", self.scale_bar_mm, unit="mm", source="--scale-bar-mm")
+        self.dp.validate()
+        return self
+
+
+@dataclass
+class ImageResult:
+    """Particles of one photo and what was excluded."""
+
+    rows: list[ParticleShape]
+    n_border_excluded: int
+    n_dust: int
+    pixel_size_mm: float
+    polygons: list[np.ndarray]
+    blobs: list[Blob]
+
+
+def _side_heights_mm(side_path: Path, n: int, params: AnalysisParams, px_mm: float) -> list[float]:
+    seg = segment(read_image(side_path), params.segment)
+    if len(seg.particles) != n:
+        raise ImageError(
+            f"{side_path}: side view shows {len(seg.particles)} particles, the top view {n}; "
+            "the views must show the same particles, none touching the border."
+        )
+    return [b.bbox[3] * px_mm for b in seg.particles]  # already sorted left to right
+
+
+def analyze_image(
+    job: PhotoJob,
+    params: AnalysisParams,
+    *,
+    thickness: dict[tuple[str, int], float] | None = None,
+    side_view_dir: Path | None = None,
+) -> ImageResult:
+    """Segment one photo, fit polygons, measure every particle (rows in mm)."""
+    img = read_image(job.path)
+    seg = segment(img, params.segment)
+    blobs = list(seg.particles)
+    px_mm = params.pixel_size_mm
+    if params.scale_bar_mm is not None:
+        bar = find_scale_bar(blobs + seg.other)
+        if bar is None:
+            raise ImageError(f"{job.path}: no scale bar found (a thin object, length/width >= 8).")
+        px_mm = params.scale_bar_mm / feret(bar.contour)[0]
+        blobs = [b for b in blobs if b is not bar]
+        for i, b in enumerate(blobs, start=1):
+            b.id = i
+    assert px_mm is not None
+    if not blobs:
+        raise ImageError(
+            f"{job.path}: no particle found ({seg.n_border_excluded} touching the border, "
+            f"{seg.n_dust} smaller than {params.segment.min_area_px} px); check contrast, "
+            "lighting and framing."
+        )
+    heights: list[float] | None = None
+    source = "none"
+    if side_view_dir is not None:
+        sp = Path(side_view_dir) / job.rel
+        if sp.is_file():
+            heights = _side_heights_mm(sp, len(blobs), params, px_mm)
+            source = "side_view"
+    rows, polys = [], []
+    for i, b in enumerate(blobs):
+        fit = fit_polygon(b.contour, params.dp)
+        m = measure(b.contour, b.area_px, px_mm)
+        t: float | None = None
+        src = "none"
+        if thickness is not None:
+            t = thickness.get((job.rel, b.id), thickness.get((job.path.name, b.id)))
+            src = "table" if t is not None else "none"
+        if t is None and heights is not None:
+            t, src = heights[i], source
+        rows.append(ParticleShape(
+            image=job.rel, particle=b.id, sieve_lower_mm=job.lower_mm, sieve_upper_mm=job.upper_mm,
+            pgf=fit.n_vertices, pgf_stable=fit.stable, dp_eps_px=fit.eps_px,
+            thickness_mm=t, thickness_source=src,
+            centroid_x_px=b.centroid_px[0], centroid_y_px=b.centroid_px[1],
+            **m, **thickness_indices(m["feret_max_mm"], t),  # type: ignore[arg-type]
+        ))
+        polys.append(fit.vertices)
+    return ImageResult(rows, seg.n_border_excluded, seg.n_dust, px_mm, polys, blobs)
+
+
+# ---------------------------------------------------------------- statistics per sieve
+
+
+def histogram_pgf(pgf: np.ndarray, lo: int = 3, hi: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """Fraction of particles at each integer PGF in [lo, hi] (bin width 1)."""
+    k = np.arange(lo, hi + 1)
+    n = max(len(pgf), 1)
+    return k.astype(float), np.array([(pgf == v).sum() / n for v in k])
+
+
+def histogram_sar(
+    sar: np.ndarray, bin_width: float = 0.25, lo: float = 1.0, hi: float = 3.5
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fraction of particles per SAR bin of ``bin_width`` over [lo, hi] (bin centres, fractions)."""
+    edges = np.arange(lo, hi + bin_width / 2, bin_width)
+    counts, _ = np.histogram(sar, edges)
+    return 0.5 * (edges[:-1] + edges[1:]), counts / max(len(sar), 1)
+
+
+def _fit_or_none(x: np.ndarray, y: np.ndarray, n: int, what: str) -> tuple[GaussFit | None, str | None]:
+    if n == 0:
+        return None, f"no {what} values"
+    if np.count_nonzero(y) < 3:
+        return None, f"{what} histogram has fewer than 3 non-empty bins; no Gauss fit"
+    try:
+        return fit_gauss(x, y, n=n), None
+    except InputError as exc:
+        return None, str(exc)
+
+
+def sieve_statistics(
+    rows: list[ParticleShape], *, sar_bin_width: float = 0.25
+) -> dict[str, dict[str, Any]]:
+    """Histograms, Gauss fits, counts and warnings per sieve group (JSON-ready)."""
+    groups: dict[float, list[ParticleShape]] = {}
+    for r in rows:
+        groups.setdefault(r.sieve_lower_mm, []).append(r)
+    published = published_statistics()
+    out: dict[str, dict[str, Any]] = {}
+    for lower in sorted(groups):
+        rs = groups[lower]
+        pgf = np.array([r.pgf for r in rs])
+        sar = np.array([r.sar for r in rs if r.sar is not None], float)
+        warnings: list[str] = []
+        kx, ky = histogram_pgf(pgf)
+        pfit, why = _fit_or_none(kx, ky, len(pgf), "PGF")
+        if why:
+            warnings.append(why)
+        sx, sy = histogram_sar(sar, sar_bin_width)
+        sfit, why = _fit_or_none(sx, sy, len(sar), "SAR")
+        if why:
+            warnings.append(why)
+        for what, n in (("PGF", len(pgf)), ("SAR", len(sar))):
+            if 0 < n < MIN_STABLE_SAMPLE:
+                warnings.append(
+                    f"{what}: {n} particles, fewer than the method's {MIN_STABLE_SAMPLE}; "
+                    "the fit may be off by more than 10 %"
+                )
+        for w in warnings:
+            log.warning("sieve %g mm: %s", lower, w)
+        fe = [r for r in rs if r.fe_ratio is not None]
+        pub = published.get(lower)
+        out[f"{lower:g}"] = {
+            "lower_mm": lower,
+            "upper_mm": rs[0].sieve_upper_mm,
+            "n_particles": len(rs),
+            "n_sar": int(len(sar)),
+            "pgf": {"x": kx.tolist(), "fraction": ky.tolist(),
+                    "below_3": int((pgf < 3).sum()), "above_10": int((pgf > 10).sum()),
+                    "fit": pfit.to_dict() if pfit else None},
+            "sar": {"x": sx.tolist(), "fraction": sy.tolist(), "bin_width": sar_bin_width,
+                    "below_1": int((sar < 1.0).sum()), "above_3.5": int((sar > 3.5).sum()),
+                    "fit": sfit.to_dict() if sfit else None},
+            "flat_elongated_percent": {
+                f"1:{k}": (100.0 * sum(bool(getattr(r, f"fe_{k}")) for r in fe) / len(fe))
+                if fe else None for k in (2, 3, 5)
+            },
+            "means": {k: float(np.mean([getattr(r, k) for r in rs])) for k in (
+                "equivalent_diameter_mm", "feret_max_mm", "feret_min_mm", "elongation",
+                "form2d", "angularity", "gradient_angularity", "circularity")},
+            "published": pub.to_dict() if pub else None,
+            "warnings": warnings,
+        }
+    return out
+
+
+# ---------------------------------------------------------------- batch + safe writing
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w", encoding="utf-8", newline="") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _csv_text(rows: list[ParticleShape]) -> str:
+    import io
+
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=[f.name for f in fields(ParticleShape)])
+    w.writeheader()
+    for r in rows:
+        w.writerow(r.row())
+    return buf.getvalue()
+
+
+@dataclass
+class BatchResult:
+    """What :func:`analyze_batch` produced."""
+
+    rows: list[ParticleShape]
+    errors: list[dict[str, str]]
+    stats: dict[str, dict[str, Any]]
+    n_images: int
+    out_json: Path
+    particles_csv: Path
+
+
+def analyze_batch(
+    photos_dir: str | Path,
+    out_json: str | Path,
+    params: AnalysisParams,
+    *,
+    particles_csv: str | Path | None = None,
+    sieve_map: str | Path | None = None,
+    thickness_csv: str | Path | None = None,
+    side_view_dir: str | Path | None = None,
+    sar_bin_width: float = 0.25,
+    plots_dir: str | Path | None = None,
+    progress: bool | None = None,
+) -> BatchResult:
+    """Analyse every photo of a batch; write the per-particle CSV and the per-sieve JSON.
+
+    ``progress=None`` shows a bar only when stderr is a terminal.
+
+    >>> # analyze_batch("photos", "stats.json", AnalysisParams(pixel_size_mm=0.05))
+    """
+    from tqdm import tqdm
+
+    params.validate()
+    check_positive("SAR bin width", sar_bin_width, source="--sar-bin")
+    jobs = discover(photos_dir, sieve_map)
+    thickness = read_thickness_table(thickness_csv) if thickness_csv else None
+    side = Path(side_view_dir) if side_view_dir else None
+    if side is not None and not side.is_dir():
+        raise InputError(f"side-view folder {side} does not exist.")
+    out_json = Path(out_json)
+    csv_path = Path(particles_csv) if particles_csv else out_json.with_suffix(".particles.csv")
+    plots = Path(plots_dir) if plots_dir else None
+    rows: list[ParticleShape] = []
+    errors: list[dict[str, str]] = []
+    per_image: list[dict[str, Any]] = []
+    show = sys.stderr.isatty() if progress is None else progress
+    for job in tqdm(jobs, desc="shape", unit="photo", disable=not show):
+        try:
+            res = analyze_image(job, params, thickness=thickness, side_view_dir=side)
+        except ImageError as exc:
+            log.warning("skipped %s: %s", job.path, exc)
+            errors.append({"image": job.rel, "error": str(exc)})
+            continue
+        rows.extend(res.rows)
+        per_image.append({"image": job.rel, "n_particles": len(res.rows),
+                          "n_border_excluded": res.n_border_excluded, "n_dust": res.n_dust,
+                          "pixel_size_mm": res.pixel_size_mm})
+        write_atomic(csv_path, _csv_text(rows))
+        if plots is not None:
+            from .plots import overlay_png
+
+            overlay_png(job.path, res, plots / (Path(job.rel).with_suffix("").as_posix().replace("/", "__") + ".overlay.png"))
+    if not rows:
+        write_atomic(csv_path, _csv_text(rows))
+    stats = sieve_statistics(rows, sar_bin_width=sar_bin_width)
+    doc = {
+        "photos_dir": str(photos_dir),
+        "particles_csv": str(csv_path),
+        "n_images": len(jobs),
+        "n_images_analysed": len(per_image),
+        "n_particles": len(rows),
+        "thickness": ("table" if thickness else "") + ("+side_view" if side else "") or "none",
+        "sampling_note": "fractions per bin; fits use the method's Gauss form with a free baseline",
+        "published_source": PUBLISHED_SOURCE,
+        "sieves": stats,
+        "images": per_image,
+        "errors": errors,
+    }
+    write_atomic(out_json, json.dumps(doc, indent=2))
+    if plots is not None:
+        from .plots import histogram_pngs
+
+        histogram_pngs(stats, plots)
+    return BatchResult(rows, errors, stats, len(jobs), out_json, csv_path)

@@ -1,0 +1,101 @@
+"""``lmpdem shape``: analyse aggregate photos, print the published fits.
+
+    lmpdem shape analyze PHOTOS_DIR --pixel-size MM --out stats.json
+    lmpdem shape published [--json]
+
+The lead wires :func:`add_parser` into ``lmpdem/cli.py``; :func:`run` returns an exit code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from typing import Any
+
+from ..errors import LmpdemError
+
+log = logging.getLogger(__name__)
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``shape`` subcommand (with ``analyze`` and ``published``) to ``subparsers``."""
+    p = subparsers.add_parser("shape", help="aggregate shape from photos: PGF, SAR, Gauss fits")
+    sub = p.add_subparsers(dest="shape_command", required=True)
+    a = sub.add_parser("analyze", help="analyse a folder of photos (one subfolder per sieve)")
+    a.add_argument("photos_dir", help="folder with one subfolder per sieve group, e.g. 9.5/")
+    a.add_argument("--pixel-size", type=float, metavar="MM", help="pixel size in mm per pixel")
+    a.add_argument("--scale-bar-mm", type=float, metavar="MM",
+                   help="length of a scale bar in every photo (used instead of --pixel-size)")
+    a.add_argument("--thickness", metavar="CSV", help="thickness table image,particle,thickness_mm")
+    a.add_argument("--side-view", metavar="DIR", help="side-view photos, same relative paths")
+    a.add_argument("--sieve-map", metavar="CSV", help="image,lower_mm[,upper_mm] instead of subfolders")
+    a.add_argument("--out", required=True, metavar="JSON", help="per-sieve statistics (JSON)")
+    a.add_argument("--particles-csv", metavar="CSV",
+                   help="per-particle rows (default: OUT with .particles.csv)")
+    a.add_argument("--sar-bin", type=float, default=0.25, help="SAR histogram bin width (0.25)")
+    a.add_argument("--plots", metavar="DIR", help="write overlays and histograms here")
+    a.add_argument("--polarity", choices=("auto", "bright", "dark"), default="auto")
+    a.add_argument("--min-area-px", type=int, default=200, help="smaller objects are dust")
+    a.add_argument("--no-progress", action="store_true", help="no progress bar")
+    q = sub.add_parser("published", help="print the built-in fits (Tables 1 and 2)")
+    q.add_argument("--json", action="store_true", help="as JSON")
+    p.set_defaults(func=run)
+    return p
+
+
+def _published(as_json: bool) -> int:
+    from .stats import published_statistics
+
+    stats = published_statistics()
+    if as_json:
+        print(json.dumps({f"{k:g}": v.to_dict() for k, v in stats.items()}, indent=2))
+        return 0
+    print("sieve mm      | what | y0      xc      w       A       R")
+    for k, s in stats.items():
+        for what, f in (("PGF", s.pgf), ("SAR", s.sar)):
+            r = "  -   " if f.R is None else f"{f.R:.3f}"
+            print(f"{k:5g}-{s.upper_mm:<6g} | {what}  | {f.y0:<7.3f} {f.xc:<7.3f} {f.w:<7.3f} "
+                  f"{f.A:<7.3f} {r}")
+    print("source:", stats[4.75].source)
+    return 0
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    from .batch import AnalysisParams, analyze_batch
+    from .segment import SegmentParams
+
+    params = AnalysisParams(
+        pixel_size_mm=args.pixel_size, scale_bar_mm=args.scale_bar_mm,
+        segment=SegmentParams(polarity=args.polarity, min_area_px=args.min_area_px),
+    )
+    res = analyze_batch(
+        args.photos_dir, args.out, params, particles_csv=args.particles_csv,
+        sieve_map=args.sieve_map, thickness_csv=args.thickness, side_view_dir=args.side_view,
+        sar_bin_width=args.sar_bin, plots_dir=args.plots,
+        progress=False if args.no_progress else None,
+    )
+    print(f"{len(res.rows)} particles from {res.n_images - len(res.errors)} of {res.n_images} "
+          f"photos -> {res.out_json}, {res.particles_csv}")
+    for key, s in res.stats.items():
+        f = s["pgf"]["fit"]
+        g = s["sar"]["fit"]
+        pf = f"PGF xc={f['xc']:.3f} w={f['w']:.3f}" if f else "PGF: no fit"
+        sf = f"SAR xc={g['xc']:.3f} w={g['w']:.3f}" if g else "SAR: no fit"
+        print(f"  sieve {key} mm: n={s['n_particles']}  {pf}  {sf}")
+        for w in s["warnings"]:
+            print(f"    warning: {w}")
+    for e in res.errors:
+        print(f"  skipped {e['image']}: {e['error']}")
+    return 0 if not res.errors else 3
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``lmpdem shape ...``; 0 ok, 2 bad input, 3 some photos skipped."""
+    try:
+        if args.shape_command == "published":
+            return _published(args.json)
+        return _analyze(args)
+    except LmpdemError as exc:
+        print(f"lmpdem shape: error: {exc}")
+        return 2
