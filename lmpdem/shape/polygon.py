@@ -53,7 +53,7 @@ class DPParams:
     min_turn_deg: float = 12.0
     min_edge_frac: float = 0.1
     plateau_ratio: float = 2.5
-    max_area_error: float = 0.03
+    max_area_error: float = 0.05
 
     def validate(self) -> DPParams:
         """Check ranges; returns self."""

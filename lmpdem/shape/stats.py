@@ -21,8 +21,10 @@ that PGF 5 and PGF 6 each exceed 30 % in every sieve. So samples come from the p
   the peak evaluated at ``k`` (not a rounded Gaussian: rounding would widen the distribution by
   a variance of 1/12 and the refit would not return ``w``).
 
-With this reading a histogram of the samples (PGF: counts at integer ``k``; SAR: narrow bins
-inside ``[lo, hi]``) refitted with :func:`fit_gauss` returns ``xc`` and ``w`` (and ``y0`` near 0).
+With this reading, refitting the samples returns ``xc`` and ``w``: :func:`fit_samples` does it
+by maximum likelihood (most precise); a histogram of the samples (PGF: fractions at integer
+``k``; SAR: narrow bins inside ``[lo, hi]``) fitted by :func:`fit_gauss` with ``y0=0.0`` does
+it by least squares.
 
 Missing SAR row for 4.75-9.5 mm
 -------------------------------
@@ -62,6 +64,7 @@ __all__ = [
     "sample_pgf",
     "sample_sar",
     "fit_gauss",
+    "fit_samples",
     "gauss_peak",
     "MIN_STABLE_SAMPLE",
     "PUBLISHED_SOURCE",
@@ -328,3 +331,75 @@ def fit_gauss(
     else:
         R = None
     return GaussFit(y0=y0, xc=xc, w=w, A=A, R=R, n=n)
+
+
+def fit_samples(
+    values: Any,
+    kind: str,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+) -> GaussFit:
+    """Maximum-likelihood refit of samples drawn the way :func:`sample_pgf` / :func:`sample_sar`
+    draw them (the inverse of sampling; the round-trip check uses it).
+
+    ``kind="pgf"``: integers in ``[lo, hi]`` (default 3..10) with ``p(k)`` proportional to the
+    peak at ``k``. ``kind="sar"``: a Gaussian truncated to ``[lo, hi]`` (default 1.0..3.5).
+    Returns ``y0 = 0`` and ``A = 1`` (a normalised peak), ``n`` = number of samples and ``R``
+    the correlation of the sample histogram with the fitted curve. Maximum likelihood is
+    used rather than a least-squares fit of a histogram because it is the most precise
+    estimator at a given sample size (it needs no binning).
+
+    >>> rng = np.random.default_rng(3)
+    >>> f = published_statistics()[16.0].sar
+    >>> g = fit_samples(sample_sar(f, 5000, rng), "sar")
+    >>> abs(g.xc / f.xc - 1) < 0.02
+    True
+    """
+    from scipy.optimize import minimize
+    from scipy.special import log_ndtr, ndtr
+
+    v = np.asarray(values, dtype=float).ravel()
+    if v.size < 10:
+        raise InputError(f"fit_samples: {v.size} samples; give at least 10.")
+    if kind == "pgf":
+        lo_i = int(3 if lo is None else lo)
+        hi_i = int(10 if hi is None else hi)
+        k = np.arange(lo_i, hi_i + 1)
+        counts = np.array([(v == q).sum() for q in k], float)
+
+        def nll(p: np.ndarray) -> float:
+            xc, lw = p
+            logp = -2.0 * (k - xc) ** 2 / math.exp(2 * lw)
+            m = logp.max()
+            return -float((counts * (logp - m)).sum() - counts.sum() * math.log(np.exp(logp - m).sum()))
+
+        x0 = [float(v.mean()), math.log(max(2 * v.std(), 0.3))]
+        xc, lw = minimize(nll, x0, method="Nelder-Mead", options={"xatol": 1e-7, "fatol": 1e-9}).x
+        w = math.exp(lw)
+        x_hist, y_hist = k.astype(float), counts / counts.sum()
+    elif kind == "sar":
+        lo_f = 1.0 if lo is None else float(lo)
+        hi_f = 3.5 if hi is None else float(hi)
+
+        def nll(p: np.ndarray) -> float:
+            xc, ls = p
+            s = math.exp(ls)
+            z = (v - xc) / s
+            Z = float(ndtr((hi_f - xc) / s) - ndtr((lo_f - xc) / s))
+            if Z <= 0:
+                return float(log_ndtr(-40.0) * -v.size)
+            return 0.5 * float((z**2).sum()) + v.size * (ls + math.log(Z))
+
+        x0 = [float(v.mean()), math.log(max(float(v.std()), 1e-3))]
+        xc, ls = minimize(nll, x0, method="Nelder-Mead", options={"xatol": 1e-7, "fatol": 1e-9}).x
+        w = 2.0 * math.exp(ls)
+        edges = np.linspace(lo_f, hi_f, 26)
+        c, _ = np.histogram(v, edges)
+        x_hist, y_hist = 0.5 * (edges[1:] + edges[:-1]), c / max(c.sum(), 1) / (edges[1] - edges[0])
+    else:
+        raise InputError(f"fit_samples: kind = {kind!r} is not one of: pgf, sar.")
+    fit = GaussFit(y0=0.0, xc=float(xc), w=float(w), A=1.0, n=int(v.size))
+    model = fit.peak(x_hist)
+    R = float(np.corrcoef(y_hist, model)[0, 1]) if np.std(y_hist) > 0 and np.std(model) > 0 else None
+    return GaussFit(y0=0.0, xc=float(xc), w=float(w), A=1.0, R=R, n=int(v.size))
