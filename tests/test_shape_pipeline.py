@@ -1,0 +1,131 @@
+"""Image pipeline on synthetic photos: PGF accuracy, SAR accuracy, formats, indices."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from lmpdem.shape.batch import AnalysisParams, PhotoJob, analyze_image
+from lmpdem.shape.image import read_image, to_grey
+from lmpdem.shape.indices import feret
+from lmpdem.shape.polygon import fit_polygon
+from lmpdem.shape.segment import segment
+from lmpdem.shape.synth import grid_photo, polygon_photo, random_convex_polygon
+
+
+def _match(blobs, truth):
+    tc = np.array([t.centre_px for t in truth])
+    return [truth[int(np.argmin(((tc - np.array(b.centroid_px)) ** 2).sum(1)))] for b in blobs]
+
+
+@pytest.mark.parametrize("size_px,noise,blur", [(150, 5.0, 1.0), (200, 12.0, 1.5)])
+def test_pgf_exact_on_95_percent(size_px, noise, blur):
+    rng = np.random.default_rng(11)
+    img, truth = grid_photo(64, rng, size_px=size_px, noise_sigma=noise, blur_sigma_px=blur)
+    seg = segment(img)
+    assert len(seg.particles) == 64 and seg.n_border_excluded == 0
+    ok = sum(fit_polygon(b.contour).n_vertices == t.n_edges
+             for b, t in zip(seg.particles, _match(seg.particles, truth)))
+    assert ok / 64 >= 0.95
+
+
+def test_every_edge_count_regular_and_irregular():
+    rng = np.random.default_rng(5)
+    for n in range(3, 11):
+        for regular in (True, False):
+            poly = random_convex_polygon(n, rng, regular=regular)
+            img, truth = polygon_photo([poly], [(120, 120)], 160, (240, 240), rng)
+            (b,) = segment(img).particles
+            assert fit_polygon(b.contour).n_vertices == n, (n, regular)
+
+
+def test_sar_within_3_percent_with_thickness_table(tmp_path):
+    rng = np.random.default_rng(3)
+    img, truth = grid_photo(36, rng, size_px=170, noise_sigma=6.0)
+    px_mm = 0.05
+    path = tmp_path / "p.png"
+    seg = segment(img)
+    tt = _match(seg.particles, truth)
+    sar_true = rng.uniform(1.0, 3.5, len(tt))
+    thick = {("p.png", b.id): t.feret_max_px * px_mm / s
+             for b, t, s in zip(seg.particles, tt, sar_true)}
+    cv2.imwrite(str(path), img)
+    res = analyze_image(PhotoJob(path, "p.png", 9.5, 13.2), AnalysisParams(pixel_size_mm=px_mm),
+                        thickness=thick)
+    got = np.array([r.sar for r in res.rows])
+    assert all(r.thickness_source == "table" for r in res.rows)
+    assert np.abs(got / sar_true - 1).max() < 0.03
+
+
+def test_sar_from_side_view(tmp_path):
+    """Top view: a row of rectangles; side view: the same particles seen from the side."""
+    rng = np.random.default_rng(4)
+    L = [160.0, 200.0, 180.0]
+    W = [80.0, 120.0, 60.0]
+    H = [50.0, 100.0, 70.0]
+    xs = [150.0, 450.0, 750.0]
+    rect = lambda a, b: np.array([[-a / 2, -b / 2], [a / 2, -b / 2], [a / 2, b / 2], [-a / 2, b / 2]])
+    top, _ = polygon_photo([rect(l, w) for l, w in zip(L, W)], [(x, 200) for x in xs], [np.hypot(l, w) for l, w in zip(L, W)],
+                           (400, 900), rng, rotate=False)
+    side, _ = polygon_photo([rect(l, h) for l, h in zip(L, H)], [(x, 200) for x in xs], [np.hypot(l, h) for l, h in zip(L, H)],
+                            (400, 900), rng, rotate=False)
+    (tmp_path / "top" / "9.5").mkdir(parents=True)
+    (tmp_path / "side" / "9.5").mkdir(parents=True)
+    cv2.imwrite(str(tmp_path / "top" / "9.5" / "a.png"), top)
+    cv2.imwrite(str(tmp_path / "side" / "9.5" / "a.png"), side)
+    job = PhotoJob(tmp_path / "top" / "9.5" / "a.png", "9.5/a.png", 9.5, 13.2)
+    res = analyze_image(job, AnalysisParams(pixel_size_mm=0.1), side_view_dir=tmp_path / "side")
+    sar_true = np.hypot(L, W) / np.array(H)  # max axis length of the top view / height
+    got = np.array([r.sar for r in res.rows])
+    assert [r.thickness_source for r in res.rows] == ["side_view"] * 3
+    assert np.abs(got / sar_true - 1).max() < 0.03
+
+
+@pytest.mark.parametrize("ext,bits,colour", [(".png", 8, False), (".png", 16, False),
+                                              (".tif", 16, True), (".jpg", 8, True)])
+def test_formats(tmp_path, ext, bits, colour):
+    rng = np.random.default_rng(2)
+    img, truth = grid_photo(4, rng, size_px=150, bit_depth=bits)
+    if colour:
+        img = cv2.merge([img, img, img])
+    p = tmp_path / f"a{ext}"
+    assert cv2.imwrite(str(p), img)
+    raw = read_image(p)
+    assert raw.dtype == (np.uint16 if bits == 16 else np.uint8)
+    seg = segment(raw)
+    assert len(seg.particles) == 4
+    ok = sum(fit_polygon(b.contour).n_vertices == t.n_edges
+             for b, t in zip(seg.particles, _match(seg.particles, truth)))
+    assert ok >= 3  # JPEG artefacts allowed one miss in four
+    assert to_grey(raw).dtype == np.uint8
+
+
+def test_dark_particles_and_border_count():
+    rng = np.random.default_rng(8)
+    poly = random_convex_polygon(5, rng, regular=True)
+    img, _ = polygon_photo([poly, poly], [(150, 150), (395, 150)], 160, (300, 420), rng,
+                           background=220, foreground=30)
+    seg = segment(img)
+    assert seg.polarity == "dark"
+    assert len(seg.particles) == 1 and seg.n_border_excluded == 1
+
+
+def test_feret_and_indices_of_a_square():
+    sq = np.array([[0, 0], [99, 0], [99, 99], [0, 99]], float)
+    fmax, fmin = feret(sq)
+    assert abs(fmax - (99 * np.sqrt(2) + 1)) < 1e-6 and abs(fmin - 100) < 1e-6
+
+
+def test_scale_bar(tmp_path):
+    rng = np.random.default_rng(9)
+    poly = random_convex_polygon(6, rng, regular=True)
+    bar = np.array([[-150, -6], [150, -6], [150, 6], [-150, 6]], float)
+    img, truth = polygon_photo([poly, bar], [(150, 150), (250, 330)], [160, np.hypot(300, 12)],
+                               (400, 500), rng, rotate=False)
+    p = tmp_path / "a.png"
+    cv2.imwrite(str(p), img)
+    res = analyze_image(PhotoJob(p, "a.png", 9.5, 13.2), AnalysisParams(scale_bar_mm=30.0))
+    assert len(res.rows) == 1
+    # Feret max of the bar is about sqrt(300^2 + 12^2) + pixel -> 0.1 mm/px
+    assert abs(res.pixel_size_mm / (30.0 / np.hypot(300, 12)) - 1) < 0.02
