@@ -27,6 +27,7 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -212,7 +213,11 @@ def run_deck(
 
 
 def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
-    """Run through the Python module; returns (error text or None, version)."""
+    """Run through the Python module; returns (error text or None, version).
+
+    The deck runs in a worker thread so that Ctrl-C reaches Python: it asks LAMMPS to time
+    out (the run stops at its next timeout check, later runs are skipped), then re-raises.
+    """
     here = os.getcwd()
     os.chdir(workdir)
     try:
@@ -220,13 +225,35 @@ def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
         cmdargs = ["-screen", "none"] + [a for i, a in enumerate(args) if i > 1]
         lmp = _new_lammps(cmdargs)
         version = str(lmp.version())
-        try:
-            lmp.file(deck)
-        except Exception as exc:  # noqa: BLE001 - the module raises plain Exception
-            return str(exc), version
-        finally:
-            lmp.close()
-        return None, version
+        failure: list[str] = []
+        # an Event, not Thread.join(): a join interrupted by Ctrl-C can return early on
+        # Python < 3.13 while the thread still runs
+        done = threading.Event()
+
+        def work() -> None:
+            try:
+                lmp.file(deck)
+            except Exception as exc:  # noqa: BLE001 - the module raises plain Exception
+                failure.append(str(exc))
+            finally:
+                done.set()
+
+        worker = threading.Thread(target=work, name="lammps", daemon=True)
+        worker.start()
+        interrupted = False
+        while not done.is_set():
+            try:
+                done.wait(0.2)
+            except KeyboardInterrupt:
+                interrupted = True
+                lmp.force_timeout()
+        lmp.close()
+        # no reference to the closed instance may outlive this frame (a traceback would keep
+        # it until interpreter exit, after MPI is finalised, and its destructor would crash)
+        del lmp, work, worker
+        if interrupted:
+            raise KeyboardInterrupt
+        return (failure[0] if failure else None), version
     finally:
         os.chdir(here)
 

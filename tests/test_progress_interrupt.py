@@ -1,0 +1,90 @@
+"""Progress from the log, and what a killed run leaves behind."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from lmpdem.engine import run_deck
+
+DECK = """units si
+atom_style sphere
+boundary p p p
+comm_modify vel yes
+region box block 0 0.1 0 0.1 0 0.1 units box
+create_box 1 box
+lattice sc 0.012
+create_atoms 1 box
+set type 1 diameter 0.01
+set type 1 density 2500
+velocity all create 1e19 4928459 loop geom
+pair_style granular
+pair_coeff * * hertz/material 1e7 0.5 0.3 tangential mindlin NULL 1.0 0.5 damping tsuji
+fix nve all nve/sphere
+timestep 1e-6
+thermo_style custom step atoms ke
+thermo 500
+run 20000
+"""
+
+
+@pytest.mark.engine
+def test_progress_bar_shows_steps_and_thermo_value(tmp_path, capfd):
+    (tmp_path / "in.lmp").write_text(DECK)
+    run_deck("in.lmp", tmp_path, mode="lmp", progress=True, progress_key="KinEng")
+    err = capfd.readouterr().err
+    assert "LAMMPS run" in err and "/20000" in err and "KinEng=" in err
+
+
+@pytest.mark.engine
+def test_progress_quiet_off_terminal(tmp_path, capfd):
+    (tmp_path / "in.lmp").write_text(DECK.replace("run 20000", "run 2000"))
+    run_deck("in.lmp", tmp_path, mode="lmp")  # stderr is not a terminal under pytest
+    assert "LAMMPS run" not in capfd.readouterr().err
+
+
+@pytest.mark.engine
+def test_killed_run_never_looks_finished(tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "lmpdem.cli", "run", "pour", "--out", str(out),
+                             "--set", "n_spheres=3000"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while not (out / "log.lammps").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "running"
+    assert not (out / "result.json").exists()
+    from lmpdem.errors import RunFolderError
+    from lmpdem.runner import Result
+
+    with pytest.raises(RunFolderError, match="'running', not complete"):
+        Result.load(out)
+
+
+@pytest.mark.engine
+def test_ctrl_c_stops_an_inprocess_run_and_marks_it_interrupted(tmp_path):
+    out = tmp_path / "int"
+    proc = subprocess.Popen([sys.executable, "-m", "lmpdem.cli", "run", "pour", "--out", str(out),
+                             "--set", "n_spheres=3000"], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    deadline = time.time() + 60
+    while not (out / "log.lammps").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    text, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, text
+    assert "interrupted" in text
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "interrupted" and "ended" in man
+    assert not (out / "result.json").exists()
