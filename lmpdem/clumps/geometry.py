@@ -1,0 +1,174 @@
+"""Convex geometry for clumps: cut polyhedra, projected outlines, PGF/SAR, the virtual sieve.
+
+Conventions: the clump's body frame has z up, the aggregate resting on its flat base, so the
+"photograph from above" is the projection on the xy plane. Lengths in metres.
+
+Virtual sieve criterion
+-----------------------
+A body passes a square opening of side ``s`` if, for some direction ``d`` and some rotation
+about ``d``, its projection on the plane normal to ``d`` fits in an ``s x s`` square (it can
+then be pushed straight through). The *passage size* of a body is the smallest such ``s``;
+it passes a sieve if passage size <= opening and is retained if passage size > opening. For a
+box a >= b >= c this is the b x c section (or the diagonal pass, ``(b + c)/sqrt(2)``, when
+smaller). :func:`passage_size` searches directions (the body's axes and principal axes, a
+hemisphere of 48 directions, then a local refinement) and in-plane angles in 1 degree steps; being a search,
+it can only over-estimate the true minimum, so "passes the upper sieve" is conservative and
+"retained on the lower sieve" may err by the search resolution (about 0.5 % of the size).
+
+>>> v = np.array([[x, y, z] for x in (0, 3) for y in (0, 2) for z in (0, 1)], float)
+>>> round(passage_size(v), 3)
+2.0
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+
+from ..errors import GeometryError
+
+log = logging.getLogger(__name__)
+
+__all__ = [
+    "halfspace_polytope",
+    "hull_mesh",
+    "outline_2d",
+    "simplify_polygon",
+    "polygon_edges",
+    "max_feret",
+    "passage_size",
+]
+
+
+def halfspace_polytope(normals: np.ndarray, offsets: np.ndarray, interior: np.ndarray) -> np.ndarray:
+    """Vertices of the convex polytope ``{x : normals @ x <= offsets}`` (a strictly interior
+    point must be given). Raises :class:`GeometryError` if the set is empty or degenerate.
+    """
+    hs = np.hstack([np.asarray(normals, float), -np.asarray(offsets, float)[:, None]])
+    try:
+        pts = HalfspaceIntersection(hs, np.asarray(interior, float)).intersections
+    except (QhullError, ValueError) as exc:
+        raise GeometryError(f"cutting planes leave no solid ({exc.__class__.__name__}).") from exc
+    return pts
+
+
+def hull_mesh(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Outward-oriented triangle surface of the convex hull of ``points`` (vertices, faces)."""
+    try:
+        hull = ConvexHull(points)
+    except (QhullError, ValueError) as exc:
+        raise GeometryError(f"points span no volume ({exc.__class__.__name__}).") from exc
+    v = hull.points[hull.vertices]
+    remap = -np.ones(len(hull.points), dtype=np.int64)
+    remap[hull.vertices] = np.arange(len(hull.vertices))
+    f = remap[hull.simplices]
+    # qhull's equations hold the outward normals: orient each triangle to match
+    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    flip = np.einsum("ij,ij->i", n, hull.equations[:, :3]) < 0
+    f[flip] = f[flip][:, [0, 2, 1]]
+    return v, f
+
+
+def outline_2d(xy: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex outline (hull vertices) of 2D points."""
+    xy = np.asarray(xy, float)
+    if len(xy) < 3:
+        return xy.copy()
+    try:
+        h = ConvexHull(xy)
+    except QhullError:
+        return xy[[np.argmin(xy[:, 0]), np.argmax(xy[:, 0])]]
+    return xy[h.vertices]  # qhull orders 2D hull vertices counter-clockwise
+
+
+def _tri_area(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    return 0.5 * np.abs((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
+                        - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
+
+
+def simplify_polygon(poly: np.ndarray, min_area: float, min_vertices: int = 3) -> np.ndarray:
+    """Visvalingam-Whyatt simplification of a closed polygon: repeatedly drop the vertex whose
+    triangle with its neighbours has the smallest area, while that area is below ``min_area``.
+
+    The method's measurement replaces the curved boundary by polygon area (it cites
+    Visvalingam and Whyatt); this is that step, with the tolerance as an area.
+
+    >>> sq = np.array([[0, 0], [1, 0], [1, 0.5], [1.001, 1], [0, 1]], float)
+    >>> len(simplify_polygon(sq, 0.01))
+    4
+    """
+    pts = [tuple(p) for p in np.asarray(poly, float)]
+    while len(pts) > min_vertices:
+        a = np.array(pts)
+        area = _tri_area(np.roll(a, 1, axis=0), a, np.roll(a, -1, axis=0))
+        i = int(np.argmin(area))
+        if area[i] >= min_area:
+            break
+        del pts[i]
+    return np.array(pts)
+
+
+def polygon_edges(poly: np.ndarray) -> np.ndarray:
+    """Edge lengths of a closed polygon."""
+    return np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1)
+
+
+def max_feret(xy: np.ndarray) -> float:
+    """Largest distance between two of the 2D points (the maximum axis length)."""
+    h = outline_2d(xy)
+    d = h[:, None, :] - h[None, :, :]
+    return float(np.sqrt((d * d).sum(-1)).max())
+
+
+def _fibonacci_hemisphere(n: int) -> np.ndarray:
+    i = np.arange(n) + 0.5
+    z = i / n  # z in (0, 1): upper hemisphere (a direction and its opposite are equivalent)
+    phi = math.pi * (3.0 - math.sqrt(5.0)) * i
+    s = np.sqrt(1 - z * z)
+    return np.stack([s * np.cos(phi), s * np.sin(phi), z], axis=1)
+
+
+_HEMI = _fibonacci_hemisphere(48)
+_ANGLES = np.linspace(0.0, 0.5 * math.pi, 90, endpoint=False)  # 1 degree
+
+
+def _square_sizes(points: np.ndarray, dirs: np.ndarray, pad: float) -> np.ndarray:
+    """For each direction, the smallest square (over in-plane angles) holding the projection."""
+    d = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
+    helper = np.where(np.abs(d[:, [0]]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+    e1 = np.cross(d, helper)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(d, e1)
+    c, s = np.cos(_ANGLES), np.sin(_ANGLES)
+    u = c[None, :, None] * e1[:, None, :] + s[None, :, None] * e2[:, None, :]
+    v = -s[None, :, None] * e1[:, None, :] + c[None, :, None] * e2[:, None, :]
+    uv = np.concatenate([u, v], axis=1).reshape(-1, 3)  # (ndir * 2 * nang, 3)
+    proj = points @ uv.T
+    width = (proj.max(axis=0) - proj.min(axis=0)).reshape(len(d), 2, len(_ANGLES))
+    return width.max(axis=1).min(axis=1) + 2.0 * pad
+
+
+def passage_size(points: np.ndarray, pad: float = 0.0) -> float:
+    """Passage size (m) of the convex hull of ``points`` dilated by ``pad`` (sphere radius):
+    the side of the smallest square opening it goes through (module docstring).
+    """
+    p = np.asarray(points, float)
+    if len(p) > 12:
+        try:
+            p = p[ConvexHull(p).vertices]
+        except QhullError:
+            pass
+    p = p - p.mean(axis=0)
+    cov = p.T @ p
+    _, axes = np.linalg.eigh(cov + 1e-30 * np.eye(3))
+    dirs = np.vstack([np.eye(3), axes.T, _HEMI])
+    sizes = _square_sizes(p, dirs, pad)
+    # local refinement around the three best directions
+    best = dirs[np.argsort(sizes)[:3]]
+    rng = np.random.default_rng(0)  # fixed: the measure must be deterministic
+    trial = (best[:, None, :] + 0.08 * rng.standard_normal((3, 16, 3))).reshape(-1, 3)
+    sizes2 = _square_sizes(p, trial, pad)
+    return float(min(sizes.min(), sizes2.min()))
