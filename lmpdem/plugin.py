@@ -1,16 +1,289 @@
-"""Locate lmpdem's LAMMPS plugin (the Burger's bond).
+"""Build and locate lmpdem's LAMMPS plugin (bond style ``burgers``).
+
+The plugin is C++ in ``plugin/burgers/`` of the source checkout (builds run from there; an
+installed wheel without the sources keeps the .so it was installed with). :func:`build` compiles it with ``g++`` against the headers the ``lammps`` wheel
+ships (``site-packages/lammps/include/lammps``) and ``mpi.h`` from the ``mpich`` wheel
+(``$VENV/include``) into ``lmpdem/_plugins/lmpdemplugin.so``. LAMMPS autoloads every
+``*plugin.so`` on ``LAMMPS_PLUGIN_PATH``; the wheel's ``lmp`` launcher and ``import lammps`` add
+:func:`plugin_dir` to that path through the ``lammps.plugins`` entry point, and
+:mod:`lmpdem.engine` sets it for every run.
 
 ``import lammps`` calls every ``lammps.plugins`` entry point at import time, so
-:func:`plugin_dir` must stay cheap and must never raise.
+:func:`plugin_dir` must stay cheap and must never raise. This module never imports ``lammps``.
+
+Command line (the Makefile's install step calls exactly this)::
+
+    python -m lmpdem.plugin build [--force]
+    python -m lmpdem.plugin path
+
+Example:
+    >>> from lmpdem.plugin import plugin_path, is_built
+    >>> plugin_path().name
+    'lmpdemplugin.so'
 """
 
 from __future__ import annotations
 
+import importlib.metadata as metadata
+import importlib.util
+import logging
+import math
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
+from typing import Mapping, Sequence
+
+from .errors import PluginError
+
+log = logging.getLogger(__name__)
 
 PLUGIN_DIR = Path(__file__).resolve().parent / "_plugins"
+PLUGIN_NAME = "lmpdemplugin.so"
+SOURCE_DIR = Path(__file__).resolve().parent.parent / "plugin" / "burgers"
+
+#: compiler flags checked against the lammps 2025.7.22 wheel (see ENGINE.md, "Plugins")
+CXXFLAGS = ("-std=c++17", "-O2", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG")
+
+#: order of the ``bond_coeff`` values after the bond type (units in :data:`COEFF_UNITS`)
+COEFF_NAMES = ("Kmn", "Cmn", "Kkn", "Ckn", "Kms", "Cms", "Kks", "Cks",
+               "pb_kn", "pb_ks", "sigma_c", "tau_c", "lambda")
+COEFF_UNITS = ("N/m", "N s/m", "N/m", "N s/m", "N/m", "N s/m", "N/m", "N s/m",
+               "Pa/m", "Pa/m", "Pa", "Pa", "1")
+#: order of the bond's extra ``compute bond/local`` values b1..b16
+BOND_LOCAL_EXTRAS = (
+    "Fn", "Fs", "Fn_burgers", "Fn_pb", "Fs_burgers", "Fs_pb", "Fsx", "Fsy", "Fsz",
+    "ukn", "uks", "Mb", "Mt", "sigma", "tau", "broken")
 
 
 def plugin_dir() -> str:
-    """Folder that holds the built plugin; the wheel's launcher adds it to LAMMPS_PLUGIN_PATH."""
+    """Folder that holds the built plugin; the wheel's launcher adds it to LAMMPS_PLUGIN_PATH.
+
+    Never raises (it runs inside ``import lammps``).
+    """
     return str(PLUGIN_DIR)
+
+
+def plugin_path() -> Path:
+    """Path of the built shared object (it may not exist yet: see :func:`is_built`)."""
+    return PLUGIN_DIR / PLUGIN_NAME
+
+
+def sources() -> list[Path]:
+    """The C++ sources and headers the plugin is built from."""
+    if not SOURCE_DIR.is_dir():
+        return []
+    return sorted(p for p in SOURCE_DIR.iterdir() if p.suffix in (".cpp", ".h"))
+
+
+def is_built() -> bool:
+    """True when the .so exists and is newer than every source file."""
+    so = plugin_path()
+    if not so.is_file():
+        return False
+    t = so.stat().st_mtime
+    return all(p.stat().st_mtime <= t for p in sources())
+
+
+def lammps_include_dir() -> Path:
+    """``site-packages/lammps/include/lammps`` of the installed ``lammps`` wheel (not imported)."""
+    spec = importlib.util.find_spec("lammps")
+    if spec is None or not spec.submodule_search_locations:
+        raise PluginError("the lammps Python package is not installed; run `pip install lammps`.")
+    for loc in spec.submodule_search_locations:
+        inc = Path(loc) / "include" / "lammps"
+        if (inc / "bond.h").is_file():
+            return inc
+    raise PluginError(
+        f"the lammps package at {list(spec.submodule_search_locations)} has no "
+        "include/lammps/bond.h; the plugin needs a lammps wheel that ships its headers.")
+
+
+def mpi_include_dir() -> Path:
+    """Folder with ``mpi.h``: the ``mpich`` wheel's ``$PREFIX/include``, else the system's."""
+    candidates: list[Path] = []
+    try:
+        for f in metadata.files("mpich") or []:
+            if str(f).endswith("include/mpi.h"):
+                candidates.append(Path(f.locate()).resolve().parent)
+    except metadata.PackageNotFoundError:
+        pass
+    candidates += [Path(sys.prefix) / "include", Path("/usr/include/mpich"),
+                   Path("/usr/include/x86_64-linux-gnu/mpich")]
+    for c in candidates:
+        if (c / "mpi.h").is_file():
+            return c
+    raise PluginError("mpi.h not found (looked in the mpich wheel, "
+                      f"{sys.prefix}/include and /usr/include/mpich); run `pip install mpich`.")
+
+
+def compile_command(output: Path | None = None) -> list[str]:
+    """The g++ command :func:`build` runs."""
+    cxx = os.environ.get("CXX") or shutil.which("g++") or "g++"
+    out = output or plugin_path()
+    return [cxx, *CXXFLAGS, f"-I{lammps_include_dir()}", f"-I{mpi_include_dir()}",
+            *map(str, [p for p in sources() if p.suffix == ".cpp"]), "-o", str(out)]
+
+
+def build(force: bool = False) -> Path:
+    """Compile the plugin unless it is up to date; return the .so path.
+
+    Args:
+        force: rebuild even when the .so is newer than the sources.
+
+    Raises:
+        PluginError: sources missing, no compiler, or the compiler failed (its output quoted).
+
+    >>> build().name  # doctest: +SKIP
+    'lmpdemplugin.so'
+    """
+    so = plugin_path()
+    if not sources():
+        if so.is_file():
+            return so
+        raise PluginError(f"plugin sources not found in {SOURCE_DIR}; build from a source checkout.")
+    if not force and is_built():
+        log.debug("plugin %s is up to date", so)
+        return so
+    PLUGIN_DIR.mkdir(parents=True, exist_ok=True)
+    tmp = so.with_suffix(".so.tmp")
+    cmd = compile_command(tmp)
+    if shutil.which(cmd[0]) is None:
+        raise PluginError(f"C++ compiler {cmd[0]!r} not found; install g++ (e.g. apt-get install g++).")
+    log.info("building %s", so)
+    try:
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise PluginError(f"could not run the compiler: {exc}") from exc
+    if res.returncode != 0:
+        tmp.unlink(missing_ok=True)
+        raise PluginError(
+            f"building the Burger's bond plugin failed (exit {res.returncode}).\n"
+            f"command: {' '.join(cmd)}\n{res.stdout}{res.stderr}")
+    os.replace(tmp, so)
+    return so
+
+
+# ---------------------------------------------------------------------------------------------
+# stiffness and time step of one bond
+
+
+def _coeff_dict(coeffs: Mapping[str, float] | Sequence[float]) -> dict[str, float]:
+    if isinstance(coeffs, Mapping):
+        missing = [k for k in COEFF_NAMES if k not in coeffs]
+        if missing:
+            raise PluginError(f"bond coefficients lack {', '.join(missing)}; "
+                              f"give all of {', '.join(COEFF_NAMES)}.")
+        return {k: float(coeffs[k]) for k in COEFF_NAMES}
+    vals = list(coeffs)
+    if len(vals) != len(COEFF_NAMES):
+        raise PluginError(f"{len(vals)} bond coefficients given; burgers takes "
+                          f"{len(COEFF_NAMES)}: {' '.join(COEFF_NAMES)}.")
+    return dict(zip(COEFF_NAMES, map(float, vals)))
+
+
+def burgers_stiffness_N_per_m(coeffs: Mapping[str, float] | Sequence[float],
+                              r1_m: float, r2_m: float | None = None) -> float:
+    """Largest instantaneous translational stiffness of one ``burgers`` bond, N/m.
+
+    Within one step the Burger's body is never stiffer than its Maxwell spring (the
+    discrete update's tangent is ``1/C <= K_m``), and the parallel bond adds ``k A``; the
+    result is ``max(Kmn + pb_kn A, Kms + pb_ks A)`` with ``A = pi (lambda min(r1, r2))**2``.
+
+    >>> c = dict(Kmn=1e4, Cmn=1e4, Kkn=3e3, Ckn=1e4, Kms=4e3, Cms=3e3, Kks=1e3, Cks=4e3,
+    ...          pb_kn=0.0, pb_ks=0.0, sigma_c=0.0, tau_c=0.0, lambda_=1.0)
+    >>> c["lambda"] = c.pop("lambda_")
+    >>> burgers_stiffness_N_per_m(c, 1.25e-3)
+    10000.0
+    """
+    c = _coeff_dict(coeffs)
+    r2 = r1_m if r2_m is None else r2_m
+    radius = c["lambda"] * min(r1_m, r2)
+    area = math.pi * radius**2
+    return max(c["Kmn"] + c["pb_kn"] * area, c["Kms"] + c["pb_ks"] * area)
+
+
+def burgers_rotational_stiffness_N_m(coeffs: Mapping[str, float] | Sequence[float],
+                                     r1_m: float, r2_m: float | None = None) -> float:
+    """Largest rotational stiffness of the parallel bond, N m/rad: ``max(pb_kn I, pb_ks J)``
+    plus the shear springs' lever-arm share ``(Kms + pb_ks A) l**2`` with ``l = min(r1, r2)``."""
+    c = _coeff_dict(coeffs)
+    r2 = r1_m if r2_m is None else r2_m
+    radius = c["lambda"] * min(r1_m, r2)
+    area = math.pi * radius**2
+    inertia = math.pi * radius**4 / 4.0
+    lever = min(r1_m, r2)
+    return max(c["pb_kn"] * inertia, c["pb_ks"] * 2.0 * inertia) + \
+        (c["Kms"] + c["pb_ks"] * area) * lever**2
+
+
+def burgers_critical_timestep_s(coeffs: Mapping[str, float] | Sequence[float], mass_kg: float,
+                                r1_m: float, r2_m: float | None = None) -> float:
+    """Central-difference stability bound of a sphere of ``mass_kg`` on one ``burgers`` bond, s.
+
+    ``min(2 sqrt(m/k), 2 sqrt(I_s/k_rot))`` with ``k`` from :func:`burgers_stiffness_N_per_m`,
+    ``k_rot`` from :func:`burgers_rotational_stiffness_N_m` and the sphere's moment of inertia
+    ``I_s = 0.4 m r**2``. The dashpots need no bound of their own: the Maxwell dashpot is in series
+    with its spring and the Kelvin dashpot with the Maxwell spring, and the trapezoidal update of
+    each Burger's body is unconditionally stable (its tangent stiffness stays below ``K_m`` for
+    any step), so only the explicit integration of the masses on the springs limits the step. A
+    sphere with several bonds needs the step divided by about ``sqrt(number of bonds)``; the
+    project's time-step helper applies its safety share on top (``timestep.SPRING_SHARE``).
+
+    >>> c = [1e4, 1e4, 3e3, 1e4, 4e3, 3e3, 1e3, 4e3, 0, 0, 0, 0, 1]
+    >>> round(burgers_critical_timestep_s(c, 1.96e-5, 1.25e-3) * 1e5, 2)
+    8.85
+    """
+    if mass_kg <= 0 or r1_m <= 0:
+        raise PluginError(f"mass_kg = {mass_kg} and r1_m = {r1_m} must be > 0.")
+    k = burgers_stiffness_N_per_m(coeffs, r1_m, r2_m)
+    dt = 2.0 * math.sqrt(mass_kg / k)
+    krot = burgers_rotational_stiffness_N_m(coeffs, r1_m, r2_m)
+    if krot > 0:
+        inertia = 0.4 * mass_kg * r1_m**2
+        dt = min(dt, 2.0 * math.sqrt(inertia / krot))
+    return dt
+
+
+def burgers_timestep_limit(coeffs: Mapping[str, float] | Sequence[float], mass_kg: float,
+                           r1_m: float, r2_m: float | None = None, *, bonds_per_sphere: int = 1):
+    """A :class:`lmpdem.timestep.Limit` for the project's time-step helper.
+
+    >>> lim = burgers_timestep_limit([1e4, 1e4, 3e3, 1e4, 4e3, 3e3, 1e3, 4e3, 0, 0, 0, 0, 1],
+    ...                              1.96e-5, 1.25e-3)
+    >>> lim.name
+    'bond burgers'
+    """
+    from .timestep import SPRING_SHARE, Limit
+
+    bound = burgers_critical_timestep_s(coeffs, mass_kg, r1_m, r2_m) / math.sqrt(max(1, bonds_per_sphere))
+    return Limit("bond burgers", SPRING_SHARE * bound, bound,
+                 f"min(2 sqrt(m/k), 2 sqrt(I/k_rot))/sqrt({bonds_per_sphere}) x {SPRING_SHARE}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m lmpdem.plugin build [--force] | path``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m lmpdem.plugin",
+                                     description="Build or locate lmpdem's LAMMPS plugin.")
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    b = sub.add_parser("build", help="compile plugin/burgers into lmpdem/_plugins")
+    b.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    sub.add_parser("path", help="print the plugin's path")
+    args = parser.parse_args(argv)
+    if args.cmd == "path":
+        print(plugin_path())
+        return 0
+    try:
+        so = build(force=args.force)
+    except PluginError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"lmpdem plugin: {so}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

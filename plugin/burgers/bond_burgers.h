@@ -1,0 +1,43 @@
+/* lmpdem: bond style burgers -- Burger's viscoelastic body (normal and shear) in parallel
+   with a linear parallel bond, with breakage. Part of lmpdem, GPL-2.0-or-later.
+   See docs/bond_burgers.md. */
+
+#ifndef LMPDEM_BOND_BURGERS_H
+#define LMPDEM_BOND_BURGERS_H
+
+#include "bond.h"
+
+namespace LAMMPS_NS {
+
+class FixBurgersState;
+
+class BondBurgers : public Bond {
+ public:
+  BondBurgers(class LAMMPS *);
+  ~BondBurgers() override;
+  void compute(int, int) override;
+  void settings(int, char **) override;
+  void coeff(int, char **) override;
+  void init_style() override;
+  double equilibrium_distance(int) override;
+  void write_restart(FILE *) override;
+  void read_restart(FILE *) override;
+  void write_data(FILE *) override;
+  double single(int, double, int, int, double &) override;
+  double memory_usage() override;
+
+  enum { NCOEFF = 13, NEXTRA = 16 };
+
+ protected:
+  // coeff[k][type], k in the order of the bond_coeff command
+  double *coeff_[NCOEFF];
+  FixBurgersState *store;
+
+  void allocate();
+  double *find_slot(int i, tagint partner) const;
+  double bond_energy(int type, const double *s, double area, double inertia) const;
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

@@ -1,0 +1,68 @@
+/* lmpdem: LAMMPS plugin entry point registering bond style burgers and its internal state
+   fix. Part of lmpdem, GPL-2.0-or-later.
+
+   The wheel does not ship LAMMPS's plugin header, so the registration record is declared
+   here with the field order LAMMPS's plugin loader expects. */
+
+#include "bond_burgers.h"
+#include "fix_burgers_state.h"
+
+#include "lammps.h"
+
+using namespace LAMMPS_NS;
+
+extern "C" {
+typedef void *(lmpdem_factory1)(void *);
+typedef void *(lmpdem_factory2)(void *, int, char **);
+struct lmpdem_plugin_record {
+  const char *version;
+  const char *style;
+  const char *name;
+  const char *info;
+  const char *author;
+  union {
+    lmpdem_factory1 *one_arg;
+    lmpdem_factory2 *three_arg;
+  } creator;
+  void *handle;
+};
+typedef void (*lmpdem_register_fn)(lmpdem_plugin_record *, void *);
+}
+
+static Bond *make_bond_burgers(LAMMPS *lmp)
+{
+  return new BondBurgers(lmp);
+}
+
+static Fix *make_fix_burgers_state(LAMMPS *lmp, int narg, char **arg)
+{
+  return new FixBurgersState(lmp, narg, arg);
+}
+
+extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *lmp, void *handle,
+                                                                          void *regfunc)
+{
+  auto reg = reinterpret_cast<lmpdem_register_fn>(regfunc);
+  // the loader compares this string with the running LAMMPS's version and only warns
+  const char *version = static_cast<LAMMPS *>(lmp)->version;
+
+  lmpdem_plugin_record rec;
+  rec.version = version;
+  rec.style = "bond";
+  rec.name = "burgers";
+  rec.info = "lmpdem Burger's viscoelastic parallel bond";
+  rec.author = "lmpdem";
+  rec.creator.one_arg = reinterpret_cast<lmpdem_factory1 *>(&make_bond_burgers);
+  rec.handle = handle;
+  reg(&rec, lmp);
+
+  lmpdem_plugin_record fix;
+  fix.version = version;
+  fix.style = "fix";
+  fix.name = "burgers/state";
+  fix.info = "lmpdem internal per-bond state store of bond style burgers";
+  fix.author = "lmpdem";
+  fix.creator.three_arg = reinterpret_cast<lmpdem_factory2 *>(&make_fix_burgers_state);
+  fix.handle = handle;
+  reg(&fix, lmp);
+}
