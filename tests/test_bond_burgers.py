@@ -447,3 +447,25 @@ def test_requires_ghost_velocities(tmp_path):
     deck = two_atoms(GOOD).replace("comm_modify vel yes", "comm_modify vel no") + "run 0\n"
     with pytest.raises(EngineError, match="comm_modify vel yes"):
         run(deck, tmp_path)
+
+
+# ---------------------------------------------------------------------------------------------
+# parameter sets
+
+
+def test_materials_load_and_reject(tmp_path):
+    from lmpdem.errors import ConfigError
+    from lmpdem.materials import burgers_bond_coeffs, load_materials
+
+    m = load_materials()
+    c = burgers_bond_coeffs(m, RADIUS, RADIUS)
+    assert c["pb_kn"] == pytest.approx(PB_KN) and c["pb_ks"] == pytest.approx(PB_KS)
+    assert c["sigma_c"] == SIGMA_C and c["Kmn"] == TABLE3_N["Km"]
+    text = Path(m.source).read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('K_m = [11.44e3, "N/m"]', 'K_m = [11.44, "kN/m"]'))
+    with pytest.raises(ConfigError, match="unit"):
+        load_materials(bad)
+    bad.write_text(text + '\n[mortar2]\nE = [1.0, "Pa"]\n')
+    with pytest.raises(ConfigError, match="unknown"):
+        load_materials(bad)

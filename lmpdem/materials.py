@@ -1,0 +1,173 @@
+"""Material and contact parameter sets (``potentials/*.toml``) and per-bond coefficients.
+
+Every value in a parameter file is ``[value, "unit"]``; the unit must be the one lmpdem expects
+(no silent conversion), unknown sections or keys raise :class:`~lmpdem.errors.ConfigError`.
+The rule from material values to the ``bond_coeff`` of style ``burgers`` is in
+``potentials/README.md`` and :func:`burgers_bond_coeffs`.
+
+Example:
+    >>> m = load_materials()
+    >>> m.burgers_normal.K_m
+    11440.0
+    >>> c = burgers_bond_coeffs(m, 1.25e-3, 1.25e-3)
+    >>> round(c["pb_kn"] / 1e11, 3)
+    2.52
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from .checks import check_number, check_positive
+from .errors import ConfigError
+
+log = logging.getLogger(__name__)
+
+POTENTIALS_DIR = Path(__file__).resolve().parent.parent / "potentials"
+DEFAULT_FILE = POTENTIALS_DIR / "mortar_20C.toml"
+
+
+@dataclass(frozen=True)
+class BurgersBody:
+    """One direction of a Burger's body: Maxwell K_m, C_m in series with Kelvin K_k || C_k."""
+
+    K_m: float  # N/m
+    C_m: float  # N s/m
+    K_k: float  # N/m
+    C_k: float  # N s/m
+
+
+@dataclass(frozen=True)
+class Elastic:
+    E: float   # Pa
+    nu: float  # 1
+
+
+@dataclass(frozen=True)
+class ParallelBond:
+    sigma_c: float  # Pa
+    tau_c: float    # Pa
+    lam: float      # 1, disc radius R = lam * min(r1, r2)
+
+
+@dataclass(frozen=True)
+class Materials:
+    burgers_normal: BurgersBody
+    burgers_shear: BurgersBody
+    parallel_bond: ParallelBond
+    mortar: Elastic
+    limestone: Elastic
+    source: str = ""
+
+
+_SCHEMA: dict[str, dict[str, str]] = {
+    "burgers.normal": {"K_m": "N/m", "C_m": "N s/m", "K_k": "N/m", "C_k": "N s/m"},
+    "burgers.shear": {"K_m": "N/m", "C_m": "N s/m", "K_k": "N/m", "C_k": "N s/m"},
+    "parallel_bond": {"sigma_c": "Pa", "tau_c": "Pa", "lambda": "1"},
+    "mortar": {"E": "Pa", "nu": "1"},
+    "limestone": {"E": "Pa", "nu": "1"},
+}
+
+
+def _section(data: dict, dotted: str, source: str) -> dict[str, float]:
+    node = data
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise ConfigError(f"[{dotted}] is missing in {source}; it needs "
+                              f"{', '.join(_SCHEMA[dotted])}.")
+        node = node[part]
+    want = _SCHEMA[dotted]
+    unknown = sorted(set(node) - set(want))
+    if unknown:
+        raise ConfigError(f"unknown key(s) {', '.join(unknown)} in [{dotted}] of {source}; "
+                          f"allowed: {', '.join(want)}.")
+    out: dict[str, float] = {}
+    for key, unit in want.items():
+        if key not in node:
+            raise ConfigError(f"{dotted}.{key} is missing in {source}; give [value, \"{unit}\"].")
+        item = node[key]
+        if not (isinstance(item, list) and len(item) == 2 and isinstance(item[1], str)):
+            raise ConfigError(f"{dotted}.{key} = {item!r} in {source} must be [value, \"{unit}\"].")
+        if item[1] != unit:
+            raise ConfigError(f"{dotted}.{key} in {source} has unit {item[1]!r}; lmpdem expects "
+                              f"{unit!r} (convert the value).")
+        try:
+            out[key] = check_number(f"{dotted}.{key}", item[0], unit=unit, source=source)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from exc
+    return out
+
+
+def load_materials(path: str | Path | None = None) -> Materials:
+    """Read a parameter set (default ``potentials/mortar_20C.toml``).
+
+    Raises:
+        ConfigError: unreadable file, missing or unknown keys, wrong units or bad values.
+    """
+    p = Path(path) if path is not None else DEFAULT_FILE
+    try:
+        data = tomllib.loads(p.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(f"cannot read parameter file {p}: {exc}") from exc
+    unknown = sorted(set(data) - {k.split(".")[0] for k in _SCHEMA})
+    if unknown:
+        raise ConfigError(f"unknown section(s) {', '.join(unknown)} in {p}.")
+    src = str(p)
+    try:
+        bn = BurgersBody(**{k: check_positive(f"burgers.normal.{k}", v) for k, v in
+                            _section(data, "burgers.normal", src).items()})
+        bs = BurgersBody(**{k: check_positive(f"burgers.shear.{k}", v) for k, v in
+                            _section(data, "burgers.shear", src).items()})
+        pb = _section(data, "parallel_bond", src)
+        pbond = ParallelBond(check_number("sigma_c", pb["sigma_c"], lo=0.0, unit="Pa"),
+                             check_number("tau_c", pb["tau_c"], lo=0.0, unit="Pa"),
+                             check_positive("lambda", pb["lambda"]))
+        mats = {}
+        for name in ("mortar", "limestone"):
+            s = _section(data, name, src)
+            mats[name] = Elastic(check_positive(f"{name}.E", s["E"], unit="Pa"),
+                                 check_number(f"{name}.nu", s["nu"], lo=-1.0, hi=0.5,
+                                              lo_open=True, hi_open=True))
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        raise ConfigError(f"{exc} (in {src})") from exc
+    return Materials(bn, bs, pbond, mats["mortar"], mats["limestone"], src)
+
+
+def burgers_bond_coeffs(m: Materials, r1_m: float, r2_m: float) -> dict[str, float]:
+    """``bond_coeff`` values (style ``burgers``, in order) for a bond of spheres r1, r2.
+
+    ``pb_kn = E_mortar / (r1 + r2)``, ``pb_ks = pb_kn / (2 (1 + nu_mortar))``; Table 3 per
+    contact as given; strengths and lambda as given. Keys follow
+    :data:`lmpdem.plugin.COEFF_NAMES`.
+    """
+    r1 = check_positive("r1_m", r1_m, unit="m")
+    r2 = check_positive("r2_m", r2_m, unit="m")
+    pb_kn = m.mortar.E / (r1 + r2)
+    pb_ks = pb_kn / (2.0 * (1.0 + m.mortar.nu))
+    n, s = m.burgers_normal, m.burgers_shear
+    return {"Kmn": n.K_m, "Cmn": n.C_m, "Kkn": n.K_k, "Ckn": n.C_k,
+            "Kms": s.K_m, "Cms": s.C_m, "Kks": s.K_k, "Cks": s.C_k,
+            "pb_kn": pb_kn, "pb_ks": pb_ks, "sigma_c": m.parallel_bond.sigma_c,
+            "tau_c": m.parallel_bond.tau_c, "lambda": m.parallel_bond.lam}
+
+
+def bond_coeff_line(bond_type: int | str, coeffs: dict[str, float]) -> str:
+    """``bond_coeff T v1 ... v13`` for a deck.
+
+    >>> bond_coeff_line(1, burgers_bond_coeffs(load_materials(), 1.25e-3, 1.25e-3)).split()[:3]
+    ['bond_coeff', '1', '11440']
+    """
+    from .plugin import COEFF_NAMES
+
+    return "bond_coeff " + str(bond_type) + " " + " ".join(f"{coeffs[k]:.10g}" for k in COEFF_NAMES)
+
+
+def disc_area_m2(m: Materials, r1_m: float, r2_m: float) -> float:
+    """Area of the parallel bond's disc, ``pi (lambda min(r1, r2))**2``."""
+    return math.pi * (m.parallel_bond.lam * min(r1_m, r2_m)) ** 2
