@@ -10,7 +10,7 @@ Definitions (references in ``docs/shape.md``):
 * ``aspect_ratio = feret_min / feret_max``; ``elongation = 1 - aspect_ratio`` (ISO 9276-6).
 * ``circularity = 4 pi area / perimeter^2``; ``solidity = area / hull area`` (ISO 9276-6).
 * ``form2d = sum_theta |R(theta + 4deg) - R(theta)| / R(theta)`` over theta = 0..356 deg, R the
-  centroid-to-outline radius (AIMS Form2D, Masad et al. 2005); 0 for a circle.
+  centroid-to-outline radius (AIMS Form2D, Masad et al. 2007); 0 for a circle.
 * ``angularity`` (radius method, Masad et al. 2001): ``sum_theta |R(theta) - R_EE(theta)| /
   R_EE(theta)`` over theta = 0..355 deg in 5 deg steps, R_EE the radius of the equivalent
   ellipse (same area and second moments); 0 for an ellipse.
@@ -23,9 +23,9 @@ Definitions (references in ``docs/shape.md``):
 
 >>> import numpy as np
 >>> sq = np.array([[0, 0], [99, 0], [99, 99], [0, 99]], float)
->>> fmax, fmin = feret(sq)
+>>> fmax, fmin = feret(sq, pixel_correction=0.0)
 >>> round(fmax, 1), round(fmin, 1)
-(141.4, 100.0)
+(140.0, 99.0)
 """
 
 from __future__ import annotations
