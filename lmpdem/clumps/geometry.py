@@ -11,7 +11,8 @@ then be pushed straight through). The *passage size* of a body is the smallest s
 it passes a sieve if passage size <= opening and is retained if passage size > opening. For a
 box a >= b >= c this is the b x c section (or the diagonal pass, ``(b + c)/sqrt(2)``, when
 smaller). :func:`passage_size` searches directions (the body's axes and principal axes, a
-hemisphere of 48 directions, then a local refinement) and in-plane angles in 1 degree steps; being a search,
+hemisphere of 48 directions at 6-degree in-plane steps, then a local refinement of the
+four best at 1 degree); being a search,
 it can only over-estimate the true minimum, so "passes the upper sieve" is conservative and
 "retained on the lower sieve" may err by the search resolution (about 0.5 % of the size).
 
@@ -132,23 +133,30 @@ def _fibonacci_hemisphere(n: int) -> np.ndarray:
 
 
 _HEMI = _fibonacci_hemisphere(48)
-_ANGLES = np.linspace(0.0, 0.5 * math.pi, 90, endpoint=False)  # 1 degree
+_COARSE = np.linspace(0.0, 0.5 * math.pi, 15, endpoint=False)  # 6 degrees
+_FINE = np.radians(np.arange(-6.0, 6.5, 1.0))  # 1 degree around the coarse best
 
 
-def _square_sizes(points: np.ndarray, dirs: np.ndarray, pad: float) -> np.ndarray:
-    """For each direction, the smallest square (over in-plane angles) holding the projection."""
+def _square_sizes(
+    points: np.ndarray, dirs: np.ndarray, angles: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """For each direction (n, 3) and its in-plane angles ((m,) or (n, m)), the smallest
+    square side holding the projection, and the angle that gave it."""
     d = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
     helper = np.where(np.abs(d[:, [0]]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
     e1 = np.cross(d, helper)
     e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
     e2 = np.cross(d, e1)
-    c, s = np.cos(_ANGLES), np.sin(_ANGLES)
-    u = c[None, :, None] * e1[:, None, :] + s[None, :, None] * e2[:, None, :]
-    v = -s[None, :, None] * e1[:, None, :] + c[None, :, None] * e2[:, None, :]
-    uv = np.concatenate([u, v], axis=1).reshape(-1, 3)  # (ndir * 2 * nang, 3)
+    ang = np.broadcast_to(angles, (len(d), np.shape(angles)[-1]))
+    c, s = np.cos(ang)[..., None], np.sin(ang)[..., None]
+    u = c * e1[:, None, :] + s * e2[:, None, :]
+    v = -s * e1[:, None, :] + c * e2[:, None, :]
+    uv = np.concatenate([u, v], axis=1).reshape(-1, 3)
     proj = points @ uv.T
-    width = (proj.max(axis=0) - proj.min(axis=0)).reshape(len(d), 2, len(_ANGLES))
-    return width.max(axis=1).min(axis=1) + 2.0 * pad
+    width = (proj.max(axis=0) - proj.min(axis=0)).reshape(len(d), 2, ang.shape[1]).max(axis=1)
+    k = width.argmin(axis=1)
+    rows = np.arange(len(d))
+    return width[rows, k], ang[rows, k]
 
 
 def passage_size(points: np.ndarray, pad: float = 0.0) -> float:
@@ -162,13 +170,19 @@ def passage_size(points: np.ndarray, pad: float = 0.0) -> float:
         except QhullError:
             pass
     p = p - p.mean(axis=0)
-    cov = p.T @ p
-    _, axes = np.linalg.eigh(cov + 1e-30 * np.eye(3))
+    _, axes = np.linalg.eigh(p.T @ p + 1e-30 * np.eye(3))
     dirs = np.vstack([np.eye(3), axes.T, _HEMI])
-    sizes = _square_sizes(p, dirs, pad)
-    # local refinement around the three best directions
-    best = dirs[np.argsort(sizes)[:3]]
+    size, ang = _square_sizes(p, dirs, _COARSE)
+    # refine twice: perturb the four best directions, 1-degree angles around their best angle
     rng = np.random.default_rng(0)  # fixed: the measure must be deterministic
-    trial = (best[:, None, :] + 0.08 * rng.standard_normal((3, 16, 3))).reshape(-1, 3)
-    sizes2 = _square_sizes(p, trial, pad)
-    return float(min(sizes.min(), sizes2.min()))
+    for sigma in (0.06, 0.015):
+        best = np.argsort(size)[:4]
+        pert = sigma * rng.standard_normal((4, 12, 3))
+        pert[:, 0] = 0.0
+        trial = (dirs[best][:, None, :] + pert).reshape(-1, 3)
+        base = np.repeat(ang[best], 12)[:, None] + _FINE[None, :]
+        size2, ang2 = _square_sizes(p, trial, base)
+        dirs = np.vstack([dirs[best], trial])
+        size = np.concatenate([size[best], size2])
+        ang = np.concatenate([ang[best], ang2])
+    return float(size.min()) + 2.0 * pad

@@ -62,8 +62,8 @@ def _check_clump(c: Clump) -> None:
 
 
 def molecule_text(clump: Clump, atom_type: int = 1) -> str:
-    """The LAMMPS molecule file of ``clump`` (Coords, Types, Diameters, Masses; header mass,
-    com, inertia Ixx Iyy Izz Ixy Ixz Iyz about the centre of mass)."""
+    """The LAMMPS molecule file of ``clump`` (Coords, Types, Diameters, Masses; header lines
+    ``M mass``, ``x y z com``, ``Ixx Iyy Izz Ixy Ixz Iyz inertia`` about the centre of mass)."""
     _check_clump(clump)
     n = clump.n_spheres
     m_atom = clump.mass_kg / n
@@ -72,9 +72,10 @@ def molecule_text(clump: Clump, atom_type: int = 1) -> str:
         "",
         f"{n} atoms",
         "",
-        "mass " + _F.format(clump.mass_kg),
-        "com " + " ".join(_F.format(x) for x in clump.props.com),
-        "inertia " + " ".join(_F.format(x) for x in clump.props.lammps6()),
+        # header lines are "values keyword"
+        _F.format(clump.mass_kg) + " mass",
+        " ".join(_F.format(x) for x in clump.props.com) + " com",
+        " ".join(_F.format(x) for x in clump.props.lammps6()) + " inertia",
         "",
         "Coords",
         "",
