@@ -70,7 +70,9 @@ def parse_sieve_name(name: str, *, source: str | None = None) -> tuple[float, fl
     lo = float(m.group(1).replace(",", "."))
     hi = float(m.group(2).replace(",", ".")) if m.group(2) else None
     if not lo > 0 or (hi is not None and not hi > lo):
-        raise InputError(f"sieve folder name {name!r}{where}: sizes must satisfy 0 < lower < upper.")
+        raise InputError(
+            f"sieve folder name {name!r}{where}: sizes must satisfy 0 < lower < upper."
+        )
     if hi is None:
         bigger = [s for s in STANDARD_SIEVES_MM if s > lo + 1e-9]
         if any(abs(s - lo) < 1e-9 for s in STANDARD_SIEVES_MM) and bigger:
@@ -151,7 +153,9 @@ def read_thickness_table(path: str | Path) -> dict[tuple[str, int], float]:
         try:
             k = int(rec["particle"])
         except ValueError:
-            raise InputError(f"{path}: particle = {rec['particle']!r} is not a whole number.") from None
+            raise InputError(
+                f"{path}: particle = {rec['particle']!r} is not a whole number."
+            ) from None
         out[(rec["image"], k)] = _csv_float(rec, "thickness_mm", path)
     return out
 
@@ -183,7 +187,9 @@ class AnalysisParams:
         if self.pixel_size_mm is not None:
             check_positive("pixel size", self.pixel_size_mm, unit="mm/px", source="--pixel-size")
         if self.scale_bar_mm is not None:
-            check_positive("scale bar length", self.scale_bar_mm, unit="mm", source="--scale-bar-mm")
+            check_positive(
+                "scale bar length", self.scale_bar_mm, unit="mm", source="--scale-bar-mm"
+            )
         self.dp.validate()
         return self
 
@@ -285,7 +291,9 @@ def histogram_sar(
     return 0.5 * (edges[:-1] + edges[1:]), counts / max(len(sar), 1)
 
 
-def _fit_or_none(x: np.ndarray, y: np.ndarray, n: int, what: str) -> tuple[GaussFit | None, str | None]:
+def _fit_or_none(
+    x: np.ndarray, y: np.ndarray, n: int, what: str
+) -> tuple[GaussFit | None, str | None]:
     if n == 0:
         return None, f"no {what} values"
     if np.count_nonzero(y) < 3:
@@ -439,7 +447,8 @@ def analyze_batch(
         if plots is not None:
             from .plots import overlay_png
 
-            overlay_png(job.path, res, plots / (Path(job.rel).with_suffix("").as_posix().replace("/", "__") + ".overlay.png"))
+            stem = Path(job.rel).with_suffix("").as_posix().replace("/", "__")
+            overlay_png(job.path, res, plots / f"{stem}.overlay.png")
     if not rows:
         write_atomic(csv_path, _csv_text(rows))
     stats = sieve_statistics(rows, sar_bin_width=sar_bin_width)

@@ -29,7 +29,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="length of a scale bar in every photo (used instead of --pixel-size)")
     a.add_argument("--thickness", metavar="CSV", help="thickness table image,particle,thickness_mm")
     a.add_argument("--side-view", metavar="DIR", help="side-view photos, same relative paths")
-    a.add_argument("--sieve-map", metavar="CSV", help="image,lower_mm[,upper_mm] instead of subfolders")
+    a.add_argument("--sieve-map", metavar="CSV",
+                   help="image,lower_mm[,upper_mm] instead of subfolders")
     a.add_argument("--out", required=True, metavar="JSON", help="per-sieve statistics (JSON)")
     a.add_argument("--particles-csv", metavar="CSV",
                    help="per-particle rows (default: OUT with .particles.csv)")

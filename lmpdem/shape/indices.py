@@ -39,7 +39,8 @@ import numpy as np
 def _hull(points: np.ndarray) -> np.ndarray:
     import cv2
 
-    return cv2.convexHull(np.asarray(points, np.float32).reshape(-1, 1, 2)).reshape(-1, 2).astype(float)
+    pts = np.asarray(points, np.float32).reshape(-1, 1, 2)
+    return cv2.convexHull(pts).reshape(-1, 2).astype(float)
 
 
 def feret(points: np.ndarray, *, pixel_correction: float = 1.0) -> tuple[float, float]:

@@ -34,7 +34,7 @@ def overlay_png(photo: Path, result: Any, out: Path) -> Path:
 
 
 def histogram_pngs(stats: dict[str, dict[str, Any]], out_dir: Path) -> list[Path]:
-    """One PNG per sieve: PGF and SAR histograms with the fitted Gauss curve and the published one."""
+    """One PNG per sieve: PGF and SAR histograms, the fitted and the published Gauss curves."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -50,7 +50,8 @@ def histogram_pngs(stats: dict[str, dict[str, Any]], out_dir: Path) -> list[Path
             xs = np.linspace(min(h["x"]) - width, max(h["x"]) + width, 200)
             if h["fit"]:
                 f = GaussFit.from_dict(h["fit"])
-                ax.plot(xs, f.pdf(xs), "C0", label=f"fit xc={f.xc:.2f} w={f.w:.2f} R={f.R or 0:.3f}")
+                label = f"fit xc={f.xc:.2f} w={f.w:.2f} R={f.R or 0:.3f}"
+                ax.plot(xs, f.pdf(xs), "C0", label=label)
             pub = (s.get("published") or {}).get(what)
             if pub:
                 f = GaussFit.from_dict(pub)

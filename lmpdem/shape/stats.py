@@ -357,7 +357,7 @@ def fit_samples(
     True
     """
     from scipy.optimize import minimize
-    from scipy.special import log_ndtr, ndtr
+    from scipy.special import ndtr
 
     v = np.asarray(values, dtype=float).ravel()
     if v.size < 10:
@@ -372,7 +372,8 @@ def fit_samples(
             xc, lw = p
             logp = -2.0 * (k - xc) ** 2 / math.exp(2 * lw)
             m = logp.max()
-            return -float((counts * (logp - m)).sum() - counts.sum() * math.log(np.exp(logp - m).sum()))
+            log_norm = math.log(float(np.exp(logp - m).sum()))
+            return -float((counts * (logp - m)).sum() - counts.sum() * log_norm)
 
         x0 = [float(v.mean()), math.log(max(2 * v.std(), 0.3))]
         xc, lw = minimize(nll, x0, method="Nelder-Mead", options={"xatol": 1e-7, "fatol": 1e-9}).x
@@ -388,7 +389,7 @@ def fit_samples(
             z = (v - xc) / s
             Z = float(ndtr((hi_f - xc) / s) - ndtr((lo_f - xc) / s))
             if Z <= 0:
-                return float(log_ndtr(-40.0) * -v.size)
+                return 1e300
             return 0.5 * float((z**2).sum()) + v.size * (ls + math.log(Z))
 
         x0 = [float(v.mean()), math.log(max(float(v.std()), 1e-3))]
@@ -401,5 +402,7 @@ def fit_samples(
         raise InputError(f"fit_samples: kind = {kind!r} is not one of: pgf, sar.")
     fit = GaussFit(y0=0.0, xc=float(xc), w=float(w), A=1.0, n=int(v.size))
     model = fit.peak(x_hist)
-    R = float(np.corrcoef(y_hist, model)[0, 1]) if np.std(y_hist) > 0 and np.std(model) > 0 else None
+    R = None
+    if np.std(y_hist) > 0 and np.std(model) > 0:
+        R = float(np.corrcoef(y_hist, model)[0, 1])
     return GaussFit(y0=0.0, xc=float(xc), w=float(w), A=1.0, R=R, n=int(v.size))

@@ -130,7 +130,10 @@ def polygon_photo(
     """
     import cv2
 
-    sizes = [size_px] * len(polygons) if np.isscalar(size_px) else list(size_px)  # type: ignore[list-item]
+    if np.isscalar(size_px):
+        sizes = [float(size_px)] * len(polygons)  # type: ignore[arg-type]
+    else:
+        sizes = [float(s) for s in size_px]  # type: ignore[union-attr]
     canvas = np.zeros((shape_hw[0] * _SS, shape_hw[1] * _SS), np.uint8)
     truth = []
     for poly, c, s in zip(polygons, centres_px, sizes):
