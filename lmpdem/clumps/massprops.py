@@ -13,7 +13,7 @@ a voxel grid by :func:`sphere_union_volume`, to report how well the spheres fill
 >>> import numpy as np
 >>> v, f = box_mesh((2.0, 1.0, 1.0))
 >>> mp = mesh_mass_properties(v, f, density=1.0)
->>> round(mp.mass, 6), round(mp.inertia[0, 0], 6)
+>>> round(mp.mass, 6), round(float(mp.inertia[0, 0]), 6)
 (2.0, 0.333333)
 """
 
@@ -119,7 +119,9 @@ def mesh_mass_properties(
     # second moment about the centre of mass
     c2 = second - vol * np.outer(com_rel, com_rel)
     inertia = density * (np.trace(c2) * np.eye(3) - c2)
-    return MassProperties(density * vol, vol, com_rel + ref, 0.5 * (inertia + inertia.T))
+    return MassProperties(
+        float(density * vol), float(vol), com_rel + ref, 0.5 * (inertia + inertia.T)
+    )
 
 
 def ellipsoid_mass_properties(
@@ -128,7 +130,7 @@ def ellipsoid_mass_properties(
     """Analytic properties of a solid ellipsoid with semi-axes (a, b, c) along x, y, z.
 
     >>> mp = ellipsoid_mass_properties((1.0, 1.0, 1.0), 1.0)
-    >>> round(mp.mass, 6), round(mp.inertia[2, 2], 6)
+    >>> round(mp.mass, 6), round(float(mp.inertia[2, 2]), 6)
     (4.18879, 1.675516)
     """
     a, b, c = (check_positive("semi-axis", x, unit="m") for x in semi_axes)
