@@ -10,6 +10,7 @@ import json
 import logging
 import sys
 import tomllib
+from pathlib import Path
 from typing import Any
 
 from . import __version__
@@ -71,12 +72,48 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("scenes", help="list the scenes")
     p_show = sub.add_parser("show", help="print the result of a run folder")
     p_show.add_argument("run_dir")
+    p_exe = sub.add_parser("execute", help="run a folder written by `deck` or `submit` (batch jobs)",
+                           description="Run the deck of an existing run folder and analyse it.")
+    p_exe.add_argument("run_dir")
+    p_exe.add_argument("--np", type=int, default=1, help="MPI ranks")
+    p_exe.add_argument("--launcher", choices=("mpiexec", "srun"),
+                       help="MPI launcher (default: in-process for 1 rank, mpiexec above)")
+    p_sub = sub.add_parser(
+        "submit", help="write run folder(s) and a SLURM/PBS batch script, and submit it",
+        description="Write SCENE's run folder (or one per --sweep value, as a job array) and a "
+                    "batch script; submit it with sbatch/qsub when present, else print the "
+                    "command to run.")
+    scene_args(p_sub)
+    p_sub.add_argument("--sweep", metavar="KEY=V1,V2,...",
+                       help="one run folder per value under --out, submitted as a job array")
+    p_sub.add_argument("--job", metavar="FILE.toml", help="job settings (keys as the flags below)")
+    p_sub.add_argument("--scheduler", choices=("slurm", "pbs"))
+    p_sub.add_argument("--nodes", type=int)
+    p_sub.add_argument("--ntasks", type=int, help="MPI ranks")
+    p_sub.add_argument("--walltime", help="HH:MM:SS")
+    p_sub.add_argument("--partition")
+    p_sub.add_argument("--account")
+    p_sub.add_argument("--module", action="append", dest="modules", help="module to load (repeatable)")
+    p_sub.add_argument("--launcher", choices=("auto", "srun", "mpiexec"))
+    p_sub.add_argument("--dry-run", action="store_true", help="write everything, submit nothing")
+    from .clumps import cli as clumps_cli
+    from .shape import cli as shape_cli
+
+    shape_cli.add_parser(sub)
+    clumps_cli.add_parser(sub)
+    p_stat = sub.add_parser("status", help="status of run folders (or of the folders below a folder)")
+    p_stat.add_argument("paths", nargs="+")
     return ap
 
 
 def _dispatch(args: argparse.Namespace) -> int:
-    from . import runner
+    from . import engine, runner
 
+    if args.command in ("shape", "clumps"):
+        from .clumps import cli as clumps_cli
+        from .shape import cli as shape_cli
+
+        return (shape_cli if args.command == "shape" else clumps_cli).run(args)
     if args.command == "scenes":
         print(_scene_list())
         return 0
@@ -88,7 +125,18 @@ def _dispatch(args: argparse.Namespace) -> int:
         res = runner.Result.load(args.run_dir)
         print(json.dumps(res.values, indent=2, sort_keys=True))
         return 0
+    if args.command == "execute":
+        launcher = None if args.launcher is None else engine.launcher_command(args.launcher, args.np)
+        res = runner.execute(args.run_dir, np=args.np, launcher=launcher)
+        print(json.dumps({"run_dir": str(res.run_dir), **res.values}, indent=2, sort_keys=True))
+        return 0
+    if args.command == "status":
+        for line in status_lines(args.paths):
+            print(line)
+        return 0
     overrides = _overrides(args.set)
+    if args.command == "submit":
+        return _submit(args, overrides)
     if args.command == "deck":
         rf = runner.write_deck(args.scene, overrides, out=args.out, config=args.config,
                                overwrite=args.overwrite, command=sys.argv)
@@ -100,6 +148,73 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(json.dumps({"run_dir": str(res.run_dir), **res.values}, indent=2, sort_keys=True))
         return 0
     raise AssertionError(args.command)
+
+
+def _submit(args: argparse.Namespace, overrides: dict[str, Any]) -> int:
+    from . import hpc, runner
+    from .params import load_toml
+
+    job: dict[str, Any] = load_toml(args.job) if args.job else {}
+    for key in ("scheduler", "nodes", "ntasks", "walltime", "partition", "account", "launcher"):
+        if getattr(args, key) is not None:
+            job[key] = getattr(args, key)
+    if args.modules:
+        job["modules"] = args.modules
+    if "modules" in job:
+        job["modules"] = tuple(job["modules"])
+    spec = hpc.JobSpec.from_mapping(job, source=args.job)
+    out = Path(args.out)
+    if args.sweep:
+        key, values = _sweep(args.sweep)
+        folders = []
+        for v in values:
+            rf = runner.write_deck(args.scene, {**overrides, key: v}, out=out / f"{key}-{v}",
+                                   config=args.config, overwrite=args.overwrite, command=sys.argv)
+            folders.append(rf.path)
+    else:
+        folders = [runner.write_deck(args.scene, overrides, out=out, config=args.config,
+                                     overwrite=args.overwrite, command=sys.argv).path]
+    script = hpc.write_job(spec, folders, out)
+    if args.dry_run:
+        print(f"batch script written: {script}\nsubmit it with: {hpc.SUBMIT_COMMAND[spec.scheduler]} {script}")
+        return 0
+    sub = hpc.submit(script, spec.scheduler)
+    if sub.job_id is None:
+        print(f"{sub.command[0]} is not available here; batch script written: {script}\n"
+              f"submit it on the cluster with: {' '.join(sub.command)}")
+    else:
+        print(f"submitted job {sub.job_id}: {script} ({len(folders)} run folder(s))")
+    return 0
+
+
+def _sweep(text: str) -> tuple[str, list[Any]]:
+    if "=" not in text:
+        raise ConfigError(f"--sweep {text!r} is not of the form KEY=V1,V2,...")
+    key, raw = text.split("=", 1)
+    values = [_overrides([f"v={v}"])["v"] for v in raw.split(",") if v.strip()]
+    if not values:
+        raise ConfigError(f"--sweep {text!r} lists no values.")
+    return key.strip(), values
+
+
+def status_lines(paths: list[str]) -> list[str]:
+    """One line per run folder: path, scene, status, start and end."""
+    from .runfolder import MANIFEST, RunFolder
+
+    folders: list[Path] = []
+    for p in map(Path, paths):
+        if (p / MANIFEST).is_file():
+            folders.append(p)
+        elif p.is_dir():
+            folders.extend(sorted(q.parent for q in p.glob(f"*/{MANIFEST}")))
+        else:
+            raise ConfigError(f"{p} is neither a run folder nor a folder of run folders.")
+    rows = []
+    for f in folders:
+        m = RunFolder.open(f).manifest
+        rows.append(f"{str(f):<40} {m.get('scene', '?'):<12} {m.get('status', '?'):<11} "
+                    f"{m.get('created', '')}  {m.get('ended', '')}")
+    return rows or ["no run folders found"]
 
 
 def main(argv: list[str] | None = None) -> int:

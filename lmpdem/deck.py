@@ -12,6 +12,7 @@ Example:
 from __future__ import annotations
 
 import os
+import shlex
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -50,6 +51,7 @@ def _environment(folder: str) -> jinja2.Environment:
         autoescape=False,
     )
     env.filters["num"] = _fmt
+    env.filters["q"] = lambda v: shlex.quote(str(v))
     return env
 
 

@@ -95,6 +95,17 @@ def _bin(name: str) -> str:
     return found
 
 
+LAUNCHERS = ("mpiexec", "srun")
+
+
+def launcher_command(name: str, np: int) -> list[str]:
+    """The MPI launcher prefix for ``np`` ranks: this environment's ``mpiexec`` or SLURM's ``srun``."""
+    if name not in LAUNCHERS:
+        raise InputError(f"launcher = {name!r} is not one of: {', '.join(LAUNCHERS)}.")
+    exe = _bin("mpiexec") if name == "mpiexec" else (shutil.which("srun") or "srun")
+    return [exe, "-n", str(np)]
+
+
 def _environment() -> dict[str, str]:
     env = dict(os.environ)
     paths = [plugin_dir()] + [p for p in env.get("LAMMPS_PLUGIN_PATH", "").split(":") if p]
@@ -153,6 +164,7 @@ def run_deck(
     progress: bool | None = None,
     progress_key: str | None = None,
     extra_args: list[str] | None = None,
+    launcher: list[str] | None = None,
 ) -> RunOutput:
     """Run ``deck`` (a path relative to ``workdir`` or absolute) with ``workdir`` as cwd.
 
@@ -162,6 +174,8 @@ def run_deck(
         progress: show a progress bar (default: only when stderr is a terminal).
         progress_key: a thermo column to show beside the step count (e.g. ``"KinEng"``).
         extra_args: more LAMMPS command-line arguments (e.g. ``["-var", "seed", "3"]``).
+        launcher: for ``mode="mpiexec"``, the MPI launcher to use instead of
+            ``mpiexec -n np`` (e.g. ``["srun"]`` inside a SLURM job).
 
     Raises:
         InputError: unknown mode, ``np < 1``, or ``np > 1`` outside mpiexec.
@@ -191,7 +205,7 @@ def run_deck(
         if mode == "inprocess":
             lammps_error, version = _run_inprocess(args, workdir)
         else:
-            lammps_error = _run_subprocess(args, workdir, mode, np)
+            lammps_error = _run_subprocess(args, workdir, mode, np, launcher)
     wall = time.perf_counter() - t0
 
     summary = parse_log(log_path) if log_path.exists() else LogSummary()
@@ -258,10 +272,11 @@ def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
         os.chdir(here)
 
 
-def _run_subprocess(args: list[str], workdir: Path, mode: str, np: int) -> str | None:
+def _run_subprocess(args: list[str], workdir: Path, mode: str, np: int,
+                    launcher: list[str] | None) -> str | None:
     cmd = [_bin("lmp"), *args]
     if mode == "mpiexec":
-        cmd = [_bin("mpiexec"), "-n", str(np), *cmd]
+        cmd = [*(launcher or [_bin("mpiexec"), "-n", str(np)]), *cmd]
     log.debug("running %s in %s", " ".join(cmd), workdir)
     with open(workdir / SCREEN_NAME, "wb") as screen:
         proc = subprocess.run(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT,

@@ -65,3 +65,7 @@ class EngineError(LmpdemError, RuntimeError):
 
 class PluginError(EngineError):
     """The lmpdem LAMMPS plugin is missing, failed to build or failed to load."""
+
+
+class SchedulerError(LmpdemError, RuntimeError):
+    """A batch scheduler refused a job, or its command failed."""

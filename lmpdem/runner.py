@@ -21,7 +21,8 @@ from .engine import run_deck
 from .errors import EngineError, InputError
 from .logparse import parse_log
 from .params import Params, load_toml
-from .runfolder import DECK, FAILED, INTERRUPTED, RUNNING, RunFolder
+from .errors import RunFolderError
+from .runfolder import COMPLETE, DECK, FAILED, INTERRUPTED, RUNNING, RunFolder
 from .scenes import Prepared, Scene, get_scene
 
 log = logging.getLogger(__name__)
@@ -79,15 +80,44 @@ def run(scene: str, params: Params | dict[str, Any] | None = None, *, out: str |
         np: MPI ranks (``np > 1`` runs ``mpiexec -n np lmp``).
         mode: ``"inprocess"`` (default for one rank), ``"lmp"`` or ``"mpiexec"``.
     """
+    mode = _mode(np, mode)
+    sc, p, prepared, rf = _prepare(scene, params, config, out, overwrite, command)
+    return _execute(sc, p, prepared, rf, np=np, mode=mode, progress=progress)
+
+
+def execute(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
+            launcher: list[str] | None = None, progress: bool | None = None) -> Result:
+    """Run a folder written by :func:`write_deck` (e.g. inside a batch job) and analyse it.
+
+    The scene is prepared again from the manifest's parameters and must give the deck that is
+    in the folder, so an edited or foreign deck is refused rather than misread.
+    """
+    mode = _mode(np, mode if launcher is None else "mpiexec")
+    rf = RunFolder.open(run_dir)
+    if rf.manifest.get("status") == COMPLETE:
+        raise RunFolderError(f"run in {rf.path} is already complete; write a new folder to rerun.")
+    sc = get_scene(str(rf.manifest.get("scene")))
+    p = sc.Params.from_mapping(rf.manifest.get("parameters", {}), source=str(rf.path / "manifest.json"))
+    prepared = sc.prepare(p)
+    if (rf.path / DECK).read_text() != prepared.deck:
+        raise RunFolderError(f"{rf.path / DECK} differs from the deck its manifest's parameters "
+                             "give; it was edited. Write a new folder with `lmpdem deck`.")
+    return _execute(sc, p, prepared, rf, np=np, mode=mode, progress=progress, launcher=launcher)
+
+
+def _mode(np: int, mode: str | None) -> str:
     if isinstance(np, bool) or not isinstance(np, int) or np < 1:
         raise InputError(f"np = {np!r} MPI ranks is outside the allowed range [1, cores]; give 1 or more.")
-    mode = mode or ("inprocess" if np == 1 else "mpiexec")
-    sc, p, prepared, rf = _prepare(scene, params, config, out, overwrite, command)
-    rf.mark(RUNNING, run={"mode": mode, "np": np})
+    return mode or ("inprocess" if np == 1 else "mpiexec")
+
+
+def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int, mode: str,
+             progress: bool | None, launcher: list[str] | None = None) -> Result:
+    rf.mark(RUNNING, run={"mode": mode, "np": np, "launcher": launcher})
     t0 = time.perf_counter()
     try:
         output = run_deck(DECK, rf.path, mode=mode, np=np, progress=progress,
-                          progress_key=sc.progress_key)
+                          progress_key=sc.progress_key, launcher=launcher)
         t1 = time.perf_counter()
         values = sc.analyze(rf.path, output, prepared, p)
     except EngineError as exc:
@@ -103,8 +133,7 @@ def run(scene: str, params: Params | dict[str, Any] | None = None, *, out: str |
     timings.update(lammps=t1 - t0, lammps_loop=output.loop_time_s, analyze=time.perf_counter() - t1)
     rf.manifest["versions"]["lammps"] = output.lammps_version
     rf.update(timings_s=timings)
-    result = {"scene": sc.name, "values": values}
-    rf.write_result(result)
+    rf.write_result({"scene": sc.name, "values": values})
     log.info("%s finished in %.1f s: %s", sc.name, t1 - t0, rf.path)
     return Result(rf.path, sc.name, values, rf.manifest)
 

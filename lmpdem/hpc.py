@@ -1,0 +1,124 @@
+"""Batch jobs for HPC clusters: SLURM and PBS scripts from templates, submission, job arrays.
+
+*What* runs is a run folder written by :func:`lmpdem.runner.write_deck`; *how* it runs is a
+:class:`JobSpec` (scheduler, nodes, tasks, walltime, partition, account, modules, launcher).
+The script calls ``lmpdem execute RUN_DIR --np N --launcher srun|mpiexec``, so MPI comes from
+the cluster's launcher and LAMMPS's own domain decomposition; several folders become one job
+array. Rendering is pure; :func:`write_job` writes, :func:`submit` calls the scheduler.
+
+Example:
+    >>> spec = JobSpec(scheduler="slurm", ntasks=4, walltime="02:00:00")
+    >>> "#SBATCH --ntasks=4" in render_job(spec, ["/scratch/r1"], lmpdem="/opt/venv/bin/lmpdem")
+    True
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import __version__
+from .deck import render
+from .errors import InputError, SchedulerError
+from .params import Params, param
+from .runfolder import write_atomic
+
+log = logging.getLogger(__name__)
+
+SUBMIT_COMMAND = {"slurm": "sbatch", "pbs": "qsub"}
+SCRIPT_NAME = {"slurm": "job.slurm", "pbs": "job.pbs"}
+_WALLTIME = re.compile(r"^(\d+-)?\d{1,3}:\d{2}:\d{2}$")
+
+
+@dataclass(frozen=True)
+class JobSpec(Params):
+    scheduler: str = param("slurm", doc="batch system", choices=("slurm", "pbs"))
+    job_name: str = param("lmpdem", doc="job name shown by the scheduler")
+    nodes: int = param(1, doc="nodes", lo=1, hi=100_000)
+    ntasks: int = param(1, doc="MPI ranks in all (LAMMPS domain decomposition)", lo=1, hi=10_000_000)
+    walltime: str = param("01:00:00", doc="wall-clock limit, HH:MM:SS or D-HH:MM:SS")
+    partition: str = param("", doc="partition (SLURM) or queue (PBS); empty: the default")
+    account: str = param("", doc="account or project to charge; empty: none")
+    modules: tuple[str, ...] = param((), doc="environment modules to load before running")
+    launcher: str = param("auto", doc="MPI launcher inside the job (auto: srun on SLURM, "
+                          "mpiexec on PBS)", choices=("auto", "srun", "mpiexec"))
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not _WALLTIME.match(self.walltime):
+            raise InputError(f"walltime = {self.walltime!r} is not HH:MM:SS or D-HH:MM:SS.")
+        if self.nodes > self.ntasks:
+            raise InputError(f"nodes = {self.nodes} is more than ntasks = {self.ntasks}; "
+                             "allowed: nodes <= ntasks.")
+        if not isinstance(self.modules, tuple) or not all(isinstance(m, str) for m in self.modules):
+            raise InputError(f"modules = {self.modules!r} must be a list of module names.")
+        if not self.job_name or any(c.isspace() for c in self.job_name):
+            raise InputError(f"job_name = {self.job_name!r} must be one word.")
+
+
+def _hours(walltime: str) -> str:
+    """``D-HH:MM:SS`` as ``HH:MM:SS`` with hours past 24 (PBS has no day field)."""
+    days, _, hms = walltime.rpartition("-")
+    h, m, sec = hms.split(":")
+    return f"{int(days or 0) * 24 + int(h):02d}:{m}:{sec}"
+
+
+def render_job(spec: JobSpec, run_dirs: list[str | Path], *, lmpdem: str | None = None,
+               log_pattern: str | None = None) -> str:
+    """The batch script for ``run_dirs`` (one folder: a job; several: a job array). Pure."""
+    if not run_dirs:
+        raise InputError("a job needs at least one run folder.")
+    runs = [str(Path(r).resolve()) for r in run_dirs]
+    default_log = "lmpdem-%A_%a.out" if spec.scheduler == "slurm" else "lmpdem.out"
+    launcher = spec.launcher if spec.launcher != "auto" else (
+        "srun" if spec.scheduler == "slurm" else "mpiexec")
+    ctx = {**spec.to_dict(), "launcher": launcher, "runs": runs, "walltime_hours": _hours(spec.walltime), "lmpdem_version": __version__,
+           "lmpdem": lmpdem or str(Path(sys.executable).parent / "lmpdem"),
+           "log_pattern": log_pattern or str(Path(runs[0]).parent / default_log)}
+    return render(f"batch/{spec.scheduler}.sh.j2", ctx)
+
+
+def write_job(spec: JobSpec, run_dirs: list[str | Path], script_dir: str | Path,
+              **kw: str) -> Path:
+    """Write the script into ``script_dir`` (atomically) and return its path."""
+    path = Path(script_dir) / SCRIPT_NAME[spec.scheduler]
+    write_atomic(path, render_job(spec, run_dirs, **kw))
+    path.chmod(0o755)
+    return path
+
+
+@dataclass(frozen=True)
+class Submission:
+    """What :func:`submit` did: the job id, or the command to run where no scheduler is."""
+
+    script: Path
+    command: list[str]
+    job_id: str | None
+
+
+def submit(script: str | Path, scheduler: str) -> Submission:
+    """Submit with ``sbatch``/``qsub`` when it is on PATH; otherwise say what to run.
+
+    Raises:
+        SchedulerError: the scheduler refused the job (its own message is quoted).
+    """
+    exe = SUBMIT_COMMAND[scheduler]
+    script = Path(script)
+    found = shutil.which(exe)
+    if found is None:
+        return Submission(script, [exe, str(script)], None)
+    proc = subprocess.run([found, str(script)], capture_output=True, text=True,
+                          cwd=script.parent, check=False)
+    if proc.returncode != 0:
+        said = (proc.stderr or proc.stdout).strip()
+        raise SchedulerError(f"{exe} refused {script} (exit {proc.returncode}): {said}\n"
+                             "  What to do: check the partition, account and walltime.")
+    m = re.search(r"(\d+(?:\.[\w.-]+)?)", proc.stdout)
+    job_id = m.group(1) if m else proc.stdout.strip()
+    log.info("submitted %s as job %s", script, job_id)
+    return Submission(script, [exe, str(script)], job_id)

@@ -1,0 +1,17 @@
+#!/bin/bash
+#SBATCH --job-name=ac20
+#SBATCH --nodes=2
+#SBATCH --ntasks=8
+#SBATCH --time=1-02:00:00
+#SBATCH --partition='cpu queue'
+#SBATCH --account='proj$1'
+#SBATCH --output=/scratch/job.out
+#SBATCH --array=0-1
+# lmpdem 0.1.0 batch job: 2 run folder(s); written by `lmpdem submit`
+set -euo pipefail
+module load gcc/12
+module load openmpi/4.1
+export OMP_NUM_THREADS=1
+RUNS=( '/scratch/r 1' /scratch/r2 )
+RUN_DIR="${RUNS[${SLURM_ARRAY_TASK_ID:-0}]}"
+/opt/venv/bin/lmpdem execute "$RUN_DIR" --np 8 --launcher srun

@@ -1,0 +1,116 @@
+"""Batch scripts: golden files, bash syntax, a fake scheduler, and one real 2-rank run."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from lmpdem.errors import InputError, SchedulerError
+from lmpdem.hpc import JobSpec, render_job, submit, write_job
+
+GOLDEN = Path(__file__).parent / "golden"
+LMPDEM = [sys.executable, "-m", "lmpdem.cli"]
+
+
+def _golden(name: str, text: str) -> None:
+    path = GOLDEN / name
+    if os.environ.get("LMPDEM_REGEN_GOLDEN"):
+        path.write_text(text)
+    assert text == path.read_text(), f"script differs from {path}; LMPDEM_REGEN_GOLDEN=1 rewrites it"
+
+
+SPEC = dict(job_name="ac20", nodes=2, ntasks=8, walltime="1-02:00:00", partition="cpu queue",
+            account="proj$1", modules=("gcc/12", "openmpi/4.1"))
+
+
+@pytest.mark.parametrize("scheduler", ["slurm", "pbs"])
+def test_scripts_match_golden_and_pass_bash_n(tmp_path, scheduler):
+    text = render_job(JobSpec(scheduler=scheduler, **SPEC), ["/scratch/r 1", "/scratch/r2"],
+                      lmpdem="/opt/venv/bin/lmpdem", log_pattern="/scratch/job.out")
+    _golden(f"job_array.{scheduler}", text)
+    f = tmp_path / "job.sh"
+    f.write_text(text)
+    subprocess.run(["bash", "-n", str(f)], check=True)
+    assert "'/scratch/r 1'" in text and "'cpu queue'" in text and "'proj$1'" in text
+
+
+def test_bad_job_values():
+    with pytest.raises(InputError, match="walltime = '90 minutes'"):
+        JobSpec(walltime="90 minutes")
+    with pytest.raises(InputError, match="nodes = 4 is more than ntasks = 2"):
+        JobSpec(nodes=4, ntasks=2)
+    with pytest.raises(InputError, match="ntasks = 0"):
+        JobSpec(ntasks=0)
+    with pytest.raises(InputError, match="scheduler = 'lsf'"):
+        JobSpec(scheduler="lsf")
+
+
+def _fake_scheduler(bindir: Path, name: str, body: str) -> None:
+    bindir.mkdir(exist_ok=True)
+    exe = bindir / name
+    exe.write_text("#!/bin/bash\n" + body)
+    exe.chmod(0o755)
+
+
+def test_fake_scheduler_accepts_and_refuses(tmp_path, monkeypatch):
+    bindir = tmp_path / "bin"
+    _fake_scheduler(bindir, "sbatch", 'echo "$@" > "$(dirname "$0")/args"\n'
+                                      'echo "Submitted batch job 4242"\n')
+    _fake_scheduler(bindir, "qsub", 'echo "qsub: Unknown queue" >&2; exit 170\n')
+    monkeypatch.setenv("PATH", f"{bindir}:{os.environ['PATH']}")
+    script = write_job(JobSpec(), [tmp_path], tmp_path)
+    sub = submit(script, "slurm")
+    assert sub.job_id == "4242" and (bindir / "args").read_text().strip() == str(script)
+    with pytest.raises(SchedulerError, match="qsub refused .*exit 170.*Unknown queue"):
+        submit(write_job(JobSpec(scheduler="pbs"), [tmp_path], tmp_path), "pbs")
+
+
+def test_no_scheduler_prints_the_command(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    sub = submit(write_job(JobSpec(), [tmp_path], tmp_path), "slurm")
+    assert sub.job_id is None and sub.command[0] == "sbatch"
+
+
+@pytest.mark.engine
+@pytest.mark.mpi
+def test_generated_script_runs_here_on_two_ranks(tmp_path):
+    out = tmp_path / "job"
+    r = subprocess.run([*LMPDEM, "submit", "pour", "--out", str(out), "--ntasks", "2",
+                        "--launcher", "mpiexec", "--set", "n_spheres=600",
+                        "--set", "diameter_m=0.01", "--dry-run"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    script = out / "job.slurm"
+    run = subprocess.run(["bash", str(script)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr[-2000:]
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "complete" and man["run"]["np"] == 2
+    assert "mpiexec" in man["run"]["launcher"][0]
+    res = json.loads((out / "result.json").read_text())["values"]
+    assert 0.55 <= res["packing_fraction"] <= 0.64
+
+
+def test_sweep_makes_one_folder_per_value_and_an_array(tmp_path):
+    out = tmp_path / "sw"
+    r = subprocess.run([*LMPDEM, "submit", "pour", "--out", str(out), "--sweep", "seed=1,2,3",
+                        "--dry-run"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["seed-1", "seed-2", "seed-3"]
+    text = (out / "job.slurm").read_text()
+    assert "#SBATCH --array=0-2" in text
+    st = subprocess.run([*LMPDEM, "status", str(out)], capture_output=True, text=True)
+    assert st.stdout.count("incomplete") == 3
+
+
+def test_execute_refuses_an_edited_deck(tmp_path):
+    out = tmp_path / "e"
+    subprocess.run([*LMPDEM, "deck", "pour", "--out", str(out)], check=True, capture_output=True)
+    with open(out / "in.lmp", "a") as fh:
+        fh.write("run 10\n")
+    r = subprocess.run([*LMPDEM, "execute", str(out)], capture_output=True, text=True)
+    assert r.returncode == 2 and "was edited" in r.stderr
