@@ -59,7 +59,7 @@ from scipy.spatial import ConvexHull
 from ..checks import check_choice, check_number, check_positive
 from ..errors import GeometryError, InputError
 from ..shape.stats import SieveStatistics, published_statistics, sample_pgf, sample_sar
-from .geometry import halfspace_polytope, hull_mesh, max_feret, outline_2d, passage_size, polygon_edges
+from .geometry import clip_polytope, hull_mesh, max_feret, outline_2d, passage_size, polygon_edges
 from .massprops import LIMESTONE_DENSITY_KG_M3, mesh_mass_properties
 from .model import Clump
 
@@ -288,10 +288,14 @@ class CuboidCutGenerator:
             l_b = SQRT2 * R
             h_c = SQRT2 * l_b / sar
             scale_guess = 2 * R / l_b  # final / provisional size; cuts only make it larger
+        # the cuboid: planes 0-5 are x+, x-, y+, y-, z+, z-; each vertex is on three of them
         normals = [np.array(v, float) for v in
                    ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1])]
         offsets = [0.5 * l_b, 0.5 * l_b, 0.5 * l_b, 0.5 * l_b, 0.5 * h_c, 0.5 * h_c]
-        verts = halfspace_polytope(np.array(normals), np.array(offsets), np.zeros(3))
+        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+        verts = signs * np.array([0.5 * l_b, 0.5 * l_b, 0.5 * h_c])
+        inc = np.array([[0 if x > 0 else 1, 2 if y > 0 else 3, 4 if z > 0 else 5]
+                        for x, y, z in signs], dtype=np.int64)
         cuts: list[dict[str, float]] = []
         min_edge_prov = relax * self.min_edge / scale_guess
         if pgf == 3:
@@ -302,10 +306,14 @@ class CuboidCutGenerator:
                 rho = 0.22 * l_b
                 p = np.array([rho * math.cos(2 * math.pi * t), rho * math.sin(2 * math.pi * t),
                               0.0])
-                normals.append(p / np.linalg.norm(p))
+                n = p / np.linalg.norm(p)
+                normals.append(n)
                 offsets.append(float(np.linalg.norm(p)))
                 cuts.append({"u": float(u), "t": float(t % 1.0), "kind": "triangle"})
-            verts = halfspace_polytope(np.array(normals), np.array(offsets), np.zeros(3))
+                clipped = clip_polytope(verts, inc, n, offsets[-1], len(normals) - 1)
+                if clipped is None:
+                    return "pgf-unreachable"
+                verts, inc = clipped
             edges = _outline_edges(verts)
             if len(edges) != 3 or edges.min() < min_edge_prov:
                 return "pgf-unreachable"
@@ -322,11 +330,11 @@ class CuboidCutGenerator:
                 p = np.array([a * math.cos(2 * math.pi * t), a * math.sin(2 * math.pi * t),
                               0.5 * h_c**2 / l_b * u * shrink])
                 n = p / np.linalg.norm(p)
-                trial = halfspace_polytope(
-                    np.array([*normals, n]), np.array([*offsets, float(n @ p)]), np.zeros(3)
-                )
-                edges = _outline_edges(trial)
-                if len(edges) != k + 1 or edges.min() < min_edge_prov:
+                # exact clip of the (simple) polytope by the plane; a plane through a vertex
+                # (probability ~0) counts as a miss
+                clipped = clip_polytope(verts, inc, n, float(n @ p), len(normals))
+                edges = None if clipped is None else _outline_edges(clipped[0])
+                if edges is None or len(edges) != k + 1 or edges.min() < min_edge_prov:
                     misses += 1
                     continue
                 misses = 0
@@ -334,13 +342,14 @@ class CuboidCutGenerator:
                 offsets.append(float(n @ p))
                 cuts.append({"u": float(u), "t": float(t), "shrink": shrink,
                              "kind": "published" if shrink == 1.0 else "published-shrunk"})
-                verts, k = trial, k + 1
+                (verts, inc), k = clipped, k + 1
                 if k == pgf:
                     break
             if k != pgf:
                 return "pgf-unreachable"
         elif pgf < 3:  # pragma: no cover - pgf_range starts at 3
             return "pgf-unreachable"
+        planes = np.array(normals), np.array(offsets)
 
         z_scale, scale = 1.0, 1.0
         if self.rule == "sieve":
@@ -349,19 +358,22 @@ class CuboidCutGenerator:
             z_scale = feret / sar / thick
             scale = 2 * R / passage_size(verts * np.array([1.0, 1.0, z_scale]))
             # The lattice rounds the sphere envelope; correct height and size on the clump
-            # itself (measured SAR and passage size of the spheres), a few passes.
+            # itself (measured SAR and passage size of the spheres), a few passes. Only the
+            # column ends of the lattice can be hull vertices, so SAR and passage size are
+            # measured on them (the same values as on all the centres).
             base = verts
             for _ in range(self.calibration_passes):
-                verts = base * np.array([scale, scale, scale * z_scale])
-                centres = self._fill(verts)
+                stretch = np.array([scale, scale, scale * z_scale])
+                centres, ends = self._fill(base * stretch, planes, stretch)
                 if len(centres) < 2:
                     break
-                got_sar = _sphere_sar(centres, r_e)
-                got_size = passage_size(centres, pad=r_e)
+                got_sar = _sphere_sar(ends, r_e)
+                got_size = passage_size(ends, pad=r_e)
                 z_scale *= got_sar / sar
                 scale *= 2 * R / got_size
-            verts = base * np.array([scale, scale, scale * z_scale])
-        centres = self._fill(verts)
+        stretch = np.array([scale, scale, scale * z_scale])
+        verts = verts * stretch
+        centres, ends = self._fill(verts, planes, stretch)
         if len(centres) == 0:
             return "no-sphere-fits"
         v, f = hull_mesh(verts)
@@ -373,7 +385,8 @@ class CuboidCutGenerator:
         radii = np.full(len(centres), r_e)
         clump = Clump(centres, radii, props, solid="cut-polyhedron", family="cuboid-cut",
                       solid_vertices=v, solid_faces=f)
-        s = clump.passage_size()
+        # = clump.passage_size(): the hull of the centres is the hull of the column ends
+        s = passage_size(ends - com, pad=r_e)
         if self.sieve_check and not (self.lower_m < s <= self.upper_m):
             return "sieve"
         clump.drawn = {
@@ -384,23 +397,62 @@ class CuboidCutGenerator:
         }
         return clump
 
-    def _fill(self, verts: np.ndarray) -> np.ndarray:
+    def _fill(
+        self, verts: np.ndarray, planes: tuple[np.ndarray, np.ndarray] | None = None,
+        stretch: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Lattice points (spacing r_e, centred on the solid's box) at least ``inset`` inside
-        every face of the convex solid with vertices ``verts``."""
+        every face of the convex solid with vertices ``verts``, and the lowest and highest
+        point of every lattice column (the only candidates for vertices of their hull).
+
+        ``planes`` (normals, offsets) are half-spaces of the solid before it was stretched by
+        the diagonal ``stretch``; without them the faces come from the hull of ``verts``.
+        The points are found per (x, y) column: each face bounds z from above or below (or,
+        vertical, keeps or drops the column), so the cost is columns x faces.
+        """
         r_e, d = self.r_e, self.inset
         lo, hi = verts.min(0), verts.max(0)
         axes = []
         for k in range(3):
             span = hi[k] - lo[k] - 2 * d
             if span < -1e-12 * r_e:
-                return np.zeros((0, 3))
+                return np.zeros((0, 3)), np.zeros((0, 3))
             n = int(math.floor(max(span, 0.0) / r_e + 1e-9)) + 1
             mid = 0.5 * (lo[k] + hi[k])
             axes.append(mid + (np.arange(n) - 0.5 * (n - 1)) * r_e)
-        g = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        eq = ConvexHull(verts).equations  # unit outward normals: n.x + b <= 0 inside
-        inside = (g @ eq[:, :3].T + eq[:, 3]).max(axis=1) <= -d + 1e-9 * r_e
-        return g[inside]
+        if planes is None:
+            eq = ConvexHull(verts).equations  # unit outward normals: n.x + b <= 0 inside
+            nrm, off = eq[:, :3], -eq[:, 3]
+        else:
+            nrm = planes[0] / stretch  # n.x <= o  ->  (n / S).(S x) <= o
+            length = np.linalg.norm(nrm, axis=1)
+            nrm, off = nrm / length[:, None], planes[1] / length
+            # faces only: a plane that no longer touches the solid must not add an inset
+            touch = (np.abs(verts @ nrm.T - off) <= 1e-9 * float(np.ptp(verts, axis=0).max()))
+            nrm, off = nrm[touch.sum(0) >= 3], off[touch.sum(0) >= 3]
+        lim = off - d + 1e-9 * r_e  # inside: n.x <= lim
+        ax, ay, az = axes
+        gx, gy = (g.ravel() for g in np.meshgrid(ax, ay, indexing="ij"))
+        rest = lim[None, :] - gx[:, None] * nrm[:, 0] - gy[:, None] * nrm[:, 1]  # n_z z <= rest
+        nz = nrm[:, 2]
+        up, down, flat = nz > 1e-12, nz < -1e-12, np.abs(nz) <= 1e-12
+        inf = np.full(len(gx), np.inf)
+        zhi = (rest[:, up] / nz[up]).min(axis=1) if up.any() else inf
+        zlo = (rest[:, down] / nz[down]).max(axis=1) if down.any() else -inf
+        ok = (rest[:, flat] >= 0).all(axis=1) if flat.any() else np.ones(len(gx), bool)
+        z0 = az[0]
+        with np.errstate(invalid="ignore"):
+            k0 = np.maximum(np.ceil((zlo - z0) / r_e - 1e-9), 0)
+            k1 = np.minimum(np.floor((zhi - z0) / r_e + 1e-9), len(az) - 1)
+        ok &= k1 >= k0
+        k0, k1 = k0[ok].astype(np.int64), k1[ok].astype(np.int64)
+        gx, gy = gx[ok], gy[ok]
+        cnt = k1 - k0 + 1
+        start = np.repeat(k0 - np.concatenate([[0], np.cumsum(cnt)[:-1]]), cnt)
+        kz = start + np.arange(int(cnt.sum()))
+        pts = np.column_stack([np.repeat(gx, cnt), np.repeat(gy, cnt), az[kz]])
+        ends = np.vstack([np.column_stack([gx, gy, az[k0]]), np.column_stack([gx, gy, az[k1]])])
+        return pts, ends
 
 
 def _sphere_sar(centres: np.ndarray, r: float) -> float:
@@ -412,12 +464,11 @@ def _outline_edges(verts: np.ndarray) -> np.ndarray:
     """Edge lengths of the outline from above, collinear vertices merged."""
     poly = outline_2d(verts[:, :2])
     # qhull drops exactly collinear points; merge nearly collinear ones (turn < 0.5 degree)
-    keep = []
-    n = len(poly)
-    for i in range(n):
-        a, b, c = poly[i - 1], poly[i], poly[(i + 1) % n]
-        u, v = b - a, c - b
-        cross = u[0] * v[1] - u[1] * v[0]
-        if abs(cross) > math.sin(math.radians(0.5)) * np.linalg.norm(u) * np.linalg.norm(v):
-            keep.append(i)
+    u = poly - np.roll(poly, 1, axis=0)
+    v = np.roll(poly, -1, axis=0) - poly
+    cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    keep = np.abs(cross) > _SIN_HALF_DEG * np.hypot(u[:, 0], u[:, 1]) * np.hypot(v[:, 0], v[:, 1])
     return polygon_edges(poly[keep])
+
+
+_SIN_HALF_DEG = math.sin(math.radians(0.5))

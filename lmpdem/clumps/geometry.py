@@ -41,6 +41,7 @@ __all__ = [
     "polygon_edges",
     "max_feret",
     "passage_size",
+    "clip_polytope",
 ]
 
 
@@ -137,26 +138,60 @@ _COARSE = np.linspace(0.0, 0.5 * math.pi, 15, endpoint=False)  # 6 degrees
 _FINE = np.radians(np.arange(-6.0, 6.5, 1.0))  # 1 degree around the coarse best
 
 
+def _frames(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors spanning the plane normal to each (unit) direction of ``d``."""
+    helper = np.where(np.abs(d[:, [0]]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+    e1 = _cross(d, helper)
+    e1 /= np.sqrt((e1 * e1).sum(axis=1))[:, None]
+    return e1, _cross(d, e1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (n, 3) arrays (np.cross without its per-call overhead)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+def _uv(e1: np.ndarray, e2: np.ndarray, ang: np.ndarray) -> np.ndarray:
+    """(3, n * 2 * m) projection axes: for each direction, the m rotated u then the m v."""
+    c, s = np.cos(ang)[..., None], np.sin(ang)[..., None]
+    u = c * e1[:, None, :] + s * e2[:, None, :]
+    v = -s * e1[:, None, :] + c * e2[:, None, :]
+    return np.concatenate([u, v], axis=1).reshape(-1, 3).T
+
+
+def _widths(points: np.ndarray, uv: np.ndarray, n: int, m: int) -> np.ndarray:
+    proj = points @ uv
+    return (proj.max(axis=0) - proj.min(axis=0)).reshape(n, 2, m).max(axis=1)
+
+
 def _square_sizes(
     points: np.ndarray, dirs: np.ndarray, angles: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """For each direction (n, 3) and its in-plane angles ((m,) or (n, m)), the smallest
     square side holding the projection, and the angle that gave it."""
     d = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
-    helper = np.where(np.abs(d[:, [0]]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
-    e1 = np.cross(d, helper)
-    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    e2 = np.cross(d, e1)
+    e1, e2 = _frames(d)
     ang = np.broadcast_to(angles, (len(d), np.shape(angles)[-1]))
-    c, s = np.cos(ang)[..., None], np.sin(ang)[..., None]
-    u = c * e1[:, None, :] + s * e2[:, None, :]
-    v = -s * e1[:, None, :] + c * e2[:, None, :]
-    uv = np.concatenate([u, v], axis=1).reshape(-1, 3)
-    proj = points @ uv.T
-    width = (proj.max(axis=0) - proj.min(axis=0)).reshape(len(d), 2, ang.shape[1]).max(axis=1)
+    width = _widths(points, _uv(e1, e2, ang), len(d), ang.shape[1])
     k = width.argmin(axis=1)
     rows = np.arange(len(d))
     return width[rows, k], ang[rows, k]
+
+
+# The fixed part of the search, computed once: the body axes and the hemisphere at the coarse
+# angles, and the perturbations of the two refinements (a fixed seed: the measure must be
+# deterministic; same numbers as drawing them from default_rng(0) at every call).
+_FIXED_DIRS = np.vstack([np.eye(3), _HEMI])
+_FIXED_UV = _uv(*_frames(_FIXED_DIRS), np.broadcast_to(_COARSE, (len(_FIXED_DIRS), len(_COARSE))))
+_rng0 = np.random.default_rng(0)
+_PERT = [(sigma, sigma * _rng0.standard_normal((4, 12, 3))) for sigma in (0.06, 0.015)]
+for _s, _p in _PERT:
+    _p[:, 0] = 0.0
+del _rng0, _s, _p
 
 
 def passage_size(points: np.ndarray, pad: float = 0.0) -> float:
@@ -169,16 +204,22 @@ def passage_size(points: np.ndarray, pad: float = 0.0) -> float:
             p = p[ConvexHull(p).vertices]
         except QhullError:
             pass
+    # a fixed order (the search breaks ties by position): the result depends on the hull only
+    p = p[np.lexsort(p.T[::-1])]
     p = p - p.mean(axis=0)
     _, axes = np.linalg.eigh(p.T @ p + 1e-30 * np.eye(3))
+    # directions in the order: body axes, principal axes, hemisphere
+    nc = len(_COARSE)
+    w_fixed = _widths(p, _FIXED_UV, len(_FIXED_DIRS), nc)
+    w_prin = _widths(p, _uv(*_frames(axes.T), np.broadcast_to(_COARSE, (3, nc))), 3, nc)
+    width = np.vstack([w_fixed[:3], w_prin, w_fixed[3:]])
     dirs = np.vstack([np.eye(3), axes.T, _HEMI])
-    size, ang = _square_sizes(p, dirs, _COARSE)
+    k = width.argmin(axis=1)
+    rows = np.arange(len(dirs))
+    size, ang = width[rows, k], _COARSE[k]
     # refine twice: perturb the four best directions, 1-degree angles around their best angle
-    rng = np.random.default_rng(0)  # fixed: the measure must be deterministic
-    for sigma in (0.06, 0.015):
+    for _sigma, pert in _PERT:
         best = np.argsort(size)[:4]
-        pert = sigma * rng.standard_normal((4, 12, 3))
-        pert[:, 0] = 0.0
         trial = (dirs[best][:, None, :] + pert).reshape(-1, 3)
         base = np.repeat(ang[best], 12)[:, None] + _FINE[None, :]
         size2, ang2 = _square_sizes(p, trial, base)
@@ -186,3 +227,44 @@ def passage_size(points: np.ndarray, pad: float = 0.0) -> float:
         size = np.concatenate([size[best], size2])
         ang = np.concatenate([ang[best], ang2])
     return float(size.min()) + 2.0 * pad
+
+
+def clip_polytope(
+    verts: np.ndarray, incidence: np.ndarray, normal: np.ndarray, offset: float, plane_id: int,
+    tol: float = 1e-12,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Cut a *simple* convex polytope (every vertex on exactly three planes) by the half-space
+    ``normal . x <= offset``: the vertices beyond the plane are dropped and every edge that
+    crosses it gives a new vertex. ``incidence`` (n, 3) holds the ids of the three planes
+    through each vertex (two vertices share an edge iff they share two planes); the new
+    vertices get ``plane_id``. Returns (vertices, incidence), or ``None`` when a vertex lies on
+    the plane within ``tol`` times the body size (a degenerate cut; the caller draws another).
+    Equivalent to :func:`halfspace_polytope` of all the planes, without qhull.
+
+    >>> v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    >>> inc = np.array([[0 if x > 0 else 1, 2 if y > 0 else 3, 4 if z > 0 else 5]
+    ...                 for x, y, z in v])
+    >>> v2, _ = clip_polytope(v, inc, np.array([1.0, 1.0, 0]) / 2**0.5, 0.5 ** 0.5, 6)
+    >>> len(v2)
+    10
+    """
+    s = verts @ normal - offset
+    size = float(np.ptp(verts, axis=0).max())
+    if np.any(np.abs(s) <= tol * size):
+        return None
+    out = s > 0
+    if not out.any():
+        return verts, incidence
+    if out.all():
+        return None
+    ia, ib = np.nonzero(out)[0], np.nonzero(~out)[0]
+    eq = incidence[ia][:, None, :, None] == incidence[ib][None, :, None, :]
+    a, b = np.nonzero(eq.sum(axis=(2, 3)) == 2)
+    if len(a) < 3:
+        return None
+    pa, pb = ia[a], ib[b]
+    t = s[pa] / (s[pa] - s[pb])
+    new_v = verts[pa] + t[:, None] * (verts[pb] - verts[pa])
+    shared = incidence[pa][eq[a, b].any(axis=2)].reshape(-1, 2)
+    new_inc = np.hstack([shared, np.full((len(a), 1), plane_id, dtype=incidence.dtype)])
+    return np.vstack([verts[ib], new_v]), np.vstack([incidence[ib], new_inc])
