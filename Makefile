@@ -22,5 +22,9 @@ demo: install
 test: install
 	$(PY) -m pytest -q
 
+# benchmarks (not tests): about 20 minutes; writes bench/results.json and prints a table
+bench: install
+	$(PY) bench/suite.py
+
 clean:
 	rm -rf $(VENV) lmpdem/_plugins build *.egg-info

@@ -46,17 +46,26 @@ def parse_text(text: str) -> LogSummary:
     """Parse the text of a LAMMPS log (see :func:`parse_log`)."""
     out = LogSummary()
     header: list[str] | None = None
-    rows: list[list[float]] = []
+    rows: list[list[str]] = []
     expect_header = False
 
     def close_table() -> None:
         nonlocal header, rows
         if header is not None:
-            arr = np.array(rows, dtype=float).reshape(-1, len(header))
+            try:  # one conversion for the whole table; row by row only if a line is not numeric
+                arr = np.array(rows, dtype=float).reshape(-1, len(header))
+            except ValueError:
+                good = [v for v in map(_floats, rows) if v is not None]
+                arr = np.array(good, dtype=float).reshape(-1, len(header))
             out.thermo.append({name: arr[:, j].copy() for j, name in enumerate(header)})
         header, rows = None, []
 
     for line in text.splitlines():
+        if header is not None and line[:1] == " ":  # the common case: a thermo row
+            toks = line.split()
+            if len(toks) == len(header):
+                rows.append(toks)
+                continue
         if line.startswith("ERROR"):
             if out.error is None:
                 out.error = line.strip()
@@ -88,9 +97,8 @@ def parse_text(text: str) -> LogSummary:
                 close_table()
                 continue
             toks = line.split()
-            vals = _floats(toks) if len(toks) == len(header) else None
-            if vals is not None:
-                rows.append(vals)
+            if len(toks) == len(header):
+                rows.append(toks)
             continue
     close_table()
     if out.error and "\nLast input line:" in out.error:

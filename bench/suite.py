@@ -1,0 +1,89 @@
+"""``make bench``: run every benchmark in its own process, record peak memory of each, collect
+their JSON records into ``bench/results.json`` and print a table.
+
+Each figure is a ratio measured side by side in the same run or a rate with its reference
+beside it (the machine is shared and noisy). Peak memory is the child's maximum resident set
+(``os.wait4``).
+
+    .venv/bin/python bench/suite.py [--only NAME ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import BENCH, machine  # noqa: E402
+
+# name -> (script, extra arguments, JSON it writes, headline extractor)
+SUITE: dict[str, tuple[str, list[str], str]] = {
+    "engine": ("bench_engine.py", [], "engine.json"),
+    "parse": ("bench_parse.py", [], "parse.json"),
+    "bonds": ("bench_bonds.py", [], "bonds.json"),
+    "clumps": ("bench_clumps.py", [], "clumps.json"),
+    "shape": ("bench_shape.py", [], "shape.json"),
+}
+
+
+def headline(name: str, rec: dict) -> str:
+    """The one line of the table for a benchmark's record."""
+    if name == "engine":
+        return (f"chute {rec['chute_plain_lmp_atom_steps_per_s'] / 1e6:.1f} M atom-steps/s (plain lmp); "
+                f"in-process/lmp {rec['inprocess_over_lmp']:.3f}; "
+                f"2-rank speed-up {rec['machine_2_process_speedup']:.2f}")
+    if name == "parse":
+        r = rec["dump_MB_per_s"]
+        return (f"dump {r['lmpdem']:.0f} MB/s vs numpy {r['numpy_loadtxt']:.0f}, "
+                f"MDAnalysis {r['MDAnalysis']:.0f}; log {rec['log_MB_per_s']:.0f} MB/s")
+    if name == "bonds":
+        return (f"burgers/bpm bond-steps ratio {rec['ratio_burgers_over_bpm']:.2f} "
+                f"(target {rec.get('target', 0.9)})")
+    keys = [k for k, v in rec.items() if isinstance(v, (int, float)) and k != "machine"]
+    return ", ".join(f"{k}={rec[k]:.3g}" for k in keys[:4])
+
+
+def run_one(script: str, args: list[str]) -> tuple[int, float, float]:
+    """Run a benchmark; return (exit code, wall s, peak RSS MB)."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, str(BENCH / script), *args])
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    return proc.returncode, time.perf_counter() - t0, usage.ru_maxrss / 1024.0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", nargs="*", choices=sorted(SUITE))
+    a = ap.parse_args()
+    results_path = BENCH / "results.json"
+    results = json.loads(results_path.read_text()) if results_path.exists() else {}
+    results.setdefault("benchmarks", {})
+    failed = 0
+    for name in a.only or list(SUITE):
+        script, args, record = SUITE[name]
+        print(f"== {name}: {script}", flush=True)
+        code, wall, rss = run_one(script, args)
+        entry = {"exit_code": code, "wall_s": wall, "peak_rss_MB": rss}
+        if code == 0 and (BENCH / record).exists():
+            entry["record"] = json.loads((BENCH / record).read_text())
+        else:
+            failed += 1
+        results["benchmarks"][name] = entry
+    results["machine"] = machine()
+    results_path.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+    print(f"\n{'benchmark':<10} {'wall s':>8} {'peak MB':>8}  headline")
+    for name, e in results["benchmarks"].items():
+        head = headline(name, e["record"]) if "record" in e else f"FAILED (exit {e['exit_code']})"
+        print(f"{name:<10} {e['wall_s']:8.1f} {e['peak_rss_MB']:8.0f}  {head}")
+    print(f"\nwritten: {results_path}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
