@@ -59,7 +59,7 @@ from scipy.spatial import ConvexHull
 from ..checks import check_choice, check_number, check_positive
 from ..errors import GeometryError, InputError
 from ..shape.stats import SieveStatistics, published_statistics, sample_pgf, sample_sar
-from .geometry import clip_polytope, hull_mesh, max_feret, outline_2d, passage_size, polygon_edges
+from .geometry import clip_polytope, max_feret, outline_2d, passage_size, polygon_edges, polytope_mesh
 from .massprops import LIMESTONE_DENSITY_KG_M3, mesh_mass_properties
 from .model import Clump
 
@@ -376,7 +376,8 @@ class CuboidCutGenerator:
         centres, ends = self._fill(verts, planes, stretch)
         if len(centres) == 0:
             return "no-sphere-fits"
-        v, f = hull_mesh(verts)
+        # faces from the planes through each vertex (normals of the stretched solid)
+        v, f = polytope_mesh(verts, inc, planes[0] / stretch)
         props = mesh_mass_properties(v, f, self.density)
         com = props.com
         centres = centres - com

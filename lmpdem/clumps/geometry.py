@@ -42,6 +42,7 @@ __all__ = [
     "max_feret",
     "passage_size",
     "clip_polytope",
+    "polytope_mesh",
 ]
 
 
@@ -79,11 +80,73 @@ def outline_2d(xy: np.ndarray) -> np.ndarray:
     xy = np.asarray(xy, float)
     if len(xy) < 3:
         return xy.copy()
-    try:
-        h = ConvexHull(xy)
-    except QhullError:
-        return xy[[np.argmin(xy[:, 0]), np.argmax(xy[:, 0])]]
-    return xy[h.vertices]  # qhull orders 2D hull vertices counter-clockwise
+    if len(xy) <= _SMALL_HULL:
+        idx = np.array(_monotone_chain(xy))
+    else:
+        try:
+            idx = ConvexHull(xy).vertices  # qhull orders 2D hull vertices counter-clockwise
+        except QhullError:
+            return xy[[np.argmin(xy[:, 0]), np.argmax(xy[:, 0])]]
+    # start at the lowest-x (then lowest-y) vertex, whichever way the hull was found
+    h = xy[idx]
+    return np.roll(h, -int(np.lexsort((h[:, 1], h[:, 0]))[0]), axis=0)
+
+
+_SMALL_HULL = 64
+
+
+def _monotone_chain(xy: np.ndarray) -> list[int]:
+    """Indices of the counter-clockwise convex hull of a few 2D points (Andrew's monotone
+    chain; collinear points dropped, like qhull), for the sizes where qhull's set-up cost
+    dominates."""
+    order = np.lexsort((xy[:, 1], xy[:, 0])).tolist()
+    pts = xy.tolist()
+    span = float(np.ptp(xy, axis=0).max())
+    eps = 1e-12 * span * span  # turns below round-off count as collinear
+
+    def half(seq: list[int]) -> list[int]:
+        h: list[int] = []
+        for i in seq:
+            x, y = pts[i]
+            while len(h) >= 2:
+                ax, ay = pts[h[-2]]
+                bx, by = pts[h[-1]]
+                if (bx - ax) * (y - ay) - (by - ay) * (x - ax) > eps:
+                    break
+                h.pop()
+            h.append(i)
+        return h
+
+    lower, upper = half(order), half(order[::-1])
+    hull = lower[:-1] + upper[:-1]
+    if len(hull) < 2:  # all points equal
+        return order[:1]
+    return hull
+
+
+def polytope_mesh(
+    verts: np.ndarray, incidence: np.ndarray, normals: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Outward triangle surface of a simple convex polytope from its vertex-plane incidence
+    (as kept by :func:`clip_polytope`): each face's vertices ordered counter-clockwise about
+    the face's outward normal, fan-triangulated. The same surface as :func:`hull_mesh` of the
+    vertices, without qhull. ``normals`` are the outward normals of the planes (any length;
+    a positive diagonal stretch of the solid keeps the incidence and the faces' order)."""
+    faces = []
+    for pid in np.unique(incidence):
+        idx = np.nonzero((incidence == pid).any(axis=1))[0]
+        if len(idx) < 3:
+            continue
+        n = np.asarray(normals[pid], float)
+        p = verts[idx]
+        c = p.mean(axis=0)
+        e1 = p[0] - c
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(n / np.linalg.norm(n), e1)
+        d = p - c
+        order = idx[np.argsort(np.arctan2(d @ e2, d @ e1))]
+        faces.extend((order[0], order[k], order[k + 1]) for k in range(1, len(order) - 1))
+    return verts, np.array(faces, dtype=np.int64)
 
 
 def _tri_area(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
