@@ -25,7 +25,7 @@
 #include <cstring>
 
 using namespace LAMMPS_NS;
-using namespace BurgersSlot;
+using namespace BurgersBond;
 
 static const char *const COEFF_NAME[BondBurgers::NCOEFF] = {
     "Kmn", "Cmn", "Kkn", "Ckn", "Kms", "Cms", "Kks", "Cks",
@@ -37,6 +37,31 @@ static const char *const STORE_ID = "BURGERS_STATE";
 static const char *const STORE_STYLE = "burgers/state";
 
 enum { KMN, CMN, KKN, CKN, KMS, CMS, KKS, CKS, PBKN, PBKS, SIGC, TAUC, LAMBDA };
+
+namespace LAMMPS_NS {
+// constants of the incremental Burger's update for one direction at one time step
+struct BurgersStep {
+  double A, B, C, D, g;    // g = dt / (2 Ck)
+  double E;                // 1 - B/A, the same double as evaluated inline
+  void set(double km, double cm, double kk, double ck, double dt)
+  {
+    g = dt / (2.0 * ck);
+    A = 1.0 + kk * g;
+    B = 1.0 - kk * g;
+    C = g / A + 1.0 / km + dt / (2.0 * cm);
+    D = g / A - 1.0 / km + dt / (2.0 * cm);
+    E = 1.0 - B / A;
+  }
+  // advance force f and Kelvin displacement uk by the displacement increment du
+  inline void advance(double du, double &f, double &uk) const
+  {
+    const double fnew = (du + E * uk - D * f) / C;
+    uk = (B * uk + g * (fnew + f)) / A;
+    f = fnew;
+  }
+};
+
+}    // namespace LAMMPS_NS
 
 namespace {
 
@@ -51,26 +76,6 @@ inline void cross3(const double *a, const double *b, double *c)
   c[1] = a[2] * b[0] - a[0] * b[2];
   c[2] = a[0] * b[1] - a[1] * b[0];
 }
-
-// constants of the incremental Burger's update for one direction at one time step
-struct BurgersStep {
-  double A, B, C, D, g;    // g = dt / (2 Ck)
-  void set(double km, double cm, double kk, double ck, double dt)
-  {
-    g = dt / (2.0 * ck);
-    A = 1.0 + kk * g;
-    B = 1.0 - kk * g;
-    C = g / A + 1.0 / km + dt / (2.0 * cm);
-    D = g / A - 1.0 / km + dt / (2.0 * cm);
-  }
-  // advance force f and Kelvin displacement uk by the displacement increment du
-  inline void advance(double du, double &f, double &uk) const
-  {
-    const double fnew = (du + (1.0 - B / A) * uk - D * f) / C;
-    uk = (B * uk + g * (fnew + f)) / A;
-    f = fnew;
-  }
-};
 
 // rotate w by the minimal rotation that maps unit vector a onto unit vector b (c = a.b, k = a x b)
 inline void rotate_min(double *w, const double *k, double c)
@@ -92,21 +97,12 @@ inline void spin_about(double *w, const double *n, double cs, double sn)
   for (int d = 0; d < 3; d++) w[d] -= wn * n[d];
 }
 
-// both atoms of a bond owned here: copy the updated slot s into the other atom's slot,
-// which names the other partner
-inline void mirror(double *sa, double *sb, const double *s, tagint taga, tagint tagb)
-{
-  if (!sa || !sb || sa == sb) return;
-  double *dst = (s == sa) ? sb : sa;
-  memcpy(dst, s, sizeof(double) * NS);
-  dst[TAG] = static_cast<double>((dst == sa) ? tagb : taga);
-}
-
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
 
-BondBurgers::BondBurgers(LAMMPS *lmp) : Bond(lmp), store(nullptr)
+BondBurgers::BondBurgers(LAMMPS *lmp) :
+    Bond(lmp), store(nullptr), stn_(nullptr), sts_(nullptr), nstep_(0)
 {
   for (auto &c : coeff_) c = nullptr;
   partial_flag = 1;    // broken bonds get type 0
@@ -120,6 +116,8 @@ BondBurgers::~BondBurgers()
 {
   delete[] svector;
   svector = nullptr;
+  delete[] stn_;
+  delete[] sts_;
   if (allocated) {
     memory->destroy(setflag);
     for (auto &c : coeff_) memory->destroy(c);
@@ -220,15 +218,6 @@ double BondBurgers::equilibrium_distance(int /*type*/)
 
 /* ---------------------------------------------------------------------- */
 
-double *BondBurgers::find_slot(int i, tagint partner) const
-{
-  const int nb = atom->num_bond[i];
-  const tagint *ba = atom->bond_atom[i];
-  for (int m = 0; m < nb; m++)
-    if (ba[m] == partner) return &store->state[i][m * NS];
-  return nullptr;
-}
-
 double BondBurgers::bond_energy(int type, const double *s, double area, double inertia) const
 {
   double e = 0.5 * s[FNB] * s[FNB] / coeff_[KMN][type] +
@@ -248,24 +237,36 @@ void BondBurgers::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
 
+  // the per-bond working copy, in bond-list order; rebuilt only when the bond list was
+  // rebuilt (or at the first call of a run)
+  store->ensure_current();
+
   double **x = atom->x;
   double **v = atom->v;
   double **omega = atom->omega;
   double **f = atom->f;
   double **torque = atom->torque;
   const double *radius = atom->radius;
-  const tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
   const int newton_bond = force->newton_bond;
   int **bondlist = neighbor->bondlist;
   const int nbondlist = neighbor->nbondlist;
   const double dt = update->dt;
   const bool advance = !update->setupflag;
+  double *const bstate = store->bstate;
+  const BurgersBondRef *const bref = store->bref;
 
   // step constants per bond type
   const int ntypes = atom->nbondtypes;
-  BurgersStep *stn = new BurgersStep[ntypes + 1];
-  BurgersStep *sts = new BurgersStep[ntypes + 1];
+  if (ntypes + 1 > nstep_) {
+    delete[] stn_;
+    delete[] sts_;
+    nstep_ = ntypes + 1;
+    stn_ = new BurgersStep[nstep_];
+    sts_ = new BurgersStep[nstep_];
+  }
+  BurgersStep *const stn = stn_;
+  BurgersStep *const sts = sts_;
   for (int t = 1; t <= ntypes; t++) {
     stn[t].set(coeff_[KMN][t], coeff_[CMN][t], coeff_[KKN][t], coeff_[CKN][t], dt);
     sts[t].set(coeff_[KMS][t], coeff_[CMS][t], coeff_[KKS][t], coeff_[CKS][t], dt);
@@ -274,28 +275,24 @@ void BondBurgers::compute(int eflag, int vflag)
   for (int nb = 0; nb < nbondlist; nb++) {
     const int type = bondlist[nb][2];
     if (type <= 0) continue;
-    int ia = bondlist[nb][0], ib = bondlist[nb][1];
-    if (tag[ib] < tag[ia]) std::swap(ia, ib);    // a = lower atom ID: same arithmetic on every rank
-
-    double *sa = (ia < nlocal) ? find_slot(ia, tag[ib]) : nullptr;
-    double *sb = (ib < nlocal) ? find_slot(ib, tag[ia]) : nullptr;
-    double *s = sa ? sa : sb;
-    if (!s) error->one(FLERR, "Bond style burgers: no state slot for bond {}-{}", tag[ia], tag[ib]);
+    const BurgersBondRef &ref = bref[nb];
+    const int ia = ref.ia, ib = ref.ib;    // a = lower atom ID: same arithmetic on every rank
+    double *const s = bstate + static_cast<bigint>(nb) * NB;
 
     double del[3] = {x[ia][0] - x[ib][0], x[ia][1] - x[ib][1], x[ia][2] - x[ib][2]};
     const double r = sqrt(dot3(del, del));
-    if (r <= 0.0) error->one(FLERR, "Bond style burgers: atoms {} and {} coincide", tag[ia], tag[ib]);
+    if (r <= 0.0) error->one(FLERR, "Bond style burgers: atoms {} and {} coincide", ref.ta, ref.tb);
     const double n[3] = {del[0] / r, del[1] / r, del[2] / r};
 
     const double rada = radius[ia], radb = radius[ib];
     const double R = coeff_[LAMBDA][type] * ((rada < radb) ? rada : radb);
     const double area = M_PI * R * R;
     const double inertia = 0.25 * M_PI * R * R * R * R;    // I; J = 2 I
+    const double la = r * rada / (rada + radb), lb = r - la;
 
-    if (static_cast<tagint>(s[TAG]) != tag[(s == sa) ? ib : ia] || s[STATUS] == 0.0) {
-      // fresh bond (or the bond list changed under this slot): start from zero load
-      memset(s, 0, sizeof(double) * NS);
-      s[TAG] = static_cast<double>(tag[(s == sa) ? ib : ia]);
+    if (s[STATUS] == 0.0) {
+      // fresh bond (or the bond list changed under its slot): start from zero load
+      memset(s, 0, sizeof(double) * NB);
       s[STATUS] = 1.0;
       s[RPREV] = r;
       for (int d = 0; d < 3; d++) s[NPREV + d] = n[d];
@@ -319,7 +316,6 @@ void BondBurgers::compute(int eflag, int vflag)
       // 2. increments over the step: normal (approach > 0), shear at the contact point,
       //    relative rotation
       const double dun = s[RPREV] - r;
-      const double la = r * rada / (rada + radb), lb = r - la;
       double wsum[3], wxn[3], vrel[3];
       for (int d = 0; d < 3; d++) wsum[d] = la * omega[ia][d] + lb * omega[ib][d];
       cross3(wsum, n, wxn);
@@ -335,7 +331,7 @@ void BondBurgers::compute(int eflag, int vflag)
         error->one(FLERR, "Bond style burgers: bond {}-{} changed by more than half its length "
                    "in one step (step {}); the time step {} s is too large for this bond's "
                    "stiffness (see lmpdem.plugin.burgers_critical_timestep_s)",
-                   tag[ia], tag[ib], update->ntimestep, dt);
+                   ref.ta, ref.tb, update->ntimestep, dt);
 
       // 3. Burger's bodies
       stn[type].advance(dun, s[FNB], s[UKN]);
@@ -356,7 +352,7 @@ void BondBurgers::compute(int eflag, int vflag)
       if (!std::isfinite(s[FNB] + s[FNP] + s[FSB] + s[FSB + 1] + s[FSB + 2] + s[MB] + s[MT]))
         error->one(FLERR, "Bond style burgers: force of bond {}-{} is not finite at step {}; "
                    "the time step {} s is too large for this bond's stiffness (see "
-                   "lmpdem.plugin.burgers_critical_timestep_s)", tag[ia], tag[ib],
+                   "lmpdem.plugin.burgers_critical_timestep_s)", ref.ta, ref.tb,
                    update->ntimestep, dt);
 
       // 5. breakage on the whole bond's forces and moments
@@ -368,20 +364,12 @@ void BondBurgers::compute(int eflag, int vflag)
       const double sigc = coeff_[SIGC][type], tauc = coeff_[TAUC][type];
       if ((sigc > 0.0 && sig > sigc) || (tauc > 0.0 && tau > tauc)) {
         s[STATUS] = 2.0;
-        mirror(sa, sb, s, tag[ia], tag[ib]);
         bondlist[nb][2] = 0;
-        for (int end = 0; end < 2; end++) {
-          const int i = end ? ib : ia;
-          if (i >= nlocal) continue;
-          const tagint partner = end ? tag[ia] : tag[ib];
-          for (int m = 0; m < atom->num_bond[i]; m++)
-            if (atom->bond_atom[i][m] == partner) atom->bond_type[i][m] = 0;
-        }
+        break_in_lists(ref);
         if (ia < nlocal) store->nbroken += 1.0;    // counted once, by the lower ID's owner
         continue;
       }
     }
-    mirror(sa, sb, s, tag[ia], tag[ib]);
 
     // forces and torques: on a, normal push along n, shear opposite the resistance vector
     const double fn = s[FNB] + s[FNP];
@@ -390,7 +378,6 @@ void BondBurgers::compute(int eflag, int vflag)
       fsv[d] = s[FSB + d] + s[FSP + d];
       fa[d] = fn * n[d] - fsv[d];
     }
-    const double la = r * rada / (rada + radb), lb = r - la;
     double nxf[3];
     cross3(n, fsv, nxf);
     double ma[3];
@@ -414,9 +401,19 @@ void BondBurgers::compute(int eflag, int vflag)
       ev_tally_xyz(ia, ib, nlocal, newton_bond, e, fa[0], fa[1], fa[2], del[0], del[1], del[2]);
     }
   }
+}
 
-  delete[] stn;
-  delete[] sts;
+// a bond broke: give it type 0 in the bond lists of its owned atoms
+void BondBurgers::break_in_lists(const BurgersBondRef &ref)
+{
+  const int nlocal = atom->nlocal;
+  for (int end = 0; end < 2; end++) {
+    const int i = end ? ref.ib : ref.ia;
+    if (i >= nlocal) continue;
+    const tagint partner = end ? ref.ta : ref.tb;
+    for (int m = 0; m < atom->num_bond[i]; m++)
+      if (atom->bond_atom[i][m] == partner) atom->bond_type[i][m] = 0;
+  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -433,9 +430,11 @@ double BondBurgers::single(int type, double rsq, int i, int j, double &fforce)
   if (tag[ib] < tag[ia]) std::swap(ia, ib);
   if (tag[ia] == tag[ib]) return 0.0;
   const int nlocal = atom->nlocal;
-  double *s = (ia < nlocal) ? find_slot(ia, tag[ib]) : nullptr;
-  if (!s && ib < nlocal) s = find_slot(ib, tag[ia]);
-  if (!s) return 0.0;
+  double slot[BurgersSlot::NS];
+  bool found = (ia < nlocal) && store->lookup(ia, tag[ib], slot);
+  if (!found && ib < nlocal) found = store->lookup(ib, tag[ia], slot);
+  if (!found) return 0.0;
+  const double *s = slot + 1;    // the working-copy layout (BurgersBond)
   if (s[STATUS] == 2.0) {
     svector[15] = 1.0;
     return 0.0;

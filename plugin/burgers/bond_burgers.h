@@ -10,6 +10,8 @@
 namespace LAMMPS_NS {
 
 class FixBurgersState;
+struct BurgersBondRef;
+struct BurgersStep;
 
 class BondBurgers : public Bond {
  public:
@@ -34,7 +36,9 @@ class BondBurgers : public Bond {
   FixBurgersState *store;
 
   void allocate();
-  double *find_slot(int i, tagint partner) const;
+  BurgersStep *stn_, *sts_;    // per-type step constants (normal, shear)
+  int nstep_;
+  void break_in_lists(const BurgersBondRef &);
   double bond_energy(int type, const double *s, double area, double inertia) const;
 };
 

@@ -1,23 +1,40 @@
-/* lmpdem: per-atom store of the per-bond state of bond style burgers.
-   Part of lmpdem, GPL-2.0-or-later.
+/* lmpdem: per-bond state of bond style burgers. Part of lmpdem, GPL-2.0-or-later.
 
-   Each owned atom keeps one slot of BurgersSlot::NS doubles per entry of its bond list
-   (atom->bond_per_atom entries). The arrays follow the atom through sorting, migration to
-   other ranks (grow/copy/exchange callbacks) and restart files (restart callback). */
+   Two copies of the state:
+
+   - the per-atom store: each owned atom keeps one slot of BurgersSlot::NS doubles per entry
+     of its bond list (atom->bond_per_atom entries). It follows the atom through sorting,
+     migration to other ranks (grow/copy/exchange callbacks) and restart files (restart
+     callback). With newton_bond off both owned atoms of a bond hold the same state.
+   - the working copy: one record of BurgersBond::NB doubles per entry of neighbor->bondlist,
+     in bond-list order, which is all that BondBurgers::compute() reads and writes.
+
+   The working copy is built from the store (scatter) when the bond list has been rebuilt
+   (neighbor->lastcall changed) or at the first force call of a run, and written back into
+   the store (gather) before atoms move: in pre_exchange() of a reneighbouring step, at the
+   end of a run, and atom by atom when an atom is copied, packed for another rank or written
+   to a restart file while the working copy is live (so a fix that moves atoms in its own
+   pre_exchange, e.g. fix balance, or a restart written during a run see current values). */
 
 #include "fix_burgers_state.h"
 
 #include "atom.h"
 #include "error.h"
 #include "memory.h"
+#include "neighbor.h"
 
 #include <mpi.h>
 #include <cstring>
 
 using namespace LAMMPS_NS;
+using namespace FixConst;
+using BurgersSlot::NS;
+using BurgersBond::NB;
 
 FixBurgersState::FixBurgersState(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), state(nullptr), maxbond(0), width(0), nbroken(0.0), nmax_alloc(0)
+    Fix(lmp, narg, arg), state(nullptr), maxbond(0), width(0), nbroken(0.0), bstate(nullptr),
+    bref(nullptr), nbstate(0), live(false), nmax_alloc(0), maxbstate(0), stamp(-1),
+    slot2bond(nullptr)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix {} command: it is internal to bond style burgers", style);
   if (atom->bond_per_atom <= 0)
@@ -30,7 +47,7 @@ FixBurgersState::FixBurgersState(LAMMPS *lmp, int narg, char **arg) :
   extscalar = 0;
 
   maxbond = atom->bond_per_atom;
-  width = maxbond * BurgersSlot::NS;
+  width = maxbond * NS;
   maxexchange = width;    // Comm::exchange sizes its buffers from this
 
   grow_arrays(atom->nmax);
@@ -43,32 +60,184 @@ FixBurgersState::~FixBurgersState()
   atom->delete_callback(id, Atom::GROW);
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(state);
+  memory->destroy(slot2bond);
+  memory->destroy(bstate);
+  memory->sfree(bref);
 }
 
 int FixBurgersState::setmask()
 {
-  return 0;
+  return PRE_EXCHANGE | POST_RUN;
 }
+
+/* ----------------------------------------------------------------------
+   store <-> working copy
+------------------------------------------------------------------------- */
+
+void FixBurgersState::clear_map(int i)
+{
+  for (int m = 0; m < maxbond; m++) slot2bond[i][m] = -1;
+}
+
+// write the live records of owned atom i back into its slots
+void FixBurgersState::gather_atom(int i)
+{
+  const int nb = atom->num_bond[i];
+  const tagint *ba = atom->bond_atom[i];
+  const tagint me = atom->tag[i];
+  const int *map = slot2bond[i];
+  for (int m = 0; m < maxbond; m++) {
+    const int n = map[m];
+    if (n < 0) continue;
+    if (m >= nb || n >= nbstate) continue;
+    const BurgersBondRef &b = bref[n];
+    const tagint partner = (me == b.ta) ? b.tb : b.ta;
+    if (ba[m] != partner) continue;    // the bond list was edited under this slot
+    double *dst = state[i] + m * NS;
+    dst[BurgersSlot::TAG] = static_cast<double>(partner);
+    memcpy(dst + 1, bstate + static_cast<bigint>(n) * NB, sizeof(double) * NB);
+  }
+}
+
+void FixBurgersState::gather()
+{
+  if (!live) return;
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal; i++) gather_atom(i);
+  live = false;
+}
+
+void FixBurgersState::scatter()
+{
+  const int nlocal = atom->nlocal;
+  const int nbl = neighbor->nbondlist;
+  int **bondlist = neighbor->bondlist;
+  const tagint *tag = atom->tag;
+  const int *num_bond = atom->num_bond;
+  tagint **bond_atom = atom->bond_atom;
+
+  if (nbl > maxbstate) {
+    maxbstate = nbl + nbl / 8 + 16;
+    memory->destroy(bstate);
+    memory->create(bstate, static_cast<bigint>(maxbstate) * NB, "burgers/state:bstate");
+    bref = static_cast<BurgersBondRef *>(
+        memory->srealloc(bref, sizeof(BurgersBondRef) * maxbstate, "burgers/state:bref"));
+  }
+  for (int i = 0; i < nlocal; i++) clear_map(i);
+
+  for (int n = 0; n < nbl; n++) {
+    int ia = bondlist[n][0], ib = bondlist[n][1];
+    if (tag[ib] < tag[ia]) std::swap(ia, ib);    // a = lower atom ID
+    BurgersBondRef &b = bref[n];
+    b.ia = ia;
+    b.ib = ib;
+    b.ta = tag[ia];
+    b.tb = tag[ib];
+    b.ma = b.mb = -1;
+    if (ia < nlocal)
+      for (int m = 0; m < num_bond[ia]; m++)
+        if (bond_atom[ia][m] == b.tb) { b.ma = m; break; }
+    if (ib < nlocal)
+      for (int m = 0; m < num_bond[ib]; m++)
+        if (bond_atom[ib][m] == b.ta) { b.mb = m; break; }
+    if (b.ma >= 0) slot2bond[ia][b.ma] = n;
+    if (b.mb >= 0) slot2bond[ib][b.mb] = n;
+
+    double *rec = bstate + static_cast<bigint>(n) * NB;
+    const double *src = nullptr;
+    tagint partner = 0;
+    if (b.ma >= 0) {
+      src = state[ia] + b.ma * NS;
+      partner = b.tb;
+    } else if (b.mb >= 0) {
+      src = state[ib] + b.mb * NS;
+      partner = b.ta;
+    }
+    if (!src) {
+      if (bondlist[n][2] > 0)
+        error->one(FLERR, "Bond style burgers: no state slot for bond {}-{}", b.ta, b.tb);
+      memset(rec, 0, sizeof(double) * NB);
+      continue;
+    }
+    if (static_cast<tagint>(src[BurgersSlot::TAG]) != partner) {
+      // the slot belongs to another bond (fresh bond, or the bond list changed under it)
+      memset(rec, 0, sizeof(double) * NB);
+    } else {
+      memcpy(rec, src + 1, sizeof(double) * NB);
+    }
+  }
+  nbstate = nbl;
+  stamp = neighbor->lastcall;
+  live = true;
+}
+
+void FixBurgersState::refresh()
+{
+  gather();
+  scatter();
+}
+
+void FixBurgersState::pre_exchange()
+{
+  gather();
+}
+
+void FixBurgersState::post_run()
+{
+  gather();
+}
+
+bool FixBurgersState::lookup(int i, tagint partner, double *slot) const
+{
+  const int nb = atom->num_bond[i];
+  const tagint *ba = atom->bond_atom[i];
+  for (int m = 0; m < nb; m++) {
+    if (ba[m] != partner) continue;
+    const int n = live ? slot2bond[i][m] : -1;
+    if (n >= 0 && n < nbstate) {
+      slot[BurgersSlot::TAG] = static_cast<double>(partner);
+      memcpy(slot + 1, bstate + static_cast<bigint>(n) * NB, sizeof(double) * NB);
+    } else {
+      memcpy(slot, state[i] + m * NS, sizeof(double) * NS);
+    }
+    return true;
+  }
+  return false;
+}
+
+/* ----------------------------------------------------------------------
+   per-atom callbacks
+------------------------------------------------------------------------- */
 
 void FixBurgersState::grow_arrays(int nmax)
 {
   memory->grow(state, nmax, width, "burgers/state:state");
-  for (int i = nmax_alloc; i < nmax; i++) memset(state[i], 0, sizeof(double) * width);
+  memory->grow(slot2bond, nmax, maxbond, "burgers/state:slot2bond");
+  for (int i = nmax_alloc; i < nmax; i++) {
+    memset(state[i], 0, sizeof(double) * width);
+    clear_map(i);
+  }
   if (nmax > nmax_alloc) nmax_alloc = nmax;
 }
 
 void FixBurgersState::copy_arrays(int i, int j, int /*delflag*/)
 {
+  if (live) {
+    gather_atom(i);
+    clear_map(j);
+  }
   memcpy(state[j], state[i], sizeof(double) * width);
 }
 
 void FixBurgersState::set_arrays(int i)
 {
   memset(state[i], 0, sizeof(double) * width);
+  clear_map(i);
 }
 
 int FixBurgersState::pack_exchange(int i, double *buf)
 {
+  if (live) gather_atom(i);
   memcpy(buf, state[i], sizeof(double) * width);
   return width;
 }
@@ -76,11 +245,13 @@ int FixBurgersState::pack_exchange(int i, double *buf)
 int FixBurgersState::unpack_exchange(int nlocal, double *buf)
 {
   memcpy(state[nlocal], buf, sizeof(double) * width);
+  clear_map(nlocal);
   return width;
 }
 
 int FixBurgersState::pack_restart(int i, double *buf)
 {
+  if (live) gather_atom(i);
   buf[0] = width + 1;
   memcpy(buf + 1, state[i], sizeof(double) * width);
   return width + 1;
@@ -94,9 +265,10 @@ void FixBurgersState::unpack_restart(int nlocal, int nth)
   int n = static_cast<int>(extra[nlocal][m]) - 1;
   m++;
   memset(state[nlocal], 0, sizeof(double) * width);
+  clear_map(nlocal);
   // a restart written with fewer bond slots per atom fills the first ones
   int ncopy = (n < width) ? n : width;
-  ncopy -= ncopy % BurgersSlot::NS;
+  ncopy -= ncopy % NS;
   memcpy(state[nlocal], &extra[nlocal][m], sizeof(double) * ncopy);
 }
 
@@ -119,5 +291,6 @@ double FixBurgersState::compute_scalar()
 
 double FixBurgersState::memory_usage()
 {
-  return static_cast<double>(nmax_alloc) * width * sizeof(double);
+  return static_cast<double>(nmax_alloc) * (width * sizeof(double) + maxbond * sizeof(int)) +
+      static_cast<double>(maxbstate) * (NB * sizeof(double) + sizeof(BurgersBondRef));
 }

@@ -1,15 +1,17 @@
-/* lmpdem: per-atom store of the per-bond state of bond style burgers.
-   Part of lmpdem, GPL-2.0-or-later. Written for lmpdem; uses only the headers the
-   lammps wheel ships. */
+/* lmpdem: per-bond state of bond style burgers: a per-atom store that migrates with the atoms
+   and a compact working copy ordered like neighbor->bondlist. Part of lmpdem,
+   GPL-2.0-or-later. Written for lmpdem; uses only the headers the lammps wheel ships. */
 
 #ifndef LMPDEM_FIX_BURGERS_STATE_H
 #define LMPDEM_FIX_BURGERS_STATE_H
 
 #include "fix.h"
+#include "neighbor.h"
 
 namespace LAMMPS_NS {
 
-// Layout of one bond slot (doubles), see docs/bond_burgers.md.
+// Layout of one bond slot (doubles) of the per-atom store, see docs/bond_burgers.md.
+// This is also the layout of the restart files.
 namespace BurgersSlot {
   enum {
     TAG = 0,      // partner atom ID (0 = slot unused)
@@ -28,11 +30,38 @@ namespace BurgersSlot {
   };
 }
 
+// Layout of one record of the per-bond working copy: a slot without its TAG.
+namespace BurgersBond {
+  enum {
+    STATUS = BurgersSlot::STATUS - 1,
+    RPREV = BurgersSlot::RPREV - 1,
+    NPREV = BurgersSlot::NPREV - 1,
+    FNB = BurgersSlot::FNB - 1,
+    UKN = BurgersSlot::UKN - 1,
+    FSB = BurgersSlot::FSB - 1,
+    UKS = BurgersSlot::UKS - 1,
+    FNP = BurgersSlot::FNP - 1,
+    FSP = BurgersSlot::FSP - 1,
+    MB = BurgersSlot::MB - 1,
+    MT = BurgersSlot::MT - 1,
+    NB = BurgersSlot::NS - 1    // doubles per record
+  };
+}
+
+// one entry of neighbor->bondlist as the bond style sees it
+struct BurgersBondRef {
+  int ia, ib;        // local indices, ia = the lower atom ID
+  int ma, mb;        // slot of the bond in ia's / ib's bond list, -1 if not owned or not held
+  tagint ta, tb;     // atom IDs of ia and ib
+};
+
 class FixBurgersState : public Fix {
  public:
   FixBurgersState(class LAMMPS *, int, char **);
   ~FixBurgersState() override;
   int setmask() override;
+  void pre_exchange() override;
+  void post_run() override;
   void grow_arrays(int) override;
   void copy_arrays(int, int, int) override;
   void set_arrays(int) override;
@@ -45,14 +74,40 @@ class FixBurgersState : public Fix {
   double compute_scalar() override;
   double memory_usage() override;
 
-  double **state;    // state[i][m*NS + k]: slot m of owned atom i
+  // make the working copy match the current neighbor->bondlist (cheap test, call every step)
+  inline void ensure_current();
+  // copy of the state of the bond of owned atom i with atom ID partner, in slot layout;
+  // false if atom i holds no such bond
+  bool lookup(int i, tagint partner, double *slot) const;
+
+  double **state;    // state[i][m*NS + k]: slot m of owned atom i (migrates, restarts)
   int maxbond;       // slots per atom
   int width;         // maxbond * NS
   double nbroken;    // bonds broken on this rank (counted once per bond)
 
+  // working copy, valid while 'live': record n belongs to neighbor->bondlist[n]
+  double *bstate;            // bstate[n*NB + k]
+  BurgersBondRef *bref;      // bref[n]
+  int nbstate;               // records in use (= neighbor->nbondlist when built)
+  bool live;                 // working copy is newer than the per-atom store
+
  private:
   int nmax_alloc;
+  int maxbstate;
+  bigint stamp;       // neighbor->lastcall when the working copy was built
+  int **slot2bond;    // slot2bond[i][m]: record of slot m of owned atom i, or -1
+
+  void refresh();
+  void scatter();
+  void gather();
+  void gather_atom(int i);
+  void clear_map(int i);
 };
+
+inline void FixBurgersState::ensure_current()
+{
+  if (!live || stamp != neighbor->lastcall || nbstate != neighbor->nbondlist) refresh();
+}
 
 }    // namespace LAMMPS_NS
 
