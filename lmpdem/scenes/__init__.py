@@ -4,9 +4,15 @@ from __future__ import annotations
 
 from ..errors import InputError
 from .base import Prepared, Scene
+from .compaction import CompactionParams, CompactionScene
+from .biaxial import BiaxialParams, BiaxialScene
 from .pour import PourParams, PourScene
+from .triaxial import TriaxialParams, TriaxialScene
+from .uniaxial import UniaxialParams, UniaxialScene
 
-SCENES: dict[str, type[Scene]] = {cls.name: cls for cls in (PourScene,)}
+SCENES: dict[str, type[Scene]] = {cls.name: cls for cls in (PourScene, CompactionScene,
+                                                          TriaxialScene, BiaxialScene,
+                                                          UniaxialScene)}
 
 
 def get_scene(name: str) -> Scene:
@@ -17,4 +23,6 @@ def get_scene(name: str) -> Scene:
         raise InputError(f"unknown scene {name!r}; the scenes are: {', '.join(sorted(SCENES))}.") from None
 
 
-__all__ = ["SCENES", "Prepared", "Scene", "get_scene", "PourParams", "PourScene"]
+__all__ = ["SCENES", "Prepared", "Scene", "get_scene", "PourParams", "PourScene",
+           "TriaxialParams", "TriaxialScene", "BiaxialParams", "BiaxialScene",
+           "UniaxialParams", "UniaxialScene"]

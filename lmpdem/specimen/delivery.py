@@ -1,0 +1,324 @@
+"""Grading delivery (METHOD.md section 6): clumps of each coarse sieve group placed at random,
+non-overlapping positions in the tall column until each group's mass target is reached.
+
+Placement, in Python and seeded:
+
+* groups are delivered from the largest down (large clumps are the hardest to place);
+* clump ``i`` of a group comes from the group's :class:`~lmpdem.clumps.CuboidCutGenerator`
+  (seed ``[seed, group index]``), is given a uniformly random orientation and a uniformly
+  random centre in the column; it is accepted when every sphere lies inside the column (centre
+  at least one sphere radius from the floor, the top and the side) and no sphere overlaps a
+  sphere of a clump already placed; else a new position and orientation are drawn (up to
+  ``max_attempts``);
+* overlap test: the clump centres and bounding radii give the few neighbours whose bounding
+  spheres intersect the candidate's (a vectorised distance test); only for those a k-d tree
+  of the neighbour's spheres is queried with the candidate's spheres;
+* a group stops at the clump count whose mass is nearest its target (a clump is added while
+  that brings the total closer: ``|M + m - T| < |M - T|``), so no group overshoots by more
+  than half a clump.
+
+Before anything is generated, :func:`check_capacity` refuses a mass target the column (or
+the compacted specimen) cannot hold at a sensible porosity.
+
+Sphere size of the clumps: the DEM clumps of group ``[d, D)`` use spheres of radius
+``sphere_ratio * d`` on the generator's lattice (spacing one radius), so every clump has about
+the same number of spheres whatever its size; with ``shell_only`` the spheres buried inside the
+lattice (all six lattice neighbours present) are dropped, since they never touch anything. The
+mass, centre and inertia of each body are the solid's (the infile), never the spheres'.
+
+>>> from lmpdem.specimen.gradation import builtin, mass_targets
+>>> t = mass_targets(builtin("AC-16"), diameter_m=0.05, height_m=0.05)
+>>> d = deliver(t, column_diameter_m=0.05, column_height_m=0.125, seed=1, groups_mm=[4.75])
+>>> d.groups[0]["count"] > 10
+True
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from ..checks import check_number, check_positive
+from ..clumps import Clump, CuboidCutGenerator
+from ..errors import InputError
+
+log = logging.getLogger(__name__)
+
+__all__ = ["PlacedClump", "Delivery", "deliver", "check_capacity", "shell_spheres",
+           "MAX_DELIVERY_FRACTION", "MAX_PACKING_FRACTION"]
+
+#: Largest solid fraction the random sequential placement reaches in reasonable time in the
+#: delivery column (random sequential addition of compact bodies jams near 0.3-0.38).
+MAX_DELIVERY_FRACTION = 0.30
+#: Largest coarse solid fraction a compacted skeleton can reach: random close packing of
+#: polydisperse angular particles is about 0.60-0.65; above it no compaction reaches the height.
+MAX_PACKING_FRACTION = 0.62
+
+
+@dataclass
+class PlacedClump:
+    """One aggregate in the column.
+
+    Attributes:
+        group_mm: lower sieve of its group.
+        clump: the clump (body frame: origin at the solid's centre of mass).
+        com_m: centre of mass in the box, m.
+        rotation: body-to-box rotation matrix.
+    """
+
+    group_mm: float
+    clump: Clump
+    com_m: np.ndarray
+    rotation: np.ndarray
+
+    def sphere_centres(self, centres: np.ndarray | None = None) -> np.ndarray:
+        """Sphere centres in the box (the clump's, or ``centres`` given in the body frame)."""
+        c = self.clump.centres if centres is None else centres
+        return c @ self.rotation.T + self.com_m
+
+    @property
+    def mass_kg(self) -> float:
+        """Mass of the solid."""
+        return self.clump.mass_kg
+
+    @property
+    def volume_m3(self) -> float:
+        """Volume of the solid."""
+        return float(self.clump.props.volume)
+
+    def inertia_box(self) -> np.ndarray:
+        """Inertia tensor about the centre of mass in box axes, kg m^2."""
+        r = self.rotation
+        return r @ self.clump.inertia @ r.T
+
+
+@dataclass
+class Delivery:
+    """The delivered skeleton: placed clumps, the column, per-group counts and timings."""
+
+    placed: list[PlacedClump]
+    column_radius_m: float
+    column_height_m: float
+    groups: list[dict[str, Any]]
+    seconds: dict[str, float] = field(default_factory=dict)
+    shell_only: bool = True
+    seed: int = 0
+
+    def dem_spheres(self, k: int) -> np.ndarray:
+        """Body-frame centres of the spheres the DEM uses for clump ``k``."""
+        c = self.placed[k].clump
+        return shell_spheres(c) if self.shell_only else c.centres
+
+    def volume_by_group(self) -> dict[float, float]:
+        """Solid volume of the placed clumps per group (lower sieve mm -> m^3)."""
+        out: dict[float, float] = {}
+        for p in self.placed:
+            out[p.group_mm] = out.get(p.group_mm, 0.0) + p.volume_m3
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready record for the manifest."""
+        vol = sum(p.volume_m3 for p in self.placed)
+        col = math.pi * self.column_radius_m**2 * self.column_height_m
+        return {"clumps": len(self.placed), "groups": self.groups,
+                "spheres": int(sum(len(self.dem_spheres(k)) for k in range(len(self.placed)))),
+                "column_radius_m": self.column_radius_m, "column_height_m": self.column_height_m,
+                "solid_fraction_in_column": vol / col, "shell_only": self.shell_only,
+                "seed": self.seed, "seconds": self.seconds}
+
+
+def shell_spheres(clump: Clump) -> np.ndarray:
+    """The clump's spheres that are not buried: fewer than six lattice neighbours at one
+    lattice spacing (the generator's lattice spacing is the sphere radius).
+
+    >>> import numpy as np
+    >>> from lmpdem.clumps import CuboidCutGenerator
+    >>> c = CuboidCutGenerator(19.0, r_e_m=2e-3, seed=1).clump(0)
+    >>> 0 < len(shell_spheres(c)) < c.n_spheres
+    True
+    """
+    c, r = clump.centres, float(clump.radii.max())
+    if len(c) < 27:
+        return c
+    tree = cKDTree(c)
+    counts = np.array([len(x) for x in tree.query_ball_point(c, 1.01 * r)]) - 1
+    keep = counts < 6
+    return c[keep] if keep.any() else c
+
+
+def check_capacity(coarse_volume_m3: float, column_radius_m: float, column_height_m: float,
+                   specimen_height_m: float) -> dict[str, float]:
+    """Refuse a coarse volume that the delivery column or the specimen cannot hold.
+
+    Returns the two solid fractions. Raises :class:`InputError` naming the value and the limit.
+
+    >>> round(check_capacity(3.9e-4, 0.05, 0.25, 0.1)["specimen"], 3)
+    0.497
+    """
+    col = math.pi * column_radius_m**2 * column_height_m
+    spec = math.pi * column_radius_m**2 * specimen_height_m
+    f_col, f_spec = coarse_volume_m3 / col, coarse_volume_m3 / spec
+    if f_spec > MAX_PACKING_FRACTION:
+        raise InputError(
+            f"the coarse aggregate ({coarse_volume_m3 * 1e6:.0f} cm^3 of solid) would fill "
+            f"{100 * f_spec:.1f} % of the {specimen_height_m * 1e3:g} mm specimen, above the "
+            f"{100 * MAX_PACKING_FRACTION:.0f} % a compacted skeleton can reach (porosity "
+            f"{100 * (1 - f_spec):.1f} % < {100 * (1 - MAX_PACKING_FRACTION):.0f} %); lower the "
+            "coarse content (gradation, asphalt content, air voids) or make the specimen taller.")
+    if f_col > MAX_DELIVERY_FRACTION:
+        need = coarse_volume_m3 / (MAX_DELIVERY_FRACTION * math.pi * column_radius_m**2)
+        raise InputError(
+            f"the coarse aggregate would fill {100 * f_col:.1f} % of the delivery column "
+            f"({column_height_m * 1e3:g} mm high), above the {100 * MAX_DELIVERY_FRACTION:.0f} % "
+            f"random placement can reach; give column_height_mm >= {need * 1e3:.0f}.")
+    return {"column": f_col, "specimen": f_spec}
+
+
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    return Rotation.random(random_state=rng).as_matrix()
+
+
+class _Column:
+    """Placed clumps with their bounding spheres and per-clump k-d trees."""
+
+    def __init__(self, radius: float, height: float, capacity: int = 1024) -> None:
+        self.R, self.H = radius, height
+        self.centres = np.zeros((capacity, 3))
+        self.bound = np.zeros(capacity)
+        self.trees: list[cKDTree] = []
+        self.r_sphere: list[float] = []
+        self.n = 0
+
+    def fits_walls(self, pts: np.ndarray, r: float) -> bool:
+        rr = pts[:, 0] ** 2 + pts[:, 1] ** 2
+        return bool(rr.max() <= (self.R - r) ** 2 and pts[:, 2].min() >= r
+                    and pts[:, 2].max() <= self.H - r)
+
+    def free(self, com: np.ndarray, bound: float, pts: np.ndarray, r: float) -> bool:
+        if self.n == 0:
+            return True
+        d2 = ((self.centres[: self.n] - com) ** 2).sum(1)
+        near = np.nonzero(d2 < (self.bound[: self.n] + bound) ** 2)[0]
+        for j in near:
+            dist, _ = self.trees[j].query(pts, k=1, distance_upper_bound=r + self.r_sphere[j])
+            if np.isfinite(dist).any():
+                return False
+        return True
+
+    def add(self, com: np.ndarray, bound: float, pts: np.ndarray, r: float) -> None:
+        if self.n == len(self.bound):
+            self.centres = np.vstack([self.centres, np.zeros_like(self.centres)])
+            self.bound = np.concatenate([self.bound, np.zeros_like(self.bound)])
+        self.centres[self.n], self.bound[self.n] = com, bound
+        self.trees.append(cKDTree(pts))
+        self.r_sphere.append(r)
+        self.n += 1
+
+
+def deliver(
+    targets: dict[str, Any],
+    *,
+    column_diameter_m: float = 0.1,
+    column_height_m: float = 0.25,
+    seed: int = 1,
+    sphere_ratio: float = 0.25,
+    shell_only: bool = True,
+    max_attempts: int = 20000,
+    groups_mm: Sequence[float] | None = None,
+    generator_options: dict[str, Any] | None = None,
+) -> Delivery:
+    """Deliver the coarse groups of ``targets`` (from :func:`~.gradation.mass_targets`).
+
+    Args:
+        column_diameter_m, column_height_m: the delivery column (the method's 100 x 250 mm).
+        seed: seeds the clump generators and the placement.
+        sphere_ratio: DEM sphere radius over the group's lower sieve (module docstring).
+        shell_only: keep only the clump spheres that can touch anything.
+        max_attempts: positions tried for one clump before the column counts as full.
+        groups_mm: deliver only these groups (lower sieves), e.g. for tests.
+        generator_options: extra keyword arguments of :class:`CuboidCutGenerator`.
+
+    Raises:
+        InputError: the column cannot take a clump after ``max_attempts`` tries.
+    """
+    radius = 0.5 * check_positive("column_diameter_m", column_diameter_m, unit="m")
+    height = check_positive("column_height_m", column_height_m, unit="m")
+    ratio = check_number("sphere_ratio", sphere_ratio, lo=0.05, hi=0.45)
+    max_attempts = int(check_number("max_attempts", max_attempts, lo=1, integer=True))
+    groups = sorted(targets["groups"], key=lambda g: -g["lower_mm"])
+    if groups_mm is not None:
+        want = {round(float(x), 6) for x in groups_mm}
+        groups = [g for g in groups if round(g["lower_mm"], 6) in want]
+    rng = np.random.default_rng([int(seed), 7919])
+    col = _Column(radius, height)
+    placed: list[PlacedClump] = []
+    out_groups: list[dict[str, Any]] = []
+    t_gen = t_place = 0.0
+    attempts_total = 0
+    for gi, grp in enumerate(groups):
+        lower = float(grp["lower_mm"])
+        target = float(grp["mass_kg"])
+        gen = CuboidCutGenerator(lower, r_e_m=ratio * lower * 1e-3,
+                                 seed=int(seed) * 1000 + gi, **(generator_options or {}))
+        mass, count, attempts = 0.0, 0, 0
+        while True:
+            t0 = time.perf_counter()
+            c = gen.clump(count)
+            t_gen += time.perf_counter() - t0
+            if not abs(mass + c.mass_kg - target) < abs(mass - target):
+                break
+            t0 = time.perf_counter()
+            body = shell_spheres(c) if shell_only else c.centres
+            r = float(c.radii.max())
+            bound = c.bounding_radius
+            ok = False
+            for _ in range(max_attempts):
+                attempts += 1
+                rot = _random_rotation(rng)
+                pts0 = body @ rot.T
+                lo, hi = pts0.min(0) - r, pts0.max(0) + r
+                # draw the centre where the rotated clump's box stays inside the column
+                rmax = radius - max(-lo[0], hi[0], -lo[1], hi[1])
+                zlo, zhi = -lo[2], height - hi[2]
+                if rmax <= 0 or zhi <= zlo:
+                    continue
+                rho = rmax * math.sqrt(rng.uniform())
+                phi = 2 * math.pi * rng.uniform()
+                com = np.array([rho * math.cos(phi), rho * math.sin(phi), rng.uniform(zlo, zhi)])
+                pts = pts0 + com
+                if not col.fits_walls(pts, r) or not col.free(com, bound, pts, r):
+                    continue
+                col.add(com, bound, pts, r)
+                placed.append(PlacedClump(lower, c, com, rot))
+                ok = True
+                break
+            t_place += time.perf_counter() - t0
+            if not ok:
+                vol = sum(p.volume_m3 for p in placed)
+                frac = vol / (math.pi * radius**2 * height)
+                raise InputError(
+                    f"the delivery column ({2e3 * radius:g} mm x {1e3 * height:g} mm) is full: "
+                    f"clump {count} of the {lower:g} mm group found no free place in "
+                    f"{max_attempts} tries at a solid fraction of {100 * frac:.1f} %; give a "
+                    "taller column (column_height_mm) or a smaller specimen.")
+            mass += c.mass_kg
+            count += 1
+        attempts_total += attempts
+        out_groups.append({"lower_mm": lower, "upper_mm": grp["upper_mm"], "count": count,
+                           "target_mass_kg": target, "mass_kg": mass,
+                           "mass_error_pct": 100 * (mass - target) / target if target else 0.0,
+                           "sphere_radius_m": ratio * lower * 1e-3, "attempts": attempts,
+                           "generator": gen.report.to_dict()})
+        log.info("delivered %d clumps of %g mm: %.1f g of %.1f g (%d attempts)", count, lower,
+                 1e3 * mass, 1e3 * target, attempts)
+    out_groups.sort(key=lambda g: g["lower_mm"])
+    return Delivery(placed, radius, height, out_groups,
+                    seconds={"clump_generation": t_gen, "placement": t_place},
+                    shell_only=shell_only, seed=int(seed))
