@@ -7,7 +7,8 @@ import pytest
 import trimesh
 
 from lmpdem.clumps import (
-    CuboidCutGenerator, fill_mesh, measure_pgf, measure_sar, read_index, write_library,
+    CuboidCutGenerator, default_r_e, fill_mesh, measure_pgf, measure_sar, read_index,
+    write_library,
 )
 from lmpdem.errors import GeometryError, InputError
 from lmpdem.shape.stats import published_statistics, sample_pgf, sample_sar
@@ -46,6 +47,33 @@ def test_round_trip_pgf_sar(sieve):
     sar = np.mean([measure_sar(c) for c in cs])
     assert abs(pgf - pgf_target) <= 0.3, (pgf, pgf_target)
     assert abs(sar / sar_target - 1) <= 0.05, (sar, sar_target)
+
+
+@pytest.mark.parametrize("sieve", [4.75, 19.0, 26.5])
+def test_round_trip_pgf_sar_other_sieves(sieve):
+    """The same targets for the other groups, at the default r_e rule (mean opening / 10)."""
+    cs = CuboidCutGenerator(sieve, seed=11).generate(200)
+    rng = np.random.default_rng(0)
+    pgf_target = sample_pgf(STATS[sieve].pgf, 100_000, rng).mean()
+    sar_target = sample_sar(STATS[sieve].sar, 100_000, rng).mean()
+    pgf = np.mean([measure_pgf(c) for c in cs])
+    sar = np.mean([measure_sar(c) for c in cs])
+    assert abs(pgf - pgf_target) <= 0.3, (pgf, pgf_target)
+    assert abs(sar / sar_target - 1) <= 0.05, (sar, sar_target)
+
+
+def test_default_r_e_rule_and_explicit_r_e():
+    for sieve, st in STATS.items():
+        g = CuboidCutGenerator(sieve)
+        assert g.r_e == pytest.approx(0.5 * (st.lower_mm + st.upper_mm) * 1e-3 / 10)
+        assert g.r_e == default_r_e(sieve) and g.describe()["r_e_rule"].startswith("mean")
+    g = CuboidCutGenerator(26.5, r_e_m=1.25e-3)
+    assert g.r_e == 1.25e-3 and g.describe()["r_e_rule"] == "given"
+    assert CuboidCutGenerator(9.5, size_over_r_e=8).r_e == pytest.approx(11.35e-3 / 8)
+    # a similar sphere count in every group
+    n = [np.mean([c.n_spheres for c in CuboidCutGenerator(s, seed=1).generate(10)])
+         for s in sorted(STATS)]
+    assert max(n) / min(n) < 2.0, n
 
 
 def test_bad_input_names_the_value(tmp_path):

@@ -7,7 +7,13 @@ sphere filler, true rigid-body properties and LAMMPS files. See ``docs/clumps.md
 3
 """
 
-from .generator import CuboidCutGenerator, GenerationReport, resolve_statistics
+from .generator import (
+    DEFAULT_SIZE_OVER_R_E,
+    CuboidCutGenerator,
+    GenerationReport,
+    default_r_e,
+    resolve_statistics,
+)
 from .lammps_io import (
     placed_com,
     read_index,
@@ -35,7 +41,8 @@ from .templates import (
 )
 
 __all__ = [
-    "Clump", "CuboidCutGenerator", "GenerationReport", "resolve_statistics", "measure_pgf",
+    "Clump", "CuboidCutGenerator", "GenerationReport", "resolve_statistics", "default_r_e",
+    "DEFAULT_SIZE_OVER_R_E", "measure_pgf",
     "measure_sar", "MassProperties", "mesh_mass_properties", "ellipsoid_mass_properties",
     "sphere_union_volume", "LIMESTONE_DENSITY_KG_M3", "ELLIPSOID_SPHERES", "POLYGON_DISKS",
     "ellipsoid_clump", "ellipsoid_family", "polygon_clump", "polygon_family", "fill_mesh",

@@ -2,7 +2,7 @@
 
 Examples::
 
-    lmpdem clumps generate --sieve 9.5 --count 200 --r-e-mm 1.25 --seed 1 --out lib95
+    lmpdem clumps generate --sieve 9.5 --count 200 --seed 1 --out lib95   # r_e: default rule
     lmpdem clumps ellipsoids --out ell
     lmpdem clumps polygons --out poly
     lmpdem clumps fill stone.stl --ratio 0.5 --smoothness-deg 150 --out stone
@@ -50,7 +50,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     g = sub.add_parser("generate", parents=[common], help="cuboid-cut clumps of one sieve group")
     g.add_argument("--sieve", type=float, required=True, help="lower sieve of the group, mm")
     g.add_argument("--count", type=int, default=100)
-    g.add_argument("--r-e-mm", type=float, default=1.25, help="sphere radius r_e, mm")
+    g.add_argument("--r-e-mm", type=float, default=None,
+                   help="sphere radius r_e, mm (default: mean opening of the group / 10)")
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--stats", help="statistics JSON (list of SieveStatistics dicts)")
     g.add_argument("--rule", choices=["sieve", "published"], default="sieve")
@@ -71,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
         meta: dict = {}
         if args.clumps_cmd == "generate":
             gen = CuboidCutGenerator(
-                args.sieve, r_e_m=args.r_e_mm * 1e-3, stats=_load_stats(args.stats),
+                args.sieve, r_e_m=None if args.r_e_mm is None else args.r_e_mm * 1e-3,
+                stats=_load_stats(args.stats),
                 seed=args.seed, density_kg_m3=args.density, rule=args.rule,
                 size_check=args.size_check,
             )

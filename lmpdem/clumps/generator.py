@@ -38,6 +38,8 @@ square by planes that keep the body centre (a half-plane through the centre of a
 at least two corners): for PGF 3 the three planes are drawn at directions 120 degrees apart
 (jittered) at 0.22 l_b from the centre, vertical.
 
+The default r_e is :func:`default_r_e` (mean opening / 10); an r_e given is used as is.
+
 >>> gen = CuboidCutGenerator(13.2, r_e_m=1.25e-3, seed=1)
 >>> c = gen.generate(2)
 >>> all(x.passes(13.2e-3, 16.0e-3) for x in c)
@@ -65,7 +67,10 @@ from .model import Clump
 
 log = logging.getLogger(__name__)
 
-__all__ = ["CuboidCutGenerator", "GenerationReport", "resolve_statistics"]
+__all__ = [
+    "CuboidCutGenerator", "GenerationReport", "resolve_statistics", "default_r_e",
+    "DEFAULT_SIZE_OVER_R_E",
+]
 
 RULES = ("sieve", "published")
 SIZE_CHECKS = ("diameter", "radius", "none")
@@ -99,6 +104,29 @@ def resolve_statistics(
     )
 
 
+#: Default resolution: r_e = mean opening of the group / this (docs/clumps.md, "Resolution").
+DEFAULT_SIZE_OVER_R_E = 10.0
+
+
+def default_r_e(
+    sieve: float | SieveStatistics, size_over_r_e: float = DEFAULT_SIZE_OVER_R_E
+) -> float:
+    """Default sphere radius r_e (m) of a sieve group: ``(lower + upper) / 2 / size_over_r_e``.
+
+    The clump's passage size is drawn uniform between the openings, so their mean is the
+    mean clump size: every group gets clumps about ``size_over_r_e`` radii (5 spheres) across
+    and ~450 spheres, fine enough for the measured PGF and SAR to follow the fits
+    (docs/clumps.md) and the same cost per clump in every group. ``sieve`` is a lower sieve
+    of the published statistics (mm) or a :class:`SieveStatistics`.
+
+    >>> round(default_r_e(4.75) * 1e3, 4), round(default_r_e(26.5) * 1e3, 4)
+    (0.7125, 2.9)
+    """
+    st = sieve if isinstance(sieve, SieveStatistics) else resolve_statistics(sieve)
+    n = check_number("size_over_r_e", size_over_r_e, lo=2.0, lo_open=True)
+    return 0.5 * (st.lower_mm + st.upper_mm) * 1e-3 / n
+
+
 @dataclass
 class GenerationReport:
     """Counts of one :meth:`CuboidCutGenerator.generate` call."""
@@ -128,7 +156,9 @@ class CuboidCutGenerator:
     Args:
         sieve_mm: the group's lower sieve (4.75, 9.5, 13.2, 16, 19, 26.5 for the published
             statistics).
-        r_e_m: sphere radius r_e, m (default 1.25 mm, the mortar sphere radius of the method).
+        r_e_m: sphere radius r_e, m. Default (``None``): :func:`default_r_e`, the mean
+            opening of the group over ``size_over_r_e`` (10), so that every group's clumps are
+            about as many spheres across (~450 spheres each); a value given is used as is.
         stats: the group's :class:`SieveStatistics`, or a table of them; default the published.
         seed: clump ``i`` uses ``numpy.random.default_rng([seed, i])``: the same seed gives the
             same clumps whatever the count.
@@ -139,6 +169,7 @@ class CuboidCutGenerator:
         sar_range, pgf_range: truncation of the SAR and PGF draws.
         min_edge_r_e: shortest outline edge a cut may leave, in r_e.
         max_tries: draws per clump before giving up with :class:`GeometryError`.
+        size_over_r_e: the default rule's mean opening / r_e (used only without ``r_e_m``).
 
     >>> g = CuboidCutGenerator(26.5, r_e_m=2e-3, seed=3)
     >>> g.generate(1)[0].drawn["PGF"] == g.generate(1)[0].drawn["PGF"]
@@ -148,7 +179,7 @@ class CuboidCutGenerator:
     def __init__(
         self,
         sieve_mm: float,
-        r_e_m: float = 1.25e-3,
+        r_e_m: float | None = None,
         *,
         stats: SieveStatistics | dict[float, SieveStatistics] | None = None,
         seed: int = 0,
@@ -162,11 +193,17 @@ class CuboidCutGenerator:
         inset_r_e: float | None = None,
         max_tries: int = 200,
         calibration_passes: int = 2,
+        size_over_r_e: float = DEFAULT_SIZE_OVER_R_E,
     ) -> None:
         self.stats = resolve_statistics(sieve_mm, stats)
         self.sieve_mm = float(self.stats.lower_mm)
         self.lower_m = self.stats.lower_mm * 1e-3
         self.upper_m = self.stats.upper_mm * 1e-3
+        if r_e_m is None:
+            self.r_e_rule = f"mean opening / {float(size_over_r_e):g}"
+            r_e_m = default_r_e(self.stats, size_over_r_e)
+        else:
+            self.r_e_rule = "given"
         self.r_e = check_positive("r_e_m", r_e_m, unit="m")
         half = 0.5 * self.lower_m
         if self.r_e >= half:
@@ -174,7 +211,8 @@ class CuboidCutGenerator:
                 f"r_e = {self.r_e * 1e3:g} mm is not smaller than half the lower sieve of the "
                 f"{self.stats.lower_mm:g}-{self.stats.upper_mm:g} mm group ({half * 1e3:g} mm): "
                 "a clump would be a single sphere; choose r_e < "
-                f"{half * 1e3:g} mm (a tenth of the sieve or less resolves the shape)."
+                f"{half * 1e3:g} mm, or leave r_e out for the default "
+                f"({default_r_e(self.stats) * 1e3:.3g} mm, mean opening / 10, resolves the shape)."
             )
         self.seed = int(check_number("seed", seed, lo=0, integer=True))
         self.density = check_positive("density_kg_m3", density_kg_m3, unit="kg/m^3")
@@ -214,7 +252,7 @@ class CuboidCutGenerator:
         """Parameters, for the record written next to a library."""
         return {
             "family": "cuboid-cut", "sieve_mm": [self.stats.lower_mm, self.stats.upper_mm],
-            "r_e_m": self.r_e, "seed": self.seed, "rule": self.rule,
+            "r_e_m": self.r_e, "r_e_rule": self.r_e_rule, "seed": self.seed, "rule": self.rule,
             "size_check": self.size_check, "sieve_check": self.sieve_check,
             "density_kg_m3": self.density, "sar_range": list(self.sar_range),
             "pgf_range": list(self.pgf_range), "min_edge_m": self.min_edge,
@@ -373,34 +411,46 @@ class CuboidCutGenerator:
                 scale *= 2 * R / got_size
         stretch = np.array([scale, scale, scale * z_scale])
         verts = verts * stretch
-        centres, ends = self._fill(verts, planes, stretch)
-        if len(centres) == 0:
-            return "no-sphere-fits"
         # faces from the planes through each vertex (normals of the stretched solid)
         v, f = polytope_mesh(verts, inc, planes[0] / stretch)
         props = mesh_mass_properties(v, f, self.density)
         com = props.com
+        # The lattice quantises the size (sd ~4 % of it at the default r_e): when the centred
+        # lattice misses the group, the lattices of the other parity (half a spacing off in
+        # x and y, in z, in all three; rule "sieve" only) are tried before the draw is
+        # rejected. Only the first in the group is kept (recorded as "lattice_parity").
+        parities = [(0, 0, 0)]
+        if self.rule == "sieve" and self.sieve_check:
+            parities += [(1, 1, 0), (0, 0, 1), (1, 1, 1)]
+        s = math.nan
+        for parity in parities:
+            centres, ends = self._fill(verts, planes, stretch, parity)
+            if len(centres) == 0:
+                continue
+            # = clump.passage_size(): the hull of the centres is the hull of the column ends
+            s = passage_size(ends - com, pad=r_e)
+            if not self.sieve_check or self.lower_m < s <= self.upper_m:
+                break
+        else:
+            return "no-sphere-fits" if math.isnan(s) else "sieve"
         centres = centres - com
         v = v - com
         props = props.translated(-com)
         radii = np.full(len(centres), r_e)
         clump = Clump(centres, radii, props, solid="cut-polyhedron", family="cuboid-cut",
                       solid_vertices=v, solid_faces=f)
-        # = clump.passage_size(): the hull of the centres is the hull of the column ends
-        s = passage_size(ends - com, pad=r_e)
-        if self.sieve_check and not (self.lower_m < s <= self.upper_m):
-            return "sieve"
         clump.drawn = {
             "sieve_mm": [self.stats.lower_mm, self.stats.upper_mm], "rule": self.rule,
             "R_m": R, "SAR": sar, "PGF": pgf, "l_b_m": l_b, "h_c_m": h_c, "cuts": cuts,
             "z_scale": z_scale, "scale": scale, "passage_size_m": s, "r_e_m": r_e,
             "inset_m": self.inset, "min_edge_m": relax * self.min_edge,
+            "lattice_parity": list(parity),
         }
         return clump
 
     def _fill(
         self, verts: np.ndarray, planes: tuple[np.ndarray, np.ndarray] | None = None,
-        stretch: np.ndarray | None = None,
+        stretch: np.ndarray | None = None, parity: tuple[int, int, int] = (0, 0, 0),
     ) -> tuple[np.ndarray, np.ndarray]:
         """Lattice points (spacing r_e, centred on the solid's box) at least ``inset`` inside
         every face of the convex solid with vertices ``verts``, and the lowest and highest
@@ -409,7 +459,8 @@ class CuboidCutGenerator:
         ``planes`` (normals, offsets) are half-spaces of the solid before it was stretched by
         the diagonal ``stretch``; without them the faces come from the hull of ``verts``.
         The points are found per (x, y) column: each face bounds z from above or below (or,
-        vertical, keeps or drops the column), so the cost is columns x faces.
+        vertical, keeps or drops the column), so the cost is columns x faces. ``parity`` 1 on
+        an axis puts the lattice half a spacing off the centred one (one more row, centred).
         """
         r_e, d = self.r_e, self.inset
         lo, hi = verts.min(0), verts.max(0)
@@ -418,7 +469,7 @@ class CuboidCutGenerator:
             span = hi[k] - lo[k] - 2 * d
             if span < -1e-12 * r_e:
                 return np.zeros((0, 3)), np.zeros((0, 3))
-            n = int(math.floor(max(span, 0.0) / r_e + 1e-9)) + 1
+            n = int(math.floor(max(span, 0.0) / r_e + 1e-9)) + 1 + int(parity[k])
             mid = 0.5 * (lo[k] + hi[k])
             axes.append(mid + (np.arange(n) - 0.5 * (n - 1)) * r_e)
         if planes is None:
