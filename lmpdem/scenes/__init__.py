@@ -5,14 +5,11 @@ from __future__ import annotations
 from ..errors import InputError
 from .base import Prepared, Scene
 from .compaction import CompactionParams, CompactionScene
-from .biaxial import BiaxialParams, BiaxialScene
 from .pour import PourParams, PourScene
-from .triaxial import TriaxialParams, TriaxialScene
-from .uniaxial import UniaxialParams, UniaxialScene
+from .specimen import SpecimenParams, SpecimenScene
 
 SCENES: dict[str, type[Scene]] = {cls.name: cls for cls in (PourScene, CompactionScene,
-                                                          TriaxialScene, BiaxialScene,
-                                                          UniaxialScene)}
+                                                          SpecimenScene)}
 
 
 def get_scene(name: str) -> Scene:
@@ -23,6 +20,4 @@ def get_scene(name: str) -> Scene:
         raise InputError(f"unknown scene {name!r}; the scenes are: {', '.join(sorted(SCENES))}.") from None
 
 
-__all__ = ["SCENES", "Prepared", "Scene", "get_scene", "PourParams", "PourScene",
-           "TriaxialParams", "TriaxialScene", "BiaxialParams", "BiaxialScene",
-           "UniaxialParams", "UniaxialScene"]
+__all__ = ["SCENES", "Prepared", "Scene", "get_scene", "PourParams", "PourScene"]

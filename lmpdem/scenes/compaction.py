@@ -21,7 +21,7 @@ aggregates' solid volumes (not their spheres') and ``H`` the specimen height; th
 the skeleton itself (highest solid vertex) is reported beside it.
 
 Contact stiffness: limestone's E = 39.3 GPa would need a step about 16 times smaller; the
-default softens it to 0.1 GPa and the result reports the overlaps it gives.
+default softens it to 0.05 GPa and the result reports the overlaps it gives.
 
 Example:
     >>> from lmpdem.scenes.compaction import CompactionParams
@@ -59,7 +59,7 @@ log = logging.getLogger(__name__)
 G = 9.81
 DATA_FILE, RIGID_FILE, DUMP_FILE = "skeleton.data", "bodies.rigid", "skeleton.dump"
 HOLD_FILE = "hold.txt"
-HERTZ_STEPS = 20.0
+HERTZ_STEPS = 15.0
 
 
 @dataclass(frozen=True)
@@ -80,20 +80,20 @@ class CompactionParams(Params):
     column_height_m: float = param(0.25, unit="m", doc="height of the delivery column",
                                    lo=0.02, hi=2.0)
     seed: int = param(1, doc="seed of clump generation and placement", lo=0, hi=900_000_000)
-    sphere_ratio: float = param(0.25, doc="DEM sphere radius of a group's clumps over its "
+    sphere_ratio: float = param(0.3, doc="DEM sphere radius of a group's clumps over its "
                                 "lower sieve", lo=0.05, hi=0.45)
     shell_only: bool = param(True, doc="drop the clump spheres buried inside the lattice")
     youngs_modulus_Pa: float = param(
-        1e8, unit="Pa", lo=1e5, hi=1e12,
-        doc="aggregate Young's modulus in contacts; softened from limestone's 39.3 GPa (the "
-            "result reports the overlaps)")
+        5e7, unit="Pa", lo=1e5, hi=1e12,
+        doc="aggregate Young's modulus in contacts; softened from limestone's 39.3 GPa so the "
+            "step is about 14 times larger (the result reports the overlaps)")
     poisson: float = param(0.23, doc="aggregate Poisson's ratio (limestone)", lo=0.0, hi=0.5,
                            hi_open=True)
     friction: float = param(0.5, doc="Coulomb friction, aggregate-aggregate and walls",
                             lo=0.0, hi=10.0)
     restitution: float = param(0.3, doc="normal coefficient of restitution (Tsuji damping)",
                                lo=0.0, hi=1.0, lo_open=True)
-    wall_speed_m_s: float = param(1.5, unit="m/s", doc="speed of the top wall going down",
+    wall_speed_m_s: float = param(2.0, unit="m/s", doc="speed of the top wall going down",
                                   lo=0.0, hi=10.0, lo_open=True)
     settle_ke_ratio: float = param(1e-5, doc="settled when KE < this x M g d_min "
                                    "(1e-5: mean speed about 1 mm/s)", lo=0.0,
@@ -105,7 +105,7 @@ class CompactionParams(Params):
     hold_damping_time_s: float = param(
         0.01, unit="s", doc="time constant m/gamma of the viscous damping during the hold "
         "(0 = none)", lo=0.0, hi=10.0)
-    hold_max_time_s: float = param(0.3, unit="s", doc="cap on the hold", lo=0.0, lo_open=True,
+    hold_max_time_s: float = param(0.15, unit="s", doc="cap on the hold", lo=0.0, lo_open=True,
                                    hi=100.0)
     thermo_every: int = param(1000, doc="steps between thermo lines", lo=1, hi=10_000_000)
     timestep_s: float | None = param(None, unit="s", doc="time step (default: from the Hertz "

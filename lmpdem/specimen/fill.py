@@ -1,0 +1,236 @@
+"""Mortar fill (METHOD.md section 8): the whole cylinder filled with equal spheres on a regular
+lattice; spheres standing in an aggregate join it, the rest are mortar, and mortar spheres are
+removed at random to the target void content; bonds between touching neighbours.
+
+Lattice (``lattice``): ``"sc"`` simple cubic with spacing one diameter (the method's count:
+50,240 sites in a 100 x 100 mm cylinder with 2.5 mm spheres against its 49,520), ``"bcc"`` or
+``"fcc"`` with the nearest-neighbour distance one diameter. Sites are kept whose sphere lies
+inside the cylinder.
+
+Fill rule (``rule``, stated): ``"centre"`` (default): a sphere joins the aggregate whose solid
+holds its centre, i.e. the sphere overlaps the solid by at least its own radius; then the
+aggregate's sites times the cell volume estimate its volume without bias. ``"overlap"``: a
+sphere joins an aggregate when it overlaps the solid at all (signed distance of the centre to
+the convex solid below the radius), the literal reading of the method; it inflates every
+aggregate by a half sphere layer. A sphere claimed by two aggregates goes to the one it lies
+deepest in, so no sphere is in two bodies and none is both mortar and aggregate. An aggregate
+whose solid holds no site gets the free site nearest its centre of mass, so every aggregate
+stays one body.
+
+Void content (stated): every site stands for one lattice cell of the same volume, so the void
+content is ``removed mortar sites / all sites``; the count removed is
+``round(target x all sites)``, which puts the achieved value within ``0.5 / sites`` of the
+target. The aggregate volume fraction is reported by sites and by the solids' volumes.
+
+Bonds: sphere pairs closer than ``bond_factor`` diameters (the lattice's nearest neighbours),
+mortar-mortar (type 1) and aggregate-mortar (type 2); aggregate-aggregate pairs are left to the
+slip contact and pairs inside one aggregate to the rigid body.
+
+>>> sites = lattice_sites("sc", 0.0025, 0.05, 0.1)
+>>> len(sites)
+50240
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.spatial import ConvexHull, cKDTree
+
+from ..checks import check_choice, check_number, check_positive
+from ..errors import InputError
+from .delivery import PlacedClump
+
+log = logging.getLogger(__name__)
+
+__all__ = ["LATTICES", "RULES", "lattice_sites", "cell_volume", "FillResult", "fill",
+           "check_fill_size", "smallest_feature_m"]
+
+LATTICES = ("sc", "bcc", "fcc")
+RULES = ("centre", "overlap")
+MORTAR, AGGREGATE = 1, 2
+
+
+def cell_volume(kind: str, d: float) -> float:
+    """Volume per site of a lattice with nearest-neighbour distance ``d``.
+
+    >>> cell_volume("sc", 1.0), round(cell_volume("fcc", 1.0), 4)
+    (1.0, 0.7071)
+    """
+    check_choice("lattice", kind, LATTICES)
+    if kind == "sc":
+        return d**3
+    if kind == "bcc":
+        a = 2.0 * d / math.sqrt(3.0)
+        return a**3 / 2.0
+    a = math.sqrt(2.0) * d
+    return a**3 / 4.0
+
+
+def lattice_sites(kind: str, d: float, radius_m: float, height_m: float) -> np.ndarray:
+    """Centres of the spheres (diameter ``d``) of a lattice that lie inside the cylinder
+    (axis z through the origin, floor at 0): ``x^2 + y^2 <= (R - d/2)^2``, ``d/2 <= z <= H - d/2``.
+    The lattice is centred on the axis and starts half a diameter above the floor."""
+    check_choice("lattice", kind, LATTICES)
+    d = check_positive("fill_diameter_m", d, unit="m")
+    if kind == "sc":
+        a, basis = d, np.zeros((1, 3))
+    elif kind == "bcc":
+        a = 2.0 * d / math.sqrt(3.0)
+        basis = np.array([[0, 0, 0], [0.5, 0.5, 0.5]]) * a
+    else:
+        a = math.sqrt(2.0) * d
+        basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) * a
+    n_xy = int(math.ceil(radius_m / a)) + 1
+    n_z = int(math.ceil(height_m / a)) + 1
+    ix = np.arange(-n_xy, n_xy + 1) * a
+    iz = np.arange(0, n_z + 1) * a + d / 2.0
+    g = np.stack(np.meshgrid(ix, ix, iz, indexing="ij"), -1).reshape(-1, 3)
+    pts = (g[:, None, :] + basis[None, :, :]).reshape(-1, 3)
+    tol = 1e-9 * d
+    keep = ((pts[:, 0] ** 2 + pts[:, 1] ** 2 <= (radius_m - d / 2) ** 2 + tol)
+            & (pts[:, 2] >= d / 2 - tol) & (pts[:, 2] <= height_m - d / 2 + tol))
+    pts = pts[keep]
+    return pts[np.lexsort((pts[:, 0], pts[:, 1], pts[:, 2]))]
+
+
+def smallest_feature_m(placed: Sequence[PlacedClump]) -> float:
+    """The thinnest aggregate's thickness: the smallest extent of any solid along its own
+    body axes (the clump lies on its base; the extents are its length, width and thickness)."""
+    out = math.inf
+    for p in placed:
+        v = p.clump.solid_vertices
+        ext = np.ptp(v, axis=0) if v is not None else p.clump.extent
+        out = min(out, float(ext.min()))
+    return out
+
+
+def check_fill_size(d: float, placed: Sequence[PlacedClump], lower_sieve_m: float) -> dict[str, float]:
+    """Refuse a fill sphere that cannot resolve the aggregates: larger than the thinnest
+    aggregate (``smallest_feature_m``) or than the smallest sieve of the skeleton."""
+    feature = smallest_feature_m(placed)
+    if d > lower_sieve_m:
+        raise InputError(
+            f"fill_diameter_m = {d:g} m is larger than the smallest coarse sieve "
+            f"({lower_sieve_m:g} m); the fill spheres must be smaller than the aggregates they "
+            f"make up: give fill_diameter_m < {lower_sieve_m:g} m.")
+    if d > feature:
+        raise InputError(
+            f"fill_diameter_m = {d:g} m is larger than the smallest clump feature, the "
+            f"thickness of the thinnest aggregate ({feature:g} m); give fill_diameter_m <= "
+            f"{feature:g} m (or coarser clumps).")
+    return {"smallest_feature_m": feature, "lower_sieve_m": lower_sieve_m}
+
+
+@dataclass
+class FillResult:
+    """The filled specimen.
+
+    Attributes:
+        xyz: (N, 3) centres of the kept spheres (aggregate and mortar), m.
+        body: (N,) aggregate index (0-based) of each sphere, -1 for mortar.
+        bonds: (M, 2) 0-based sphere indices; ``bond_types`` 1 mortar-mortar, 2 aggregate-mortar.
+        stats: counts, void content, volume fractions.
+    """
+
+    xyz: np.ndarray
+    body: np.ndarray
+    bonds: np.ndarray
+    bond_types: np.ndarray
+    stats: dict[str, Any]
+
+
+def _hull_equations(p: PlacedClump) -> np.ndarray:
+    """Outward face planes ``n.x + b <= 0`` of the solid in box coordinates."""
+    v = p.clump.solid_vertices
+    if v is None:
+        raise InputError(f"aggregate {p.clump.name!r} has no solid surface to fill.")
+    w = v @ p.rotation.T + p.com_m
+    return ConvexHull(w).equations
+
+
+def fill(
+    placed: Sequence[PlacedClump],
+    *,
+    radius_m: float,
+    height_m: float,
+    fill_diameter_m: float = 0.0025,
+    lattice: str = "sc",
+    rule: str = "centre",
+    void_fraction: float = 0.04,
+    seed: int = 1,
+    bond_factor: float = 1.001,
+) -> FillResult:
+    """Fill the cylinder, assign spheres to aggregates or mortar, remove voids, find bonds."""
+    d = check_positive("fill_diameter_m", fill_diameter_m, unit="m")
+    check_choice("rule", rule, RULES)
+    vf = check_number("void_fraction", void_fraction, lo=0.0, hi=0.5, hi_open=True)
+    sites = lattice_sites(lattice, d, radius_m, height_m)
+    n = len(sites)
+    tree = cKDTree(sites)
+    depth = np.full(n, np.inf)  # signed distance of the centre to the claiming solid (< 0 inside)
+    owner = np.full(n, -1)
+    reach = 0.0 if rule == "centre" else d / 2.0
+    lost = 0
+    for k, p in enumerate(placed):
+        eq = _hull_equations(p)
+        cand = np.array(tree.query_ball_point(p.com_m, p.clump.bounding_radius + reach + d),
+                        dtype=int)
+        if len(cand):
+            sd = (sites[cand] @ eq[:, :3].T + eq[:, 3]).max(axis=1)
+            hit = sd < (reach if rule == "overlap" else 0.0)
+            c, s = cand[hit], sd[hit]
+            better = s < depth[c]
+            owner[c[better]], depth[c[better]] = k, s[better]
+        if not len(cand) or not (owner[cand] == k).any():
+            # no site inside: the nearest free site stands for the whole aggregate
+            _, near = tree.query(p.com_m, k=8)
+            free = [j for j in np.atleast_1d(near) if owner[j] == -1]
+            j = free[0] if free else int(np.atleast_1d(near)[0])
+            owner[j], depth[j] = k, -np.inf
+            lost += 1
+    counts = np.bincount(owner[owner >= 0], minlength=len(placed))
+    empty = int((counts == 0).sum())  # taken over by a deeper neighbour
+    mortar = np.nonzero(owner < 0)[0]
+    n_remove = int(round(vf * n))
+    if n_remove > len(mortar):
+        raise InputError(
+            f"void_fraction = {vf:g} asks for {n_remove} empty sites but only {len(mortar)} of "
+            f"{n} sites are mortar; lower the void content or the aggregate content.")
+    rng = np.random.default_rng([int(seed), 4099])
+    removed = rng.choice(mortar, n_remove, replace=False) if n_remove else np.zeros(0, int)
+    keep = np.ones(n, bool)
+    keep[removed] = False
+    xyz, body = sites[keep], owner[keep]
+    pairs = cKDTree(xyz).query_pairs(bond_factor * d, output_type="ndarray")
+    ba, bb = body[pairs[:, 0]], body[pairs[:, 1]]
+    bonded = (ba < 0) | (bb < 0)  # at least one mortar sphere
+    pairs = pairs[bonded]
+    btype = np.where((ba[bonded] < 0) & (bb[bonded] < 0), 1, 2)
+    n_agg = int((body >= 0).sum())
+    solids = sum(p.volume_m3 for p in placed)
+    vol = math.pi * radius_m**2 * height_m
+    stats = {
+        "lattice": lattice, "rule": rule, "fill_diameter_m": d, "sites": n,
+        "cell_volume_m3": cell_volume(lattice, d),
+        "aggregate_spheres": n_agg, "mortar_spheres": int(len(xyz) - n_agg),
+        "removed_spheres": n_remove, "spheres": int(len(xyz)),
+        "void_fraction_target": vf, "void_fraction": n_remove / n,
+        "void_error_pp": 100.0 * (n_remove / n - vf),
+        "void_measurement": "removed sites / all sites (each site one lattice cell)",
+        "aggregate_fraction_sites": n_agg / n, "aggregate_fraction_solids": solids / vol,
+        "aggregates": len(placed), "aggregates_given_nearest_site": lost,
+        "aggregates_without_spheres": empty,
+        "spheres_per_aggregate": [int(counts.min()), float(counts.mean()), int(counts.max())],
+        "bonds": int(len(pairs)), "bonds_mortar_mortar": int((btype == 1).sum()),
+        "bonds_aggregate_mortar": int((btype == 2).sum()),
+        "bonds_per_sphere": 2.0 * len(pairs) / max(1, len(xyz)),
+        "bond_factor": bond_factor,
+    }
+    log.info("fill: %d sites, %d aggregate, %d mortar, %d removed, %d bonds", n, n_agg,
+             stats["mortar_spheres"], n_remove, len(pairs))
+    return FillResult(xyz, body, pairs, btype, stats)
