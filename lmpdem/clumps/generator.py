@@ -169,6 +169,8 @@ class CuboidCutGenerator:
         sar_range, pgf_range: truncation of the SAR and PGF draws.
         min_edge_r_e: shortest outline edge a cut may leave, in r_e.
         max_tries: draws per clump before giving up with :class:`GeometryError`.
+        calibration_passes: corrections of height and size measured on the sphere clump
+            (rule "sieve"); one is as good as more, the lattice quantises the rest.
         size_over_r_e: the default rule's mean opening / r_e (used only without ``r_e_m``).
 
     >>> g = CuboidCutGenerator(26.5, r_e_m=2e-3, seed=3)
@@ -192,7 +194,7 @@ class CuboidCutGenerator:
         min_edge_r_e: float = 2.0,
         inset_r_e: float | None = None,
         max_tries: int = 200,
-        calibration_passes: int = 2,
+        calibration_passes: int = 1,
         size_over_r_e: float = DEFAULT_SIZE_OVER_R_E,
     ) -> None:
         self.stats = resolve_statistics(sieve_mm, stats)

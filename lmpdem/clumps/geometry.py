@@ -257,6 +257,11 @@ for _s, _p in _PERT:
 del _rng0, _s, _p
 
 
+_COS_FINE, _SIN_FINE = np.cos(_FINE), np.sin(_FINE)
+_EYE_UV = _FIXED_UV[:, : 3 * 2 * len(_COARSE)]
+_HEMI_UV = _FIXED_UV[:, 3 * 2 * len(_COARSE):]
+
+
 def passage_size(points: np.ndarray, pad: float = 0.0) -> float:
     """Passage size (m) of the convex hull of ``points`` dilated by ``pad`` (sphere radius):
     the side of the smallest square opening it goes through (module docstring).
@@ -271,24 +276,33 @@ def passage_size(points: np.ndarray, pad: float = 0.0) -> float:
     p = p[np.lexsort(p.T[::-1])]
     p = p - p.mean(axis=0)
     _, axes = np.linalg.eigh(p.T @ p + 1e-30 * np.eye(3))
-    # directions in the order: body axes, principal axes, hemisphere
+    # directions in the order: body axes, principal axes, hemisphere; one projection
     nc = len(_COARSE)
-    w_fixed = _widths(p, _FIXED_UV, len(_FIXED_DIRS), nc)
-    w_prin = _widths(p, _uv(*_frames(axes.T), np.broadcast_to(_COARSE, (3, nc))), 3, nc)
-    width = np.vstack([w_fixed[:3], w_prin, w_fixed[3:]])
+    uv = np.hstack([_EYE_UV, _uv(*_frames(axes.T), np.broadcast_to(_COARSE, (3, nc))), _HEMI_UV])
+    proj = p @ uv
+    width = (proj.max(axis=0) - proj.min(axis=0)).reshape(-1, 2, nc).max(axis=1)
     dirs = np.vstack([np.eye(3), axes.T, _HEMI])
     k = width.argmin(axis=1)
-    rows = np.arange(len(dirs))
-    size, ang = width[rows, k], _COARSE[k]
+    size, ang = width[np.arange(len(dirs)), k], _COARSE[k]
     # refine twice: perturb the four best directions, 1-degree angles around their best angle
+    nf = len(_FINE)
     for _sigma, pert in _PERT:
         best = np.argsort(size)[:4]
         trial = (dirs[best][:, None, :] + pert).reshape(-1, 3)
-        base = np.repeat(ang[best], 12)[:, None] + _FINE[None, :]
-        size2, ang2 = _square_sizes(p, trial, base)
+        e1, e2 = _frames(trial / np.sqrt((trial * trial).sum(axis=1))[:, None])
+        # in-plane angles a + f (a: best coarse angle of the parent, f: the fine steps)
+        a = np.repeat(ang[best], 12)
+        base = a[:, None] + _FINE[None, :]
+        c, s = np.cos(base)[..., None], np.sin(base)[..., None]
+        u = c * e1[:, None, :] + s * e2[:, None, :]
+        v = c * e2[:, None, :] - s * e1[:, None, :]
+        proj = p @ np.concatenate([u, v], axis=1).reshape(-1, 3).T
+        w2 = (proj.max(axis=0) - proj.min(axis=0)).reshape(-1, 2, nf).max(axis=1)
+        k = w2.argmin(axis=1)
+        rows = np.arange(len(trial))
         dirs = np.vstack([dirs[best], trial])
-        size = np.concatenate([size[best], size2])
-        ang = np.concatenate([ang[best], ang2])
+        size = np.concatenate([size[best], w2[rows, k]])
+        ang = np.concatenate([ang[best], base[rows, k]])
     return float(size.min()) + 2.0 * pad
 
 
