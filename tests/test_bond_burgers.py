@@ -469,3 +469,133 @@ def test_materials_load_and_reject(tmp_path):
     bad.write_text(text + '\n[mortar2]\nE = [1.0, "Pa"]\n')
     with pytest.raises(ConfigError, match="unknown"):
         load_materials(bad)
+
+
+# ---------------------------------------------------------------------------------------------
+# the per-bond working copy (bond-list order) against the per-atom store: rebuilds, sorting,
+# migration, breakage and restarts written during a run
+
+
+LAT_N = 6
+LAT_D = 2 * RADIUS
+LAT_VALS = coeffs(TABLE3_N, TABLE3_S, pb_kn=2.52e11, pb_ks=9.0e10, sigma_c=0.9e6, tau_c=0.4e6)
+
+
+def lattice_deck(run_block: str, neigh: str = "", ranks_x: bool = False) -> str:
+    D = LAT_D
+    # one create_atoms per site: atom IDs (and so the velocities) do not depend on the ranks
+    sites = "\n".join(f"create_atoms 1 single {(i + 0.5) * D} {(j + 0.5) * D} {(k + 0.5) * D}"
+                      for k in range(LAT_N) for j in range(LAT_N) for i in range(LAT_N))
+    return f"""\
+units si
+{"processors * 1 1" if ranks_x else ""}
+atom_style bpm/sphere
+boundary p p p
+newton on off
+comm_modify vel yes cutoff {3 * D}
+special_bonds lj 0 1 1 coul 0 1 1
+region box block 0 {LAT_N * D} 0 {LAT_N * D} 0 {LAT_N * D}
+create_box 1 box bond/types 1 extra/bond/per/atom 8 extra/special/per/atom 30
+{sites}
+set type 1 diameter {D}
+set type 1 density {DENSITY}
+pair_style zero {1.1 * D}
+pair_coeff * *
+bond_style burgers
+bond_coeff 1 {cstr(LAT_VALS)}
+create_bonds many all all 1 {0.99 * D} {1.01 * D}
+special_bonds lj 0 1 1 coul 1 1 1
+velocity all create 1e17 4928459 dist gaussian
+velocity all set 0.2 NULL NULL sum yes
+fix 1 all nve/sphere
+{neigh}
+timestep 2e-6
+compute bl all bond/local dist b1 b2
+compute pl all property/local batom1 batom2
+thermo_style custom step ke
+thermo 500
+{run_block}
+"""
+
+
+FINAL_DUMPS = """\
+variable nbr equal f_BURGERS_STATE
+print "broken ${nbr}" file broken.txt screen no
+write_dump all custom final.txt id xu yu zu vx vy vz omegax omegay omegaz modify sort id format float %.17g
+dump dl all local 1 bonds.txt c_pl[1] c_pl[2] c_bl[2] c_bl[3]
+dump_modify dl format float %.17g
+run 0
+"""
+
+
+def read_bonds(path: Path) -> dict:
+    d = np.loadtxt(path, skiprows=9, ndmin=2)
+    out = {}
+    for a, b, fn, fs in d:
+        out[(int(min(a, b)), int(max(a, b)))] = (fn, fs)
+    return out
+
+
+def compare_lattices(a: Path, b: Path):
+    fa = np.loadtxt(a / "final.txt", skiprows=9)
+    fb = np.loadtxt(b / "final.txt", skiprows=9)
+    dpos = np.abs(fa[:, 1:4] - fb[:, 1:4]).max() / LAT_D
+    dv = np.abs(fa[:, 4:] - fb[:, 4:]).max() / np.abs(fa[:, 4:]).max()
+    ba, bb = read_bonds(a / "bonds.txt"), read_bonds(b / "bonds.txt")
+    assert ba.keys() == bb.keys()
+    va, vb = np.array([ba[k] for k in sorted(ba)]), np.array([bb[k] for k in sorted(bb)])
+    dforce = np.abs(va - vb).max() / np.abs(va).max()
+    nbr_a = float((a / "broken.txt").read_text().split()[1])
+    nbr_b = float((b / "broken.txt").read_text().split()[1])
+    return dpos, dv, dforce, nbr_a, nbr_b, len(ba)
+
+
+@pytest.mark.mpi
+def test_state_survives_rebuilds_sorting_migration_and_breakage(tmp_path):
+    """A bonded lattice drifting across the rank boundary, on 2 ranks with a bond-list rebuild
+    every step and atom sorting every 7 steps, against 1 rank that never rebuilds or sorts."""
+    steps = 2000
+    a, b = tmp_path / "rebuild_np2", tmp_path / "static_np1"
+    a.mkdir()
+    b.mkdir()
+    run(lattice_deck(f"run {steps}\n" + FINAL_DUMPS, ranks_x=True,
+                     neigh="neigh_modify every 1 delay 0 check no\natom_modify sort 7 0.0"),
+        a, mode="mpiexec", np=2)
+    run(lattice_deck(f"run {steps}\n" + FINAL_DUMPS,
+                     neigh="neigh_modify every 100000 delay 0 check no\natom_modify sort 0 0.0"),
+        b, mode="lmp")
+    dpos, dv, dforce, nbr_a, nbr_b, nb = compare_lattices(a, b)
+    print(f"burgers: lattice rebuild+sort+2 ranks vs static 1 rank: broken {nbr_a:g}/{nbr_b:g}, "
+          f"{nb} intact, max rel diff positions {dpos:.2e} velocities {dv:.2e} bond forces "
+          f"{dforce:.2e}")
+    assert nbr_a == nbr_b and 0 < nbr_a and nb > 0
+    assert dpos < 1e-9 and dv < 1e-9 and dforce < 1e-9
+
+
+def test_restart_written_during_run_continues(tmp_path):
+    """`restart N` writes the state while the working copy is live; the second half run from
+    that file matches the uninterrupted run, breakage included."""
+    a, b = tmp_path / "full", tmp_path / "second"
+    a.mkdir()
+    b.mkdir()
+    neigh = "neigh_modify every 1 delay 0 check no"
+    run(lattice_deck("restart 1000 half\nrun 2000\n" + FINAL_DUMPS, neigh=neigh), a)
+    second = f"""\
+read_restart {a / "half.1000"}
+pair_style zero {1.1 * LAT_D}
+pair_coeff * *
+comm_modify vel yes cutoff {3 * LAT_D}
+fix 1 all nve/sphere
+{neigh}
+compute bl all bond/local dist b1 b2
+compute pl all property/local batom1 batom2
+thermo 500
+run 1000
+""" + FINAL_DUMPS
+    run(second, b)
+    dpos, dv, dforce, nbr_a, nbr_b, nb = compare_lattices(a, b)
+    # the second run counts only the bonds broken after the restart: compare the intact ones
+    print(f"burgers: restart written mid-run vs uninterrupted: {nb} intact bonds, max rel diff "
+          f"positions {dpos:.2e} velocities {dv:.2e} bond forces {dforce:.2e}")
+    assert nb > 0 and nbr_a > 0
+    assert dpos < 1e-6 and dv < 1e-6 and dforce < 1e-6

@@ -366,6 +366,9 @@ void BondBurgers::compute(int eflag, int vflag)
         s[STATUS] = 2.0;
         bondlist[nb][2] = 0;
         break_in_lists(ref);
+        // write through: a rebuilt bond list may leave the broken bond out
+        if (ia < nlocal) store->gather_atom(ia);
+        if (ib < nlocal) store->gather_atom(ib);
         if (ia < nlocal) store->nbroken += 1.0;    // counted once, by the lower ID's owner
         continue;
       }

@@ -7,14 +7,16 @@
      migration to other ranks (grow/copy/exchange callbacks) and restart files (restart
      callback). With newton_bond off both owned atoms of a bond hold the same state.
    - the working copy: one record of BurgersBond::NB doubles per entry of neighbor->bondlist,
-     in bond-list order, which is all that BondBurgers::compute() reads and writes.
+     in bond-list order, which is all that BondBurgers::compute() reads and writes. A per-atom
+     map slot2bond[i][m] names the record of slot m of owned atom i; it moves with the atom
+     when LAMMPS copies atoms within the rank (sorting, holes left by departed atoms).
 
-   The working copy is built from the store (scatter) when the bond list has been rebuilt
-   (neighbor->lastcall changed) or at the first force call of a run, and written back into
-   the store (gather) before atoms move: in pre_exchange() of a reneighbouring step, at the
-   end of a run, and atom by atom when an atom is copied, packed for another rank or written
-   to a restart file while the working copy is live (so a fix that moves atoms in its own
-   pre_exchange, e.g. fix balance, or a restart written during a run see current values). */
+   At the first force call of a run the working copy is built from the store. When the bond
+   list has been rebuilt (neighbor->lastcall changed) a new working copy is built from the
+   old one through the maps (atoms that stayed on the rank) and from the store (atoms that
+   arrived). The store is brought up to date atom by atom only when an atom leaves the rank
+   (pack_exchange), is written to a restart file (pack_restart), when a bond breaks, and for
+   all atoms at the end of a run (post_run). */
 
 #include "fix_burgers_state.h"
 
@@ -33,8 +35,8 @@ using BurgersBond::NB;
 
 FixBurgersState::FixBurgersState(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), state(nullptr), maxbond(0), width(0), nbroken(0.0), bstate(nullptr),
-    bref(nullptr), nbstate(0), live(false), nmax_alloc(0), maxbstate(0), stamp(-1),
-    slot2bond(nullptr)
+    bref(nullptr), nbstate(0), live(false), nmax_alloc(0), maxbstate(0), bstate_old(nullptr),
+    bref_old(nullptr), maxbstate_old(0), nbstate_old(0), stamp(-1), slot2bond(nullptr)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix {} command: it is internal to bond style burgers", style);
   if (atom->bond_per_atom <= 0)
@@ -63,11 +65,13 @@ FixBurgersState::~FixBurgersState()
   memory->destroy(slot2bond);
   memory->destroy(bstate);
   memory->sfree(bref);
+  memory->destroy(bstate_old);
+  memory->sfree(bref_old);
 }
 
 int FixBurgersState::setmask()
 {
-  return PRE_EXCHANGE | POST_RUN;
+  return POST_RUN;
 }
 
 /* ----------------------------------------------------------------------
@@ -107,7 +111,22 @@ void FixBurgersState::gather()
   live = false;
 }
 
-void FixBurgersState::scatter()
+// record of the previous working copy for the bond ta-tb held in slot m of owned atom i, or -1
+int FixBurgersState::find_old(int i, int m, tagint ta, tagint tb) const
+{
+  const int *map = slot2bond[i];
+  int n = map[m];
+  if (n >= 0 && n < nbstate_old && bref_old[n].ta == ta && bref_old[n].tb == tb) return n;
+  for (int k = 0; k < maxbond; k++) {    // the bond list was reordered under the slot
+    n = map[k];
+    if (n >= 0 && n < nbstate_old && bref_old[n].ta == ta && bref_old[n].tb == tb) return n;
+  }
+  return -1;
+}
+
+// build the working copy for the current neighbor->bondlist; from_live: the maps and the
+// current working copy are up to date (a rebuild during a run), else only the store is
+void FixBurgersState::scatter(bool from_live)
 {
   const int nlocal = atom->nlocal;
   const int nbl = neighbor->nbondlist;
@@ -116,6 +135,10 @@ void FixBurgersState::scatter()
   const int *num_bond = atom->num_bond;
   tagint **bond_atom = atom->bond_atom;
 
+  std::swap(bstate, bstate_old);
+  std::swap(bref, bref_old);
+  std::swap(maxbstate, maxbstate_old);
+  nbstate_old = from_live ? nbstate : 0;
   if (nbl > maxbstate) {
     maxbstate = nbl + nbl / 8 + 16;
     memory->destroy(bstate);
@@ -123,7 +146,6 @@ void FixBurgersState::scatter()
     bref = static_cast<BurgersBondRef *>(
         memory->srealloc(bref, sizeof(BurgersBondRef) * maxbstate, "burgers/state:bref"));
   }
-  for (int i = 0; i < nlocal; i++) clear_map(i);
 
   for (int n = 0; n < nbl; n++) {
     int ia = bondlist[n][0], ib = bondlist[n][1];
@@ -140,46 +162,40 @@ void FixBurgersState::scatter()
     if (ib < nlocal)
       for (int m = 0; m < num_bond[ib]; m++)
         if (bond_atom[ib][m] == b.ta) { b.mb = m; break; }
-    if (b.ma >= 0) slot2bond[ia][b.ma] = n;
-    if (b.mb >= 0) slot2bond[ib][b.mb] = n;
 
+    // the state of the lower-ID atom's slot if it is owned here, else the other's
     double *rec = bstate + static_cast<bigint>(n) * NB;
-    const double *src = nullptr;
-    tagint partner = 0;
-    if (b.ma >= 0) {
-      src = state[ia] + b.ma * NS;
-      partner = b.tb;
-    } else if (b.mb >= 0) {
-      src = state[ib] + b.mb * NS;
-      partner = b.ta;
-    }
-    if (!src) {
+    const int i = (b.ma >= 0) ? ia : ib;
+    const int m = (b.ma >= 0) ? b.ma : b.mb;
+    if (m < 0) {
       if (bondlist[n][2] > 0)
         error->one(FLERR, "Bond style burgers: no state slot for bond {}-{}", b.ta, b.tb);
       memset(rec, 0, sizeof(double) * NB);
       continue;
     }
-    if (static_cast<tagint>(src[BurgersSlot::TAG]) != partner) {
-      // the slot belongs to another bond (fresh bond, or the bond list changed under it)
-      memset(rec, 0, sizeof(double) * NB);
+    const int nold = from_live ? find_old(i, m, b.ta, b.tb) : -1;
+    if (nold >= 0) {
+      memcpy(rec, bstate_old + static_cast<bigint>(nold) * NB, sizeof(double) * NB);
     } else {
-      memcpy(rec, src + 1, sizeof(double) * NB);
+      const double *src = state[i] + m * NS;
+      if (static_cast<tagint>(src[BurgersSlot::TAG]) != ((i == ia) ? b.tb : b.ta))
+        // the slot belongs to another bond (fresh bond, or the bond list changed under it)
+        memset(rec, 0, sizeof(double) * NB);
+      else
+        memcpy(rec, src + 1, sizeof(double) * NB);
     }
   }
+
+  for (int i = 0; i < nlocal; i++) clear_map(i);
+  for (int n = 0; n < nbl; n++) {
+    const BurgersBondRef &b = bref[n];
+    if (b.ma >= 0) slot2bond[b.ia][b.ma] = n;
+    if (b.mb >= 0) slot2bond[b.ib][b.mb] = n;
+  }
   nbstate = nbl;
+  nbstate_old = 0;
   stamp = neighbor->lastcall;
   live = true;
-}
-
-void FixBurgersState::refresh()
-{
-  gather();
-  scatter();
-}
-
-void FixBurgersState::pre_exchange()
-{
-  gather();
 }
 
 void FixBurgersState::post_run()
@@ -222,11 +238,9 @@ void FixBurgersState::grow_arrays(int nmax)
 
 void FixBurgersState::copy_arrays(int i, int j, int /*delflag*/)
 {
-  if (live) {
-    gather_atom(i);
-    clear_map(j);
-  }
+  // the atom's working-copy records stay valid: its map moves with it
   memcpy(state[j], state[i], sizeof(double) * width);
+  memcpy(slot2bond[j], slot2bond[i], sizeof(int) * maxbond);
 }
 
 void FixBurgersState::set_arrays(int i)

@@ -60,7 +60,6 @@ class FixBurgersState : public Fix {
   FixBurgersState(class LAMMPS *, int, char **);
   ~FixBurgersState() override;
   int setmask() override;
-  void pre_exchange() override;
   void post_run() override;
   void grow_arrays(int) override;
   void copy_arrays(int, int, int) override;
@@ -79,6 +78,8 @@ class FixBurgersState : public Fix {
   // copy of the state of the bond of owned atom i with atom ID partner, in slot layout;
   // false if atom i holds no such bond
   bool lookup(int i, tagint partner, double *slot) const;
+  // write the working-copy records of owned atom i into its slots of the per-atom store
+  void gather_atom(int i);
 
   double **state;    // state[i][m*NS + k]: slot m of owned atom i (migrates, restarts)
   int maxbond;       // slots per atom
@@ -94,19 +95,22 @@ class FixBurgersState : public Fix {
  private:
   int nmax_alloc;
   int maxbstate;
+  double *bstate_old;          // the previous working copy, while a new one is built
+  BurgersBondRef *bref_old;
+  int maxbstate_old, nbstate_old;
   bigint stamp;       // neighbor->lastcall when the working copy was built
   int **slot2bond;    // slot2bond[i][m]: record of slot m of owned atom i, or -1
 
-  void refresh();
-  void scatter();
+  void scatter(bool from_live);
   void gather();
-  void gather_atom(int i);
   void clear_map(int i);
+  int find_old(int i, int m, tagint ta, tagint tb) const;
 };
 
 inline void FixBurgersState::ensure_current()
 {
-  if (!live || stamp != neighbor->lastcall || nbstate != neighbor->nbondlist) refresh();
+  if (!live) scatter(false);
+  else if (stamp != neighbor->lastcall || nbstate != neighbor->nbondlist) scatter(true);
 }
 
 }    // namespace LAMMPS_NS
