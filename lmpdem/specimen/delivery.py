@@ -15,7 +15,11 @@ Placement, in Python and seeded:
   of the neighbour's spheres is queried with the candidate's spheres;
 * a group stops at the clump count whose mass is nearest its target (a clump is added while
   that brings the total closer: ``|M + m - T| < |M - T|``), so no group overshoots by more
-  than half a clump.
+  than half a clump; once less than two clump masses are missing, ``final_candidates``
+  clumps are drawn and the one that fits the rest best is taken (stated deviation from the
+  plain "place until reached": the 19-31.5 mm groups hold three to five clumps, and one clump
+  more or less moves their share by 20-30 %, R^2 below 0.99; the shapes still come from
+  the group's statistics, only the size of the last clumps is chosen).
 
 Before anything is generated, :func:`check_capacity` refuses a mass target the column (or
 the compacted specimen) cannot hold at a sensible porosity.
@@ -232,6 +236,7 @@ def deliver(
     shell_only: bool = True,
     max_attempts: int = 20000,
     groups_mm: Sequence[float] | None = None,
+    final_candidates: int = 8,
     generator_options: dict[str, Any] | None = None,
 ) -> Delivery:
     """Deliver the coarse groups of ``targets`` (from :func:`~.gradation.mass_targets`).
@@ -243,6 +248,8 @@ def deliver(
         shell_only: keep only the clump spheres that can touch anything.
         max_attempts: positions tried for one clump before the column counts as full.
         groups_mm: deliver only these groups (lower sieves), e.g. for tests.
+        final_candidates: clumps drawn to choose the best-fitting one once less than two
+            clump masses are missing from a group's target (1 = plain nearest count).
         generator_options: extra keyword arguments of :class:`CuboidCutGenerator`.
 
     Raises:
@@ -267,10 +274,18 @@ def deliver(
         target = float(grp["mass_kg"])
         gen = CuboidCutGenerator(lower, r_e_m=ratio * lower * 1e-3,
                                  seed=int(seed) * 1000 + gi, **(generator_options or {}))
-        mass, count, attempts = 0.0, 0, 0
+        mass, count, attempts, drawn = 0.0, 0, 0, 0
         while True:
             t0 = time.perf_counter()
-            c = gen.clump(count)
+            cands = [gen.clump(drawn)]
+            drawn += 1
+            # the last clumps of a group: pick, among a few drawn, the one whose mass fits the
+            # rest of the target best (large groups hold only a handful of clumps)
+            if target - mass < 2.0 * cands[0].mass_kg:
+                for _ in range(final_candidates - 1):
+                    cands.append(gen.clump(drawn))
+                    drawn += 1
+            c = min(cands, key=lambda x: abs(mass + x.mass_kg - target))
             t_gen += time.perf_counter() - t0
             if not abs(mass + c.mass_kg - target) < abs(mass - target):
                 break
@@ -315,6 +330,7 @@ def deliver(
                            "target_mass_kg": target, "mass_kg": mass,
                            "mass_error_pct": 100 * (mass - target) / target if target else 0.0,
                            "sphere_radius_m": ratio * lower * 1e-3, "attempts": attempts,
+                           "clumps_drawn": drawn,
                            "generator": gen.report.to_dict()})
         log.info("delivered %d clumps of %g mm: %.1f g of %.1f g (%d attempts)", count, lower,
                  1e3 * mass, 1e3 * target, attempts)

@@ -3,7 +3,8 @@ lattice; spheres standing in an aggregate join it, the rest are mortar, and mort
 removed at random to the target void content; bonds between touching neighbours.
 
 Lattice (``lattice``): ``"sc"`` simple cubic with spacing one diameter (the method's count:
-50,240 sites in a 100 x 100 mm cylinder with 2.5 mm spheres against its 49,520), ``"bcc"`` or
+48,040 sites in a 100 x 100 mm cylinder with 2.5 mm spheres, a site on the axis, against its
+49,520), ``"bcc"`` or
 ``"fcc"`` with the nearest-neighbour distance one diameter. Sites are kept whose sphere lies
 inside the cylinder.
 
@@ -28,7 +29,7 @@ slip contact and pairs inside one aggregate to the rigid body.
 
 >>> sites = lattice_sites("sc", 0.0025, 0.05, 0.1)
 >>> len(sites)
-50240
+48040
 """
 
 from __future__ import annotations

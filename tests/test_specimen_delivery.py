@@ -1,0 +1,101 @@
+"""Delivery, capacity and fill (pure Python, small systems)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from lmpdem.errors import InputError
+from lmpdem.specimen.check import gradation_check
+from lmpdem.specimen.delivery import check_capacity, deliver
+from lmpdem.specimen.fill import check_fill_size, fill, lattice_sites
+from lmpdem.specimen.gradation import builtin, mass_targets
+
+D = 0.05
+
+
+@pytest.fixture(scope="module")
+def small():
+    t = mass_targets(builtin("AC-16"), diameter_m=D, height_m=D)
+    return t, deliver(t, column_diameter_m=D, column_height_m=2.5 * D, seed=3,
+                      groups_mm=[4.75, 9.5])
+
+
+def test_delivery_is_seeded_non_overlapping_and_inside(small):
+    t, d = small
+    again = deliver(t, column_diameter_m=D, column_height_m=2.5 * D, seed=3, groups_mm=[4.75, 9.5])
+    assert [p.com_m.tolist() for p in d.placed] == [p.com_m.tolist() for p in again.placed]
+    pts = np.vstack([p.sphere_centres(d.dem_spheres(k)) for k, p in enumerate(d.placed)])
+    rad = np.concatenate([np.full(len(d.dem_spheres(k)), p.clump.radii.max())
+                          for k, p in enumerate(d.placed)])
+    body = np.concatenate([np.full(len(d.dem_spheres(k)), k) for k in range(len(d.placed))])
+    pairs = cKDTree(pts).query_pairs(2 * rad.max(), output_type="ndarray")
+    pairs = pairs[body[pairs[:, 0]] != body[pairs[:, 1]]]
+    gap = np.linalg.norm(pts[pairs[:, 0]] - pts[pairs[:, 1]], axis=1) - rad[pairs].sum(1)
+    assert gap.size == 0 or gap.min() >= -1e-12
+    assert (np.hypot(pts[:, 0], pts[:, 1]) + rad <= D / 2 + 1e-12).all()
+    assert (pts[:, 2] - rad >= -1e-12).all() and (pts[:, 2] + rad <= 2.5 * D + 1e-12).all()
+    for g in d.groups:  # nearest count: off by at most half a clump
+        biggest = max(p.mass_kg for p in d.placed if p.group_mm == g["lower_mm"])
+        assert abs(g["mass_kg"] - g["target_mass_kg"]) <= 0.5 * biggest + 1e-12
+
+
+def test_capacity_errors_name_the_value():
+    with pytest.raises(InputError, match=r"fill 70.0 % of the 100 mm specimen"):
+        check_capacity(0.7 * math.pi * 0.05**2 * 0.1, 0.05, 0.25, 0.1)
+    with pytest.raises(InputError, match=r"column_height_mm >= "):
+        check_capacity(0.5 * math.pi * 0.05**2 * 0.1, 0.05, 0.12, 0.1)
+
+
+def test_full_column_is_refused(small):
+    t, _ = small
+    with pytest.raises(InputError, match="delivery column .* is full"):
+        deliver(t, column_diameter_m=D, column_height_m=0.3 * D, seed=1, groups_mm=[4.75],
+                max_attempts=50)
+
+
+def test_fill_assigns_each_sphere_once_and_hits_the_void_target(small):
+    _, d = small
+    fr = fill(d.placed, radius_m=D / 2, height_m=2.5 * D, fill_diameter_m=0.0025, seed=2)
+    s = fr.stats
+    assert abs(s["void_fraction"] - 0.04) * 100 <= 0.2
+    assert s["aggregate_spheres"] + s["mortar_spheres"] == s["spheres"] == len(fr.xyz)
+    assert s["sites"] == s["spheres"] + s["removed_spheres"]
+    assert set(np.unique(fr.body[fr.body >= 0])) == set(range(len(d.placed)))
+    # by sites and by solids the aggregate volume agrees (centre rule is unbiased)
+    assert s["aggregate_fraction_sites"] == pytest.approx(s["aggregate_fraction_solids"], rel=0.1)
+    # bonds only where one end is mortar
+    assert (fr.body[fr.bonds].min(axis=1) < 0).all()
+    assert set(np.unique(fr.bond_types)) <= {1, 2}
+    over = fill(d.placed, radius_m=D / 2, height_m=2.5 * D, rule="overlap", seed=2).stats
+    assert over["aggregate_spheres"] > s["aggregate_spheres"]
+
+
+def test_fill_sphere_larger_than_the_smallest_feature_is_refused(small):
+    _, d = small
+    with pytest.raises(InputError, match=r"fill_diameter_m = 0.006 m is larger than the smallest "
+                                         r"coarse sieve"):
+        check_fill_size(0.006, d.placed, 0.00475)
+    with pytest.raises(InputError, match=r"fill_diameter_m = 0.0045 m is larger than the "
+                                         r"smallest clump feature"):
+        check_fill_size(0.0045, d.placed, 0.00475)
+
+
+@pytest.mark.parametrize("kind, n", [("sc", 48040)])
+def test_lattice_count_near_the_method(kind, n):
+    assert len(lattice_sites(kind, 0.0025, 0.05, 0.1)) == n  # the method had 49,520 (axis on a site)
+    for k in ("bcc", "fcc"):
+        pts = lattice_sites(k, 0.0025, 0.05, 0.1)
+        dmin = cKDTree(pts).query(pts, k=2)[0][:, 1].min()
+        assert dmin == pytest.approx(0.0025)
+
+
+def test_delivered_default_ac20_meets_the_method():
+    g = builtin("AC-20")
+    t = mass_targets(g)
+    d = deliver(t, seed=1, sphere_ratio=0.3)
+    rep = gradation_check(g, d.volume_by_group(), sum(x["volume_m3"] for x in t["groups"]))
+    assert rep["r2"] >= 0.99 and rep["all_in_band"], rep
