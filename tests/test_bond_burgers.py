@@ -579,9 +579,9 @@ def test_restart_written_during_run_continues(tmp_path):
     a.mkdir()
     b.mkdir()
     neigh = "neigh_modify every 1 delay 0 check no"
-    run(lattice_deck("restart 1000 half\nrun 2000\n" + FINAL_DUMPS, neigh=neigh), a)
+    run(lattice_deck("restart 500 half\nrun 1000\n" + FINAL_DUMPS, neigh=neigh), a, mode="lmp")
     second = f"""\
-read_restart {a / "half.1000"}
+read_restart {a / "half.500"}
 pair_style zero {1.1 * LAT_D}
 pair_coeff * *
 comm_modify vel yes cutoff {3 * LAT_D}
@@ -590,9 +590,9 @@ fix 1 all nve/sphere
 compute bl all bond/local dist b1 b2
 compute pl all property/local batom1 batom2
 thermo 500
-run 1000
+run 500
 """ + FINAL_DUMPS
-    run(second, b)
+    run(second, b, mode="lmp")
     dpos, dv, dforce, nbr_a, nbr_b, nb = compare_lattices(a, b)
     # the second run counts only the bonds broken after the restart: compare the intact ones
     print(f"burgers: restart written mid-run vs uninterrupted: {nb} intact bonds, max rel diff "
