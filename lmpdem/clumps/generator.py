@@ -61,7 +61,7 @@ from scipy.spatial import ConvexHull
 from ..checks import check_choice, check_number, check_positive
 from ..errors import GeometryError, InputError
 from ..shape.stats import SieveStatistics, published_statistics, sample_pgf, sample_sar
-from .geometry import clip_polytope, max_feret, outline_2d, passage_size, polygon_edges, polytope_mesh
+from .geometry import clip_polytope, hull_mesh, max_feret, outline_2d, passage_size, polygon_edges
 from .massprops import LIMESTONE_DENSITY_KG_M3, mesh_mass_properties
 from .model import Clump
 
@@ -413,8 +413,7 @@ class CuboidCutGenerator:
                 scale *= 2 * R / got_size
         stretch = np.array([scale, scale, scale * z_scale])
         verts = verts * stretch
-        # faces from the planes through each vertex (normals of the stretched solid)
-        v, f = polytope_mesh(verts, inc, planes[0] / stretch)
+        v, f = hull_mesh(verts)
         props = mesh_mass_properties(v, f, self.density)
         com = props.com
         # The lattice quantises the size (sd ~4 % of it at the default r_e): when the centred

@@ -42,7 +42,6 @@ __all__ = [
     "max_feret",
     "passage_size",
     "clip_polytope",
-    "polytope_mesh",
 ]
 
 
@@ -122,31 +121,6 @@ def _monotone_chain(xy: np.ndarray) -> list[int]:
     if len(hull) < 2:  # all points equal
         return order[:1]
     return hull
-
-
-def polytope_mesh(
-    verts: np.ndarray, incidence: np.ndarray, normals: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Outward triangle surface of a simple convex polytope from its vertex-plane incidence
-    (as kept by :func:`clip_polytope`): each face's vertices ordered counter-clockwise about
-    the face's outward normal, fan-triangulated. The same surface as :func:`hull_mesh` of the
-    vertices, without qhull. ``normals`` are the outward normals of the planes (any length;
-    a positive diagonal stretch of the solid keeps the incidence and the faces' order)."""
-    faces = []
-    for pid in np.unique(incidence):
-        idx = np.nonzero((incidence == pid).any(axis=1))[0]
-        if len(idx) < 3:
-            continue
-        n = np.asarray(normals[pid], float)
-        p = verts[idx]
-        c = p.mean(axis=0)
-        e1 = p[0] - c
-        e1 /= np.linalg.norm(e1)
-        e2 = np.cross(n / np.linalg.norm(n), e1)
-        d = p - c
-        order = idx[np.argsort(np.arctan2(d @ e2, d @ e1))]
-        faces.extend((order[0], order[k], order[k + 1]) for k in range(1, len(order) - 1))
-    return verts, np.array(faces, dtype=np.int64)
 
 
 def _tri_area(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
