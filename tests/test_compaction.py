@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -18,7 +19,17 @@ SMALL = {"gradation": "AC-16", "specimen_diameter_m": 0.05, "specimen_height_m":
          "column_height_m": 0.1, "hold_max_time_s": 0.02, "seed": 2}
 
 
+_FLOAT = re.compile(r"-?\d+\.\d*(?:[eE][-+]?\d+)?")
+
+
+def _rounded(text: str) -> str:
+    # the deck's numbers come from generated clumps (mass properties through qhull): compare
+    # them to 10 significant digits so that last-bit changes upstream do not break the test
+    return _FLOAT.sub(lambda m: f"{float(m.group()):.10g}", text)
+
+
 def _golden(name: str, text: str) -> None:
+    text = _rounded(text)
     path = GOLDEN / name
     if os.environ.get("LMPDEM_REGEN_GOLDEN") or not path.exists():
         path.write_text(text)

@@ -20,13 +20,14 @@ D = 0.05
 @pytest.fixture(scope="module")
 def small():
     t = mass_targets(builtin("AC-16"), diameter_m=D, height_m=D)
-    return t, deliver(t, column_diameter_m=D, column_height_m=2.5 * D, seed=3,
+    return t, deliver(t, column_diameter_m=D, column_height_m=2.5 * D, seed=3, sphere_ratio=0.3,
                       groups_mm=[4.75, 9.5])
 
 
 def test_delivery_is_seeded_non_overlapping_and_inside(small):
     t, d = small
-    again = deliver(t, column_diameter_m=D, column_height_m=2.5 * D, seed=3, groups_mm=[4.75, 9.5])
+    again = deliver(t, column_diameter_m=D, column_height_m=2.5 * D, seed=3, sphere_ratio=0.3,
+                    groups_mm=[4.75, 9.5])
     assert [p.com_m.tolist() for p in d.placed] == [p.com_m.tolist() for p in again.placed]
     pts = np.vstack([p.sphere_centres(d.dem_spheres(k)) for k, p in enumerate(d.placed)])
     rad = np.concatenate([np.full(len(d.dem_spheres(k)), p.clump.radii.max())
@@ -82,6 +83,8 @@ def test_fill_sphere_larger_than_the_smallest_feature_is_refused(small):
     with pytest.raises(InputError, match=r"fill_diameter_m = 0.0045 m is larger than the "
                                          r"smallest clump feature"):
         check_fill_size(0.0045, d.placed, 0.00475)
+    ok = check_fill_size(0.0025, d.placed, 0.00475)
+    assert ok["smallest_feature_m"] >= 0.0025
 
 
 @pytest.mark.parametrize("kind, n", [("sc", 48040)])

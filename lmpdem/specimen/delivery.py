@@ -232,7 +232,7 @@ def deliver(
     column_diameter_m: float = 0.1,
     column_height_m: float = 0.25,
     seed: int = 1,
-    sphere_ratio: float = 0.25,
+    sphere_ratio: float = 0.3,
     shell_only: bool = True,
     max_attempts: int = 20000,
     groups_mm: Sequence[float] | None = None,

@@ -111,20 +111,27 @@ def smallest_feature_m(placed: Sequence[PlacedClump]) -> float:
 
 
 def check_fill_size(d: float, placed: Sequence[PlacedClump], lower_sieve_m: float) -> dict[str, float]:
-    """Refuse a fill sphere that cannot resolve the aggregates: larger than the thinnest
-    aggregate (``smallest_feature_m``) or than the smallest sieve of the skeleton."""
+    """Refuse a fill sphere that cannot resolve the aggregates (stated reading of "larger than
+    the smallest clump feature"): larger than the smallest coarse sieve, or larger than the
+    smallest sphere diameter of any clump (the size of the finest feature the clumps resolve).
+    Aggregates thinner than ``d`` are counted, not refused: the nearest-site rule keeps them
+    as one-sphere bodies."""
     feature = smallest_feature_m(placed)
+    sphere = min(2.0 * float(p.clump.radii.min()) for p in placed)
     if d > lower_sieve_m:
         raise InputError(
             f"fill_diameter_m = {d:g} m is larger than the smallest coarse sieve "
             f"({lower_sieve_m:g} m); the fill spheres must be smaller than the aggregates they "
             f"make up: give fill_diameter_m < {lower_sieve_m:g} m.")
-    if d > feature:
+    if d > sphere:
         raise InputError(
             f"fill_diameter_m = {d:g} m is larger than the smallest clump feature, the "
-            f"thickness of the thinnest aggregate ({feature:g} m); give fill_diameter_m <= "
-            f"{feature:g} m (or coarser clumps).")
-    return {"smallest_feature_m": feature, "lower_sieve_m": lower_sieve_m}
+            f"{sphere:g} m spheres of the finest clumps; give fill_diameter_m <= {sphere:g} m "
+            "(or a larger sphere_ratio).")
+    thin = sum(1 for p in placed if p.clump.solid_vertices is not None
+               and float(np.ptp(p.clump.solid_vertices, axis=0).min()) < d)
+    return {"smallest_feature_m": sphere, "thinnest_aggregate_m": feature,
+            "aggregates_thinner_than_fill": thin, "lower_sieve_m": lower_sieve_m}
 
 
 @dataclass

@@ -1,0 +1,50 @@
+"""Build time of the default AC-20 specimen (the ``specimen`` scene with default settings), with
+the share spent in Python and in LAMMPS. Writes bench/specimen.json.
+
+    .venv/bin/python bench/bench_specimen.py [--gradation AC-20] [--out runs/bench_specimen]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+from lmpdem import runner
+
+OUT = Path(__file__).with_name("specimen.json")
+LAMMPS_STAGES = ("compaction_lammps_s", "fill_lammps_s")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--gradation", default="AC-20")
+    ap.add_argument("--out", default="runs/bench_specimen")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    res = runner.run("specimen", {"gradation": args.gradation}, out=args.out, overwrite=True,
+                     progress=False)
+    total = time.perf_counter() - t0
+    st = res.manifest["derived"]["stage_times_s"]
+    lammps = sum(st.get(k, 0.0) for k in LAMMPS_STAGES)
+    v = res.values
+    out = {
+        "gradation": args.gradation, "machine": platform.platform(), "total_s": total,
+        "lammps_s": lammps, "python_s": total - lammps,
+        "lammps_share": lammps / total, "python_share": (total - lammps) / total,
+        "stage_times_s": st, "timings_s": res.manifest["timings_s"],
+        "clumps": v["clumps"], "skeleton_atoms": v["atoms"],
+        "skeleton_porosity": v["skeleton_porosity"], "settled": v["settled"],
+        "r2": v["gradation_check"]["r2"], "all_in_band": v["gradation_check"]["all_in_band"],
+        "fill": v["fill"], "lammps_check": v["lammps_check"],
+        "max_overlap_over_r": v["max_overlap_over_r"],
+    }
+    OUT.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"{args.gradation}: {total:.1f} s, LAMMPS {100 * out['lammps_share']:.0f} %, "
+          f"Python {100 * out['python_share']:.0f} %")
+
+
+if __name__ == "__main__":
+    main()
