@@ -302,7 +302,8 @@ class CuboidCutGenerator:
             f"{self.max_tries} draws (rule={self.rule!r}, size_check={self.size_check!r}, "
             f"r_e = {self.r_e * 1e3:g} mm); rejections: {dict(reasons)}. "
             + ("The published size check with radii cannot hold for this group; use "
-               "size_check='diameter'." if reasons.get("size-check") else
+               "size_check='diameter'." if reasons.get("size-check")
+               and self.size_check == "radius" else
                "Use a smaller r_e" + (" or rule='sieve'." if self.rule != "sieve" else "."))
         )
 
