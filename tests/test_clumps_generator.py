@@ -119,3 +119,14 @@ def test_fill_mesh_volume_match():
     c = fill_mesh(m)
     assert 0.85 < c.drawn["volume_match"] <= 1.0
     assert c.radii.min() / c.radii.max() >= 0.5 - 1e-9
+
+
+def test_parallel_generation_is_identical():
+    a = CuboidCutGenerator(16.0, seed=4)
+    b = CuboidCutGenerator(16.0, seed=4)
+    ca, cb = a.generate(12, start=3), b.generate(12, start=3, workers=2)
+    assert [c.name for c in ca] == [c.name for c in cb]
+    for x, y in zip(ca, cb):
+        assert np.array_equal(x.centres, y.centres) and x.drawn == y.drawn
+    assert (a.report.accepted, a.report.attempts, a.report.rejected) == (
+        b.report.accepted, b.report.attempts, b.report.rejected)

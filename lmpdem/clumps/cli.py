@@ -53,6 +53,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     g.add_argument("--r-e-mm", type=float, default=None,
                    help="sphere radius r_e, mm (default: mean opening of the group / 10)")
     g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--workers", type=int, default=1,
+                   help="processes to generate with (the clumps do not depend on it)")
     g.add_argument("--stats", help="statistics JSON (list of SieveStatistics dicts)")
     g.add_argument("--rule", choices=["sieve", "published"], default="sieve")
     g.add_argument("--size-check", choices=["diameter", "radius", "none"], default="diameter")
@@ -77,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
                 seed=args.seed, density_kg_m3=args.density, rule=args.rule,
                 size_check=args.size_check,
             )
-            clumps = gen.generate(args.count)
+            clumps = gen.generate(args.count, workers=args.workers)
             meta = {**gen.describe(), "report": gen.report.to_dict()}
         elif args.clumps_cmd == "ellipsoids":
             clumps = ellipsoid_family(density_kg_m3=args.density)

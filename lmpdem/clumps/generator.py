@@ -261,17 +261,40 @@ class CuboidCutGenerator:
             "inset_m": self.inset, "statistics": self.stats.to_dict(),
         }
 
-    def generate(self, count: int, start: int = 0) -> list[Clump]:
-        """``count`` clumps with indices ``start .. start+count-1``."""
+    def generate(self, count: int, start: int = 0, workers: int = 1) -> list[Clump]:
+        """``count`` clumps with indices ``start .. start+count-1``.
+
+        ``workers`` > 1 spreads them over that many processes; every clump has its own
+        seed, so the clumps (and the report's counts) are the same for any ``workers``.
+        """
         count = int(check_number("count", count, lo=0, integer=True))
+        workers = int(check_number("workers", workers, lo=1, integer=True))
         t0 = time.perf_counter()
-        out = [self.clump(start + i) for i in range(count)]
+        if workers == 1 or count < 2 * workers:
+            out = [self.clump(start + i) for i in range(count)]
+        else:
+            out = self._generate_parallel(count, start, workers)
         self.report.seconds += time.perf_counter() - t0
         log.info(
             "sieve %g mm: %d clumps, %d draws, rejection rate %.1f %% (%s)", self.sieve_mm,
             self.report.accepted, self.report.attempts, 100 * self.report.rejection_rate,
             dict(self.report.rejected),
         )
+        return out
+
+    def _generate_parallel(self, count: int, start: int, workers: int) -> list[Clump]:
+        import concurrent.futures as cf
+
+        n_chunks = min(count, 4 * workers)  # a few chunks per worker evens out the load
+        bounds = np.linspace(start, start + count, n_chunks + 1).round().astype(int)
+        jobs = [(self, int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        out: list[Clump] = []
+        with cf.ProcessPoolExecutor(max_workers=workers) as ex:
+            for clumps, rep in ex.map(_clump_range, jobs):
+                out.extend(clumps)
+                self.report.accepted += rep.accepted
+                self.report.attempts += rep.attempts
+                self.report.rejected.update(rep.rejected)
         return out
 
     def clump(self, index: int) -> Clump:
@@ -507,6 +530,13 @@ class CuboidCutGenerator:
         pts = np.column_stack([np.repeat(gx, cnt), np.repeat(gy, cnt), az[kz]])
         ends = np.vstack([np.column_stack([gx, gy, az[k0]]), np.column_stack([gx, gy, az[k1]])])
         return pts, ends
+
+
+def _clump_range(job: tuple[CuboidCutGenerator, int, int]) -> tuple[list[Clump], GenerationReport]:
+    """Worker of :meth:`CuboidCutGenerator.generate`: clumps ``a .. b-1`` and their counts."""
+    gen, a, b = job
+    gen.report = GenerationReport()
+    return [gen.clump(i) for i in range(a, b)], gen.report
 
 
 def _sphere_sar(centres: np.ndarray, r: float) -> float:
