@@ -33,10 +33,12 @@ using namespace FixConst;
 using BurgersSlot::NS;
 using BurgersBond::NB;
 
+static constexpr int FROM_STORE = -1, NO_SLOT = -2;
+
 FixBurgersState::FixBurgersState(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), state(nullptr), maxbond(0), width(0), nbroken(0.0), bstate(nullptr),
     bref(nullptr), nbstate(0), live(false), nmax_alloc(0), maxbstate(0), bstate_old(nullptr),
-    bref_old(nullptr), maxbstate_old(0), nbstate_old(0), stamp(-1), slot2bond(nullptr)
+    bref_old(nullptr), nbstate_old(0), stamp(-1), slot2bond(nullptr)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix {} command: it is internal to bond style burgers", style);
   if (atom->bond_per_atom <= 0)
@@ -63,9 +65,9 @@ FixBurgersState::~FixBurgersState()
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(state);
   memory->destroy(slot2bond);
-  memory->destroy(bstate);
+  memory->sfree(bstate);
   memory->sfree(bref);
-  memory->destroy(bstate_old);
+  memory->sfree(bstate_old);
   memory->sfree(bref_old);
 }
 
@@ -135,17 +137,22 @@ void FixBurgersState::scatter(bool from_live)
   const int *num_bond = atom->num_bond;
   tagint **bond_atom = atom->bond_atom;
 
+  // the current working copy becomes the old one; both always have room for maxbstate bonds
   std::swap(bstate, bstate_old);
   std::swap(bref, bref_old);
-  std::swap(maxbstate, maxbstate_old);
   nbstate_old = from_live ? nbstate : 0;
   if (nbl > maxbstate) {
     maxbstate = nbl + nbl / 8 + 16;
-    memory->destroy(bstate);
-    memory->create(bstate, static_cast<bigint>(maxbstate) * NB, "burgers/state:bstate");
+    const bigint nd = static_cast<bigint>(maxbstate) * NB;
+    bstate = static_cast<double *>(memory->srealloc(bstate, sizeof(double) * nd, "burgers/state:bstate"));
+    bstate_old = static_cast<double *>(
+        memory->srealloc(bstate_old, sizeof(double) * nd, "burgers/state:bstate"));
     bref = static_cast<BurgersBondRef *>(
         memory->srealloc(bref, sizeof(BurgersBondRef) * maxbstate, "burgers/state:bref"));
+    bref_old = static_cast<BurgersBondRef *>(
+        memory->srealloc(bref_old, sizeof(BurgersBondRef) * maxbstate, "burgers/state:bref"));
   }
+  if (nbl > static_cast<int>(source.size())) source.resize(maxbstate);
 
   for (int n = 0; n < nbl; n++) {
     int ia = bondlist[n][0], ib = bondlist[n][1];
@@ -163,22 +170,39 @@ void FixBurgersState::scatter(bool from_live)
       for (int m = 0; m < num_bond[ib]; m++)
         if (bond_atom[ib][m] == b.ta) { b.mb = m; break; }
 
-    // the state of the lower-ID atom's slot if it is owned here, else the other's
-    double *rec = bstate + static_cast<bigint>(n) * NB;
+    // where the record comes from: the previous working copy (record >= 0), the slot of the
+    // lower-ID atom if owned here, else of the other atom (FROM_STORE), or nowhere (NO_SLOT)
     const int i = (b.ma >= 0) ? ia : ib;
     const int m = (b.ma >= 0) ? b.ma : b.mb;
     if (m < 0) {
       if (bondlist[n][2] > 0)
         error->one(FLERR, "Bond style burgers: no state slot for bond {}-{}", b.ta, b.tb);
-      memset(rec, 0, sizeof(double) * NB);
-      continue;
-    }
-    const int nold = from_live ? find_old(i, m, b.ta, b.tb) : -1;
-    if (nold >= 0) {
-      memcpy(rec, bstate_old + static_cast<bigint>(nold) * NB, sizeof(double) * NB);
+      source[n] = NO_SLOT;
     } else {
-      const double *src = state[i] + m * NS;
-      if (static_cast<tagint>(src[BurgersSlot::TAG]) != ((i == ia) ? b.tb : b.ta))
+      const int nold = from_live ? find_old(i, m, b.ta, b.tb) : -1;
+      source[n] = (nold >= 0) ? nold : FROM_STORE;
+    }
+  }
+
+  // the usual case, a rebuilt list with the same bonds in the same order: keep the records
+  // where they are instead of copying them
+  bool inplace = from_live;
+  for (int n = 0; inplace && n < nbl; n++)
+    if (source[n] >= 0 && source[n] != n) inplace = false;
+  if (inplace) std::swap(bstate, bstate_old);
+
+  for (int n = 0; n < nbl; n++) {
+    double *rec = bstate + static_cast<bigint>(n) * NB;
+    const int from = source[n];
+    if (from >= 0) {
+      if (!inplace) memcpy(rec, bstate_old + static_cast<bigint>(from) * NB, sizeof(double) * NB);
+    } else if (from == NO_SLOT) {
+      memset(rec, 0, sizeof(double) * NB);
+    } else {
+      const BurgersBondRef &b = bref[n];
+      const bool own_a = b.ma >= 0;
+      const double *src = own_a ? state[b.ia] + b.ma * NS : state[b.ib] + b.mb * NS;
+      if (static_cast<tagint>(src[BurgersSlot::TAG]) != (own_a ? b.tb : b.ta))
         // the slot belongs to another bond (fresh bond, or the bond list changed under it)
         memset(rec, 0, sizeof(double) * NB);
       else
@@ -306,5 +330,6 @@ double FixBurgersState::compute_scalar()
 double FixBurgersState::memory_usage()
 {
   return static_cast<double>(nmax_alloc) * (width * sizeof(double) + maxbond * sizeof(int)) +
-      static_cast<double>(maxbstate) * (NB * sizeof(double) + sizeof(BurgersBondRef));
+      2.0 * maxbstate * (NB * sizeof(double) + sizeof(BurgersBondRef)) +
+      static_cast<double>(source.capacity()) * sizeof(int);
 }

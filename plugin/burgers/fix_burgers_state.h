@@ -8,6 +8,8 @@
 #include "fix.h"
 #include "neighbor.h"
 
+#include <vector>
+
 namespace LAMMPS_NS {
 
 // Layout of one bond slot (doubles) of the per-atom store, see docs/bond_burgers.md.
@@ -94,12 +96,13 @@ class FixBurgersState : public Fix {
 
  private:
   int nmax_alloc;
-  int maxbstate;
+  int maxbstate;              // room in bstate, bref, bstate_old and bref_old
   double *bstate_old;          // the previous working copy, while a new one is built
   BurgersBondRef *bref_old;
-  int maxbstate_old, nbstate_old;
+  int nbstate_old;
   bigint stamp;       // neighbor->lastcall when the working copy was built
   int **slot2bond;    // slot2bond[i][m]: record of slot m of owned atom i, or -1
+  std::vector<int> source;    // scatter(): where record n comes from
 
   void scatter(bool from_live);
   void gather();
