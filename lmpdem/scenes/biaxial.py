@@ -1,0 +1,188 @@
+"""``biaxial``: 2D packing of disks or PGF polygon clumps under a servo-controlled confining
+pressure on four walls (METHOD.md s. 7).
+
+LAMMPS ``dimension 2`` with ``enforce2d``: bodies are disks (plain spheres in the plane) or
+the method's regular-polygon disk clumps (rigid bodies), sized by the area-equivalent
+diameter of the disk or polygon. The initial specimen is a ``width_m`` x ``height_m``
+rectangle (100 mm x 200 mm); the four walls (plane regions moved by variables, opposite
+walls symmetric about the centre) follow the servo law of :mod:`lmpdem.scenes.triaxial`
+with the stress of a wall pair ``sigma = mean |F| / (L t)``: ``L`` the current length of
+the walls, ``t`` the out-of-plane thickness, the volume-share weighted mean body size (the
+disks and polygon prisms are one body size thick, so their masses are those of that slab).
+
+Equilibrium: as in ``triaxial`` (both stresses within tolerance, rms unbalanced body force
+small against the mean contact force). Area fraction (stated): in the measurement rectangle
+``wall_margin`` largest body sizes inside the final walls, the share of area covered by the
+union of disks: exact for lone disks (chord quadrature at the sides), a pixel union (spacing
+a tenth of the smallest disk radius) for clumps. ``solid_area_fraction`` is the same region
+measured with the polygons (the solids the clumps stand for) counted by body centre.
+
+Example:
+    >>> BiaxialParams(particle="polygon", pgf=6).width_m
+    0.1
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..deck import render
+from ..engine import RunOutput
+from ..errors import InputError
+from ..logparse import read_dump_frames
+from ..params import Params, param
+from . import packing as pk
+from .base import Prepared, Scene
+from .triaxial import PackingParams, _check_sizes, packing_timestep
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class BiaxialParams(PackingParams):
+    particle: str = param("disk", doc="body shape: disks or the method's PGF polygon clumps",
+                          choices=("disk", "polygon"))
+    pgf: int = param(6, doc="plane geometry factor (polygon edges) of the clumps (method: 4-8)",
+                     lo=3, hi=12)
+    width_m: float = param(0.1, unit="m", doc="initial specimen width", lo=0.0, lo_open=True,
+                           hi=2.0)
+    height_m: float = param(0.2, unit="m", doc="initial specimen height", lo=0.0, lo_open=True,
+                            hi=4.0)
+
+
+class BiaxialScene(Scene):
+    name = "biaxial"
+    summary = "2D packing of disks or PGF polygon clumps under servo-controlled confinement"
+    Params = BiaxialParams
+    progress_key = "v_sigma_x"
+
+    def prepare(self, params: Params) -> Prepared:
+        p = params if isinstance(params, BiaxialParams) else BiaxialParams(**params.to_dict())
+        classes = pk.size_classes(p.gradation, p.diameter_m)
+        tpl = pk.templates_2d(p.particle, p.pgf, classes, p.density_kg_m3)
+        d_max = max(t.d_eq_m for t in tpl)
+        extent = max(2.0 * t.clump.bounding_radius for t in tpl)
+        _check_sizes(p, d_max, extent, min(p.width_m, p.height_m), "specimen width")
+        xw, yw = p.width_m / 2.0, p.height_m / 2.0
+        counts = pk.body_counts(tpl, p.width_m * p.height_m, p.initial_solid_fraction)
+        if sum(counts) > 200_000:
+            raise InputError(f"{sum(counts)} bodies is above the 200000 this scene allows; use "
+                             "larger bodies or a smaller specimen.")
+
+        def inside(pts: np.ndarray, rad: np.ndarray) -> bool:
+            return bool((np.abs(pts[:, 0]) + rad < xw).all() and (np.abs(pts[:, 1]) + rad < yw).all())
+
+        def sample(rng: np.random.Generator, rb: float) -> np.ndarray:
+            return np.array([rng.uniform(-max(xw - rb, 0), max(xw - rb, 0)),
+                             rng.uniform(-max(yw - rb, 0), max(yw - rb, 0)), 0.0])
+
+        placed = pk.random_assembly(tpl, counts, inside=inside, sample=sample, dim=2, seed=p.seed)
+        files, include, rigid = pk.body_files(tpl, placed, p.seed)
+        files["bodies.lmp"] = include
+        if rigid is not None:
+            files["bodies_rigid.txt"] = rigid
+        ts = packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(xw, yw))
+        r_max_sphere = max(float(t.clump.radii.max()) for t in tpl)
+        margin = 2.0 * extent
+        thickness = sum(d * s for d, s in classes)
+        context: dict[str, Any] = {
+            **p.to_dict(),
+            "scene": self.name, "title": self.summary, "lmpdem_version": __version__,
+            "timestep_s": ts.dt_s, "rigid": rigid is not None,
+            "molecules": [t.clump.name for t in tpl], "n_bodies": len(placed),
+            "half_width0_m": xw, "half_height0_m": yw, "thickness_m": thickness,
+            "box_x_m": xw + margin, "box_y_m": yw + margin, "box_z_m": extent,
+            "comm_cutoff_m": extent + 0.4 * r_max_sphere,
+            "skin_m": 0.2 * r_max_sphere,
+            "wall_modulus_Pa": p.youngs_modulus_Pa / (2.0 * (1.0 - p.poisson**2)),
+            "max_steps": int(math.ceil(p.max_time_s / ts.dt_s)),
+        }
+        deck = render("biaxial.lmp.j2", context)
+        derived = {
+            "n_bodies": len(placed),
+            "n_spheres": int(sum(tpl[b.template].clump.n_spheres for b in placed)),
+            "bodies_per_class": counts, "size_classes_m": [c[0] for c in classes],
+            "volume_shares": [c[1] for c in classes], "d_max_m": d_max, "body_extent_m": extent,
+            "thickness_m": thickness, "max_steps": context["max_steps"],
+            "wall_modulus_Pa": context["wall_modulus_Pa"],
+            "template_solid_area_m2": [t.solid_m for t in tpl],
+        }
+        return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
+
+    def analyze(self, run_dir: Path, output: RunOutput, prepared: Prepared,
+                params: Params) -> dict[str, Any]:
+        p = params
+        assert isinstance(p, BiaxialParams)
+        _, cols, data = read_dump_frames(run_dir / "final.dump")[-1]
+        col = {c: data[:, i] for i, c in enumerate(cols)}
+        xy = np.column_stack([col["x"], col["y"]])
+        r, mol = col["radius"], col["mol"].astype(int)
+        last = output.thermo[0]  # the servo run's last line (at the halt)
+        xw, yw = float(last["v_xw"][-1]), float(last["v_yw"][-1])
+        d_max = prepared.derived["d_max_m"]
+        m = p.wall_margin * d_max
+        ax, ay = xw - m, yw - m
+        if 2 * ax < d_max or 2 * ay < d_max:
+            raise InputError(
+                f"the measurement rectangle ({2 * ax * 1e3:.1f} x {2 * ay * 1e3:.1f} mm) is "
+                f"smaller than the bodies ({d_max * 1e3:.1f} mm); lower wall_margin = "
+                f"{p.wall_margin} or use a larger specimen.")
+        rigid = bool((np.bincount(mol) > 1).any())
+        if rigid:
+            h = float(r.min()) / 10.0
+            phi = pk.union_fraction(xy, r, np.array([-ax, -ay]), np.array([ax, ay]),
+                                    lambda g: np.ones((1, 1), bool), h)
+            method = (f"pixel union of the clump disks (spacing {h:.3g} m) in the measurement "
+                      "rectangle; own overlaps counted once")
+        else:
+            phi = float(pk.disk_area_in_rect(xy, r, -ax, ax, -ay, ay).sum() / (4 * ax * ay))
+            method = "exact disk area in the measurement rectangle (chord quadrature at the sides)"
+        ids, cen = pk.body_centres(np.column_stack([xy, np.zeros(len(r))]), mol, col["mass"])
+        inside = (np.abs(cen[:, 0]) < ax) & (np.abs(cen[:, 1]) < ay)
+        in_region = ids[inside]
+        areas = np.array(prepared.derived["template_solid_area_m2"])
+        solid_area = areas[0] * inside.sum() if len(areas) == 1 else float("nan")
+        pairs, ov = pk.body_contacts(np.column_stack([xy, np.zeros(len(r))]), r, mol)
+        z_mean, rattlers = pk.coordination(pairs, in_region)
+        steps = int(last["Step"][-1])
+        equilibrated = steps < prepared.derived["max_steps"]
+        sx, sy = float(last["f_window[1]"][-1]), float(last["f_window[2]"][-1])
+        result = {
+            "n_bodies": int(len(ids)),
+            "n_spheres": int(len(r)),
+            "area_fraction": phi,
+            "porosity": 1.0 - phi,
+            "solid_area_fraction": solid_area / (4 * ax * ay),
+            "measurement": {"method": method, "half_width_m": ax, "half_height_m": ay,
+                            "bodies_in_region": int(len(in_region)),
+                            "solid_area_fraction": "body solids (disk or polygon) counted by "
+                                                   "centre, mono only"},
+            "coordination_number": z_mean,
+            "rattler_fraction": rattlers,
+            "final_width_m": 2 * xw, "final_height_m": 2 * yw,
+            "sigma_x_Pa": sx, "sigma_y_Pa": sy,
+            "pressure_error": max(abs(sx / p.confining_pressure_Pa - 1),
+                                  abs(sy / p.confining_pressure_Pa - 1)),
+            "unbalanced_force_ratio": float(last["v_ufr"][-1]),
+            "equilibrated": equilibrated,
+            "equilibrium_criterion": (f"|sigma/target - 1| < {p.pressure_tolerance:g} on both wall "
+                                      f"pairs, rms unbalanced force < {p.unbalanced_force_ratio:g}"
+                                      " x mean contact force"),
+            "equilibrium_time_s": steps * prepared.timestep.dt_s,
+            "steps": steps,
+            "max_overlap_over_d": float(ov.max() / d_max) if ov.size else 0.0,
+            "mean_overlap_over_d": float(ov.mean() / d_max) if ov.size else 0.0,
+            "pressure_over_modulus": p.confining_pressure_Pa / p.youngs_modulus_Pa,
+        }
+        if not equilibrated:
+            log.warning("biaxial run in %s reached max_time_s = %g s before equilibrium "
+                        "(pressure error %.3g, unbalanced force ratio %.3g)", run_dir,
+                        p.max_time_s, result["pressure_error"], result["unbalanced_force_ratio"])
+        return result

@@ -1,0 +1,424 @@
+"""What the two packing scenes (``triaxial``, ``biaxial``) share: body templates, the loose
+initial assembly, the deck's body files, and the measurements (solid fraction in a region,
+body-to-body contacts).
+
+Pure numpy/scipy; nothing here runs LAMMPS or writes files.
+
+* Bodies are sized by their solid: ``d_eq`` is the volume-equivalent diameter (3D) or the
+  area-equivalent diameter (2D) of the solid a body stands for (sphere, spheroid, disk,
+  regular polygon), so spheres and clumps of one size class hold the same solid.
+* The initial assembly is random sequential addition: bodies (largest first) get a random
+  centre and orientation inside the initial container until no sphere overlaps another body
+  or a wall; a body that finds no place in ``max_tries`` makes the assembly fail with an
+  :class:`~lmpdem.errors.InputError` (lower the initial solid fraction).
+* The solid fraction of a region counts every point covered by at least one sphere once
+  (overlaps of a clump's own spheres counted once). Lone spheres and disks: exact (spherical
+  caps, and a lens-area quadrature for spheres cut by the measurement cylinder; a chord
+  quadrature for disks cut by the measurement rectangle). Clumps: a voxel (pixel) union.
+
+Example:
+    >>> import numpy as np
+    >>> v = sphere_volume_in_cylinder(np.array([[0.0, 0.0, 0.0]]), np.array([1.0]), 10.0, -5.0, 5.0)
+    >>> round(float(v[0]), 6) == round(4 / 3 * np.pi, 6)
+    True
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from ..clumps import Clump, ellipsoid_clump, polygon_clump
+from ..clumps.massprops import MassProperties, ellipsoid_mass_properties
+from ..clumps.lammps_io import molecule_text, rigid_infile_text
+from ..errors import InputError
+from ..specimen.gradation import builtin, coarse_groups
+
+log = logging.getLogger(__name__)
+
+GRADATIONS = ("mono", "AC-16", "AC-20", "AC-25")
+#: Gauss-Legendre nodes of the lens-area and chord quadratures (error < 1e-9 of a sphere).
+_GAUSS = np.polynomial.legendre.leggauss(48)
+
+
+@dataclass
+class BodyTemplate:
+    """One kind of body: its clump (body frame, COM at the origin), size and volume share."""
+
+    clump: Clump
+    d_eq_m: float
+    share: float
+    solid_m: float  # solid volume (3D) or area (2D) the body stands for
+
+    @property
+    def rigid(self) -> bool:
+        """A clump of several spheres is a rigid body; a lone sphere or disk is not."""
+        return self.clump.n_spheres > 1
+
+
+def size_classes(gradation: str, diameter_m: float) -> list[tuple[float, float]]:
+    """(d_eq in m, solid volume share) per size class.
+
+    ``"mono"``: one class of ``diameter_m``. A built-in gradation: one class per coarse sieve
+    group (> 4.75 mm), d_eq = geometric mean of its two sieves, share = its retained mass
+    over the coarse mass (the fines are the mortar's, not the skeleton's).
+
+    >>> [round(d * 1e3, 2) for d, _ in size_classes("AC-16", 0.01)]
+    [6.71, 11.2, 14.53, 17.44]
+    """
+    if gradation == "mono":
+        return [(float(diameter_m), 1.0)]
+    groups = coarse_groups(builtin(gradation))
+    total = sum(g["retained_pct"] for g in groups)
+    return [(math.sqrt(g["lower_mm"] * g["upper_mm"]) * 1e-3, g["retained_pct"] / total)
+            for g in groups]
+
+
+def _sphere_clump(d: float, density: float, name: str) -> Clump:
+    r = d / 2.0
+    return Clump(np.zeros((1, 3)), np.array([r]), ellipsoid_mass_properties((r, r, r), density),
+                 solid="sphere", family="sphere", name=name)
+
+
+def _disk_clump(d: float, density: float, name: str) -> Clump:
+    # a disk one diameter thick, like the polygon prisms of the polygon family
+    r = d / 2.0
+    t = d
+    m = density * math.pi * r * r * t
+    inertia = np.diag([m * (3 * r * r + t * t) / 12, m * (3 * r * r + t * t) / 12, m * r * r / 2])
+    props = MassProperties(m, math.pi * r * r * t, np.zeros(3), inertia)
+    return Clump(np.zeros((1, 3)), np.array([r]), props, solid="disk", family="disk", name=name)
+
+
+def templates_3d(particle: str, sar: float, classes: list[tuple[float, float]],
+                 density: float) -> list[BodyTemplate]:
+    """Spheres, or the method's ellipsoid clumps (SAR -> sphere count), one per size class.
+
+    >>> t = templates_3d("ellipsoid", 2.0, [(0.01, 1.0)], 2700.0)
+    >>> t[0].clump.n_spheres, round(t[0].solid_m / (np.pi / 6 * 0.01**3), 9)
+    (6, 1.0)
+    """
+    out = []
+    for k, (d, share) in enumerate(classes):
+        v = math.pi / 6.0 * d**3
+        if particle == "sphere":
+            c = _sphere_clump(d, density, f"sphere_{k}")
+        else:
+            b = 0.5 * d / sar ** (1.0 / 3.0)  # spheroid a = SAR b with a b^2 = (d/2)^3
+            c = ellipsoid_clump(sar, thickness_m=2.0 * b, density_kg_m3=density)
+            c.name = f"ellipsoid_{k}"
+        out.append(BodyTemplate(c, d, share, v))
+    return out
+
+
+def templates_2d(particle: str, pgf: int, classes: list[tuple[float, float]],
+                 density: float) -> list[BodyTemplate]:
+    """Disks, or the method's regular-polygon disk clumps (PGF -> disk count), per size class.
+
+    >>> t = templates_2d("polygon", 6, [(0.01, 1.0)], 2700.0)
+    >>> t[0].clump.n_spheres
+    19
+    """
+    out = []
+    for k, (d, share) in enumerate(classes):
+        area = math.pi / 4.0 * d * d
+        if particle == "disk":
+            c = _disk_clump(d, density, f"disk_{k}")
+        else:
+            circum = math.sqrt(area / (0.5 * pgf * math.sin(2.0 * math.pi / pgf)))
+            c = polygon_clump(pgf, circumradius_m=circum, density_kg_m3=density)
+            c.name = f"polygon_{k}"
+            c.centres[:, 2] = 0.0  # the prism is symmetric about z = 0 (round-off only); 2D needs 0
+            c.props = MassProperties(c.props.mass, c.props.volume,
+                                     np.array([c.props.com[0], c.props.com[1], 0.0]), c.props.inertia)
+        out.append(BodyTemplate(c, d, share, area))
+    return out
+
+
+def body_counts(templates: list[BodyTemplate], container_solid_m: float,
+                solid_fraction: float) -> list[int]:
+    """Bodies per template so the solid is ``solid_fraction`` of the container (at least 1)."""
+    return [max(1, int(round(solid_fraction * container_solid_m * t.share / t.solid_m)))
+            for t in templates]
+
+
+@dataclass
+class Placed:
+    """A body in the initial assembly: template index, COM position, rotation (body->space)."""
+
+    template: int
+    com: np.ndarray
+    rot: np.ndarray
+
+
+class _CellGrid:
+    """Sphere centres hashed into cubic cells of side ``h`` (>= the largest contact distance)."""
+
+    def __init__(self, h: float, dim: int) -> None:
+        self.h, self.dim = h, dim
+        self.cells: dict[tuple[int, ...], list[int]] = defaultdict(list)
+        self.xyz: list[np.ndarray] = []
+        self.r: list[float] = []
+        offs = np.array(np.meshgrid(*[[-1, 0, 1]] * dim, indexing="ij")).reshape(dim, -1).T
+        self.offsets = [tuple(o) for o in offs]
+
+    def _key(self, p: np.ndarray) -> tuple[int, ...]:
+        return tuple(int(v) for v in np.floor(p[: self.dim] / self.h))
+
+    def overlaps(self, pts: np.ndarray, rad: np.ndarray, gap: float) -> bool:
+        idx: set[int] = set()
+        for p in pts:
+            k = self._key(p)
+            for o in self.offsets:
+                idx.update(self.cells.get(tuple(a + b for a, b in zip(k, o)), ()))
+        if not idx:
+            return False
+        sel = np.fromiter(idx, dtype=int)
+        q = np.asarray(self.xyz)[sel]
+        rq = np.asarray(self.r)[sel]
+        d = np.linalg.norm(pts[:, None, :] - q[None, :, :], axis=2)
+        return bool((d < rad[:, None] + rq[None, :] + gap).any())
+
+    def add(self, pts: np.ndarray, rad: np.ndarray) -> None:
+        for p, r in zip(pts, rad):
+            self.cells[self._key(p)].append(len(self.xyz))
+            self.xyz.append(p)
+            self.r.append(float(r))
+
+
+def random_assembly(templates: list[BodyTemplate], counts: list[int], *,
+                    inside: Callable[[np.ndarray, np.ndarray], bool],
+                    sample: Callable[[np.random.Generator, float], np.ndarray],
+                    dim: int, seed: int, max_tries: int = 5000) -> list[Placed]:
+    """Random sequential addition of ``counts[k]`` bodies of each template, largest first.
+
+    ``inside(points, radii)`` says whether spheres lie inside the container; ``sample(rng,
+    bounding_radius)`` draws a candidate centre. Rotations are uniform (3D) or about z (2D).
+    """
+    rng = np.random.default_rng(seed)
+    r_max = max(float(t.clump.radii.max()) for t in templates)
+    grid = _CellGrid(2.0 * r_max * 1.001, dim)
+    order = sorted(range(len(templates)), key=lambda k: -templates[k].d_eq_m)
+    gap = 1e-3 * min(float(t.clump.radii.min()) for t in templates)
+    placed: list[Placed] = []
+    for k in order:
+        c = templates[k].clump
+        rb = c.bounding_radius
+        for n in range(counts[k]):
+            for _ in range(max_tries):
+                if dim == 3:
+                    rot = Rotation.random(random_state=rng).as_matrix()
+                else:
+                    rot = Rotation.from_euler("z", rng.uniform(0, 2 * math.pi)).as_matrix()
+                com = sample(rng, rb)
+                pts = com + c.centres @ rot.T
+                if inside(pts, c.radii) and not grid.overlaps(pts, c.radii, gap):
+                    grid.add(pts, c.radii)
+                    placed.append(Placed(k, com, rot))
+                    break
+            else:
+                raise InputError(
+                    f"the initial assembly found no free place for body {len(placed) + 1} "
+                    f"({c.name}, {n + 1} of {counts[k]}) in {max_tries} tries: "
+                    "initial_solid_fraction is too high for this container and these bodies; "
+                    "lower it (0.2 fits when the container is 10 bodies wide) or make the container larger.")
+    return placed
+
+
+def body_files(templates: list[BodyTemplate], placed: list[Placed], seed: int
+               ) -> tuple[dict[str, str], str, str | None]:
+    """Molecule files, the ``create_atoms`` include text and (for clumps) the rigid infile.
+
+    LAMMPS places a template's geometric centre (mean of its sphere centres) at the point of
+    ``create_atoms single``; the point is chosen so the solid's COM lands at ``com``. Each
+    created body gets the next molecule ID (1, 2, ...), the IDs of the rigid infile.
+    """
+    files = {f"{t.clump.name}.mol": molecule_text(t.clump) for t in templates}
+    lines = []
+    bodies = []
+    for i, b in enumerate(placed, start=1):
+        c = templates[b.template].clump
+        point = b.com + b.rot @ c.centres.mean(axis=0)
+        rv = Rotation.from_matrix(b.rot).as_rotvec()
+        ang = float(np.linalg.norm(rv))
+        axis = rv / ang if ang > 1e-12 else np.array([0.0, 0.0, 1.0])
+        x, y, z = (repr(float(v)) for v in point)
+        ax, ay, az = (repr(float(v)) for v in axis)
+        lines.append(f"create_atoms 0 single {x} {y} {z} mol {c.name} {seed + i} rotate "
+                     f"{math.degrees(ang)!r} {ax} {ay} {az} units box")
+        bodies.append((i, c, b.com, b.rot))
+    include = "\n".join(lines) + "\n"
+    rigid = rigid_infile_text(bodies) if any(t.rigid for t in templates) else None
+    return files, include, rigid
+
+
+# ---------------------------------------------------------------------------- measurement
+
+def _lens_area(a: np.ndarray, big_r: float, rho: np.ndarray) -> np.ndarray:
+    """Area of the intersection of a circle of radius ``a`` at distance ``rho`` from the centre
+    of a circle of radius ``big_r``."""
+    a = np.asarray(a, float)
+    rho = np.broadcast_to(rho, a.shape)
+    out = np.zeros_like(a)
+    inner = rho <= np.abs(big_r - a)
+    out[inner] = np.pi * np.minimum(a[inner], big_r) ** 2
+    part = ~inner & (rho < a + big_r) & (a > 0)
+    if part.any():
+        aa, rr = a[part], rho[part]
+        c1 = np.clip((rr**2 + aa**2 - big_r**2) / (2 * rr * aa), -1, 1)
+        c2 = np.clip((rr**2 + big_r**2 - aa**2) / (2 * rr * big_r), -1, 1)
+        k = (-rr + aa + big_r) * (rr + aa - big_r) * (rr - aa + big_r) * (rr + aa + big_r)
+        out[part] = aa**2 * np.arccos(c1) + big_r**2 * np.arccos(c2) - 0.5 * np.sqrt(np.clip(k, 0, None))
+    return out
+
+
+def sphere_volume_in_cylinder(xyz: np.ndarray, r: np.ndarray, radius_m: float, z_lo: float,
+                              z_hi: float) -> np.ndarray:
+    """Volume of each sphere inside the cylinder ``x^2 + y^2 < radius_m^2``, ``z_lo < z < z_hi``.
+
+    Spheres inside the cylinder's side: exact caps. Spheres cut by the side: the exact lens
+    area of each horizontal slice, integrated over z with 48-point Gauss-Legendre in the angle
+    (``z = z_c + r sin t``).
+    """
+    xyz, r = np.asarray(xyz, float), np.asarray(r, float)
+    rho = np.hypot(xyz[:, 0], xyz[:, 1])
+    z = xyz[:, 2]
+    t_lo = np.arcsin(np.clip((z_lo - z) / r, -1, 1))
+    t_hi = np.arcsin(np.clip((z_hi - z) / r, -1, 1))
+    vol = np.zeros(len(r))
+    full = rho + r <= radius_m
+    h_lo, h_hi = np.sin(t_lo) * r, np.sin(t_hi) * r
+
+    def below(h: np.ndarray, rr: np.ndarray) -> np.ndarray:
+        return (rr + h) ** 2 * (2 * rr - h) * np.pi / 3.0
+
+    vol[full] = below(h_hi[full], r[full]) - below(h_lo[full], r[full])
+    cut = ~full & (rho - r < radius_m) & (t_hi > t_lo)
+    if cut.any():
+        x, w = _GAUSS
+        lo, hi, rr, rh = t_lo[cut], t_hi[cut], r[cut], rho[cut]
+        half = 0.5 * (hi - lo)
+        t = 0.5 * (hi + lo)[:, None] + half[:, None] * x[None, :]
+        a = rr[:, None] * np.cos(t)
+        area = _lens_area(a, radius_m, np.repeat(rh[:, None], len(x), axis=1))
+        vol[cut] = (area * rr[:, None] * np.cos(t) * w[None, :]).sum(axis=1) * half
+    return vol
+
+
+def disk_area_in_rect(xy: np.ndarray, r: np.ndarray, x_lo: float, x_hi: float, y_lo: float,
+                      y_hi: float) -> np.ndarray:
+    """Area of each disk inside the rectangle: exact for disks inside, a chord quadrature
+    (``x = x_c + r sin t``, 48-point Gauss-Legendre) for disks cut by its sides.
+
+    >>> float(disk_area_in_rect(np.array([[0.0, 0.0]]), np.array([1.0]), 0, 5, -5, 5)[0]) * 2 / np.pi
+    1.0
+    """
+    xy, r = np.asarray(xy, float), np.asarray(r, float)
+    x, y = xy[:, 0], xy[:, 1]
+    area = np.zeros(len(r))
+    full = (x - r >= x_lo) & (x + r <= x_hi) & (y - r >= y_lo) & (y + r <= y_hi)
+    area[full] = np.pi * r[full] ** 2
+    cut = ~full & (x + r > x_lo) & (x - r < x_hi) & (y + r > y_lo) & (y - r < y_hi)
+    if cut.any():
+        g, w = _GAUSS
+        xc, yc, rr = x[cut], y[cut], r[cut]
+        lo = np.arcsin(np.clip((x_lo - xc) / rr, -1, 1))
+        hi = np.arcsin(np.clip((x_hi - xc) / rr, -1, 1))
+        half = 0.5 * (hi - lo)
+        t = 0.5 * (hi + lo)[:, None] + half[:, None] * g[None, :]
+        s = rr[:, None] * np.cos(t)
+        top = np.minimum(yc[:, None] + s, y_hi)
+        bot = np.maximum(yc[:, None] - s, y_lo)
+        chord = np.clip(top - bot, 0, None)
+        area[cut] = (chord * rr[:, None] * np.cos(t) * w[None, :]).sum(axis=1) * half
+    return area
+
+
+def union_fraction(xyz: np.ndarray, r: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                   region: Callable[[list[np.ndarray]], np.ndarray], h: float) -> float:
+    """Share of a region covered by the union of spheres (3D) or disks (2D, ``len(lo) == 2``)
+    on a grid of spacing ``h``: each grid point covered by one or more spheres counts once.
+
+    ``region(axes)`` takes the grid's coordinate arrays (broadcastable, one per axis) and
+    returns the mask of points inside the measurement region.
+
+    >>> f = union_fraction(np.zeros((2, 2)), np.ones(2), np.array([-1.0, -1]), np.array([1.0, 1]),
+    ...                    lambda ax: np.ones(np.broadcast(*ax).shape, bool), 0.01)
+    >>> round(f, 2) == round(np.pi / 4, 2)
+    True
+    """
+    dim = len(lo)
+    axes = [np.arange(lo[k] + h / 2, hi[k], h) for k in range(dim)]
+    mesh = np.meshgrid(*axes, indexing="ij", sparse=True)
+    mask = np.broadcast_to(region(mesh), [len(a) for a in axes])
+    occ = np.zeros([len(a) for a in axes], dtype=bool)
+    pts = np.asarray(xyz, float)[:, :dim]
+    for p, rad in zip(pts, np.asarray(r, float)):
+        i0 = [max(0, int(math.floor((p[k] - rad - lo[k]) / h))) for k in range(dim)]
+        i1 = [min(len(axes[k]), int(math.ceil((p[k] + rad - lo[k]) / h)) + 1) for k in range(dim)]
+        if any(a >= b for a, b in zip(i0, i1)):
+            continue
+        sub = np.meshgrid(*[axes[k][i0[k]:i1[k]] - p[k] for k in range(dim)], indexing="ij",
+                          sparse=True)
+        d2 = sum(s * s for s in sub)
+        sl = tuple(slice(a, b) for a, b in zip(i0, i1))
+        occ[sl] |= d2 <= rad * rad
+    n = int(mask.sum())
+    if n == 0:
+        raise ValueError("the measurement region holds no grid point")
+    return float((occ & mask).sum() / n)
+
+
+def body_contacts(xyz: np.ndarray, r: np.ndarray, mol: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Touching body pairs (unique molecule-ID pairs, sorted) and the deepest sphere overlap
+    (m) of each; spheres of one body are never a contact.
+
+    >>> p, ov = body_contacts(np.array([[0, 0, 0], [1.9, 0, 0], [3.8, 0, 0.0]]), np.ones(3),
+    ...                       np.array([1, 1, 2]))
+    >>> p.tolist(), [round(x, 3) for x in ov]
+    ([[1, 2]], [0.1])
+    """
+    xyz, r, mol = np.asarray(xyz, float), np.asarray(r, float), np.asarray(mol, int)
+    pairs = cKDTree(xyz).query_pairs(2.0 * float(r.max()), output_type="ndarray")
+    if len(pairs) == 0:
+        return np.zeros((0, 2), int), np.zeros(0)
+    i, j = pairs[:, 0], pairs[:, 1]
+    ov = r[i] + r[j] - np.linalg.norm(xyz[i] - xyz[j], axis=1)
+    keep = (ov > 0) & (mol[i] != mol[j])
+    a, b = mol[i][keep], mol[j][keep]
+    key = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=1)
+    if len(key) == 0:
+        return np.zeros((0, 2), int), np.zeros(0)
+    uniq, inv = np.unique(key, axis=0, return_inverse=True)
+    deepest = np.zeros(len(uniq))
+    np.maximum.at(deepest, inv.ravel(), ov[keep])
+    return uniq, deepest
+
+
+def coordination(pairs: np.ndarray, bodies: np.ndarray) -> tuple[float, float]:
+    """Mean number of body contacts of ``bodies`` (molecule IDs; contacts with any body count,
+    walls do not), and the share of those bodies with fewer than two contacts (rattlers)."""
+    if len(bodies) == 0:
+        return float("nan"), float("nan")
+    ids, n = np.unique(pairs.ravel(), return_counts=True) if len(pairs) else (np.zeros(0, int), np.zeros(0, int))
+    count = dict(zip(ids.tolist(), n.tolist()))
+    z = np.array([count.get(int(b), 0) for b in bodies], float)
+    return float(z.mean()), float((z < 2).mean())
+
+
+def body_centres(xyz: np.ndarray, mol: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Molecule IDs and mass centres of the bodies of a dump frame (per-atom masses)."""
+    mol = np.asarray(mol, int)
+    ids, inv = np.unique(mol, return_inverse=True)
+    w = np.asarray(mass, float)
+    tot = np.bincount(inv, weights=w)
+    cen = np.stack([np.bincount(inv, weights=w * xyz[:, k]) for k in range(xyz.shape[1])], 1)
+    return ids, cen / tot[:, None]

@@ -1,0 +1,267 @@
+"""``triaxial``: 3D packing under a servo-controlled confining pressure (METHOD.md s. 7).
+
+A loose random assembly of spheres or SAR ellipsoid clumps (rigid bodies) fills the initial
+specimen, a cylinder ``cylinder_diameter_m`` x ``height_m`` (100 mm x 200 mm); the lateral
+wall (a cylinder region whose radius is a variable) and the top platen (a plane region moved
+by a variable) are servo-controlled to the confining pressure, the bottom platen is fixed.
+
+Servo law (stated): each wall moves at ``v = -v_max clip((s_t - s) / (band s_t), -1, 1)``
+(inwards while its stress ``s`` is below the target ``s_t``), ``s`` from the contact forces
+the wall exerts: lateral ``sum F_radial / (2 pi R H)``, top ``sum F_z / (pi R^2)``. The
+position is the start value plus the integral of ``v`` (a running mean kept by
+``fix ave/time``).
+
+Equilibrium (stated): checked every ``check_every`` steps, both stresses within
+``pressure_tolerance`` of the target and the rms unbalanced force of the bodies below
+``unbalanced_force_ratio`` times the mean contact force (``fix halt``); or the cap
+``max_time_s``, and the result says which.
+
+Porosity (stated): in a measurement cylinder ``wall_margin`` largest body sizes inside the
+final walls (side, floor, top), the share of volume covered by the union of spheres: exact
+for lone spheres (caps, lens-area quadrature at the side), a voxel union (spacing a fifth of
+the smallest sphere radius) for clumps, so a clump's own overlaps count once. The global
+value (all solid, as the union volume of each body's spheres, over pi R^2 H) is reported too.
+Coordination: mean number of other bodies touched by the bodies centred in the measurement
+region (walls and a clump's own spheres do not count).
+
+Example:
+    >>> TriaxialParams(particle="ellipsoid", sar=2.5).confining_pressure_Pa
+    10000000.0
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..deck import render
+from ..engine import RunOutput
+from ..errors import InputError
+from ..logparse import read_dump_frames
+from ..materials import load_materials
+from ..params import Params, param
+from ..timestep import hertz_limit, propose, rayleigh_limit
+from . import packing as pk
+from .base import Prepared, Scene
+
+log = logging.getLogger(__name__)
+
+_LIMESTONE = load_materials().limestone
+
+
+@dataclass(frozen=True)
+class PackingParams(Params):
+    """Parameters both packing scenes share (sizes, material, servo, equilibrium)."""
+
+    gradation: str = param("mono", doc="size classes: one size (diameter_m) or the coarse groups "
+                           "of a built-in gradation", choices=pk.GRADATIONS)
+    diameter_m: float = param(0.01, unit="m", doc="volume-equivalent body diameter (mono)",
+                              lo=0.0, lo_open=True, hi=0.05)
+    initial_solid_fraction: float = param(0.2, doc="solid share of the initial loose assembly",
+                                          lo=0.05, hi=0.35)
+    confining_pressure_Pa: float = param(1e7, unit="Pa", doc="servo target on the side wall and "
+                                         "the top platen", lo=0.0, lo_open=True, hi=1e9)
+    youngs_modulus_Pa: float = param(_LIMESTONE.E, unit="Pa", lo=1e6, hi=1e12,
+                                     doc="particle Young's modulus (limestone, potentials/)")
+    poisson: float = param(_LIMESTONE.nu, doc="particle Poisson's ratio (limestone, potentials/)",
+                           lo=0.0, hi=0.5, hi_open=True)
+    density_kg_m3: float = param(2700.0, unit="kg/m^3", doc="solid density (limestone)",
+                                 lo=100.0, hi=20000.0)
+    friction: float = param(0.5, doc="Coulomb friction coefficient (bodies and walls)", lo=0.0,
+                            hi=10.0)
+    restitution: float = param(0.5, doc="normal restitution (Tsuji damping)", lo=0.0,
+                               lo_open=True, hi=1.0)
+    servo_strain_rate_per_s: float = param(10.0, unit="1/s", doc="largest strain rate of the "
+                                           "servo (wall speed over wall distance)", lo=0.0,
+                                           lo_open=True, hi=1000.0)
+    servo_band: float = param(0.5, doc="relative stress error at which the wall speed saturates",
+                              lo=0.0, lo_open=True, hi=10.0)
+    pressure_tolerance: float = param(0.02, doc="equilibrium: |stress/target - 1| below this",
+                                      lo=0.0, lo_open=True, hi=0.5)
+    unbalanced_force_ratio: float = param(0.01, doc="equilibrium: rms unbalanced body force over "
+                                          "mean contact force below this", lo=0.0, lo_open=True,
+                                          hi=1.0)
+    max_time_s: float = param(0.3, unit="s", doc="cap on the simulated time", lo=0.0,
+                              lo_open=True, hi=100.0)
+    check_every: int = param(200, doc="steps between equilibrium checks and thermo lines", lo=1, hi=1_000_000)
+    wall_margin: float = param(2.0, doc="measurement region inset from the walls, in largest "
+                               "body diameters", lo=0.0, hi=10.0)
+    blowup_speed_m_s: float = param(20.0, unit="m/s", doc="stop the run when a particle is "
+                                    "faster (blow-up guard)", lo=0.0, lo_open=True)
+    seed: int = param(12345, doc="seed of the initial assembly", lo=1, hi=900_000_000)
+    timestep_s: float | None = param(None, unit="s", doc="time step (default: proposed from "
+                                     "the Rayleigh and Hertz limits)", lo=0.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class TriaxialParams(PackingParams):
+    particle: str = param("sphere", doc="body shape: spheres or the method's SAR ellipsoid clumps",
+                          choices=("sphere", "ellipsoid"))
+    sar: float = param(2.0, doc="section aspect ratio of the ellipsoid clumps (method: 1.5-3.5)",
+                       lo=1.0, lo_open=True, hi=3.5)
+    cylinder_diameter_m: float = param(0.1, unit="m", doc="initial specimen diameter",
+                                       lo=0.0, lo_open=True, hi=1.0)
+    height_m: float = param(0.2, unit="m", doc="initial specimen height", lo=0.0, lo_open=True,
+                            hi=2.0)
+
+
+def _check_sizes(p: Any, d_max: float, extent: float, span: float, what: str) -> None:
+    if d_max > span / 4.0:
+        raise InputError(
+            f"bodies of {d_max * 1e3:.1f} mm (gradation = {p.gradation!r}, diameter_m = "
+            f"{p.diameter_m}) are too large for the {what} of {span * 1e3:.0f} mm; allowed up to "
+            f"a quarter of it ({span / 4 * 1e3:.1f} mm).")
+    if extent > span / 2.0:
+        raise InputError(f"a body {extent * 1e3:.1f} mm long does not fit the {what} of "
+                         f"{span * 1e3:.0f} mm; use smaller bodies or a larger specimen.")
+
+
+def packing_timestep(templates: list[pk.BodyTemplate], p: Any, wall_speed_m_s: float):
+    """Rayleigh limit of the smallest sphere (material density: conservative for clumps,
+    whose spheres carry more mass) and the Hertz limit at the largest wall speed."""
+    r_min = min(float(t.clump.radii.min()) for t in templates)
+    limits = [rayleigh_limit(r_min, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson),
+              hertz_limit(r_min, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson,
+                          wall_speed_m_s)]
+    return propose(limits, p.timestep_s)
+
+
+class TriaxialScene(Scene):
+    name = "triaxial"
+    summary = "3D packing of spheres or SAR ellipsoid clumps under servo-controlled confinement"
+    Params = TriaxialParams
+    progress_key = "v_sigma_r"
+
+    def prepare(self, params: Params) -> Prepared:
+        p = params if isinstance(params, TriaxialParams) else TriaxialParams(**params.to_dict())
+        classes = pk.size_classes(p.gradation, p.diameter_m)
+        tpl = pk.templates_3d(p.particle, p.sar, classes, p.density_kg_m3)
+        d_max = max(t.d_eq_m for t in tpl)
+        extent = max(2.0 * t.clump.bounding_radius for t in tpl)
+        r0, h0 = p.cylinder_diameter_m / 2.0, p.height_m
+        _check_sizes(p, d_max, extent, p.cylinder_diameter_m, "cylinder diameter")
+        counts = pk.body_counts(tpl, math.pi * r0 * r0 * h0, p.initial_solid_fraction)
+        if sum(counts) > 200_000:
+            raise InputError(f"{sum(counts)} bodies is above the 200000 this scene allows; use "
+                             "larger bodies or a smaller specimen.")
+
+        def inside(pts: np.ndarray, rad: np.ndarray) -> bool:
+            return bool((np.hypot(pts[:, 0], pts[:, 1]) + rad < r0).all()
+                        and (pts[:, 2] - rad > 0).all() and (pts[:, 2] + rad < h0).all())
+
+        def sample(rng: np.random.Generator, rb: float) -> np.ndarray:
+            rr = max(r0 - rb, 0.0) * math.sqrt(rng.uniform())
+            a = rng.uniform(0, 2 * math.pi)
+            return np.array([rr * math.cos(a), rr * math.sin(a), rng.uniform(rb, max(rb, h0 - rb))])
+
+        placed = pk.random_assembly(tpl, counts, inside=inside, sample=sample, dim=3, seed=p.seed)
+        files, include, rigid = pk.body_files(tpl, placed, p.seed)
+        files["bodies.lmp"] = include
+        if rigid is not None:
+            files["bodies_rigid.txt"] = rigid
+        ts = packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(r0, h0))
+        r_max_sphere = max(float(t.clump.radii.max()) for t in tpl)
+        margin = 2.0 * extent
+        context: dict[str, Any] = {
+            **p.to_dict(),
+            "scene": self.name, "title": self.summary, "lmpdem_version": __version__,
+            "timestep_s": ts.dt_s, "rigid": rigid is not None,
+            "molecules": [t.clump.name for t in tpl], "n_bodies": len(placed),
+            "radius0_m": r0, "height0_m": h0,
+            "box_half_m": r0 + margin, "box_margin_m": margin, "box_top_m": h0 + margin,
+            "comm_cutoff_m": extent + 0.4 * r_max_sphere,
+            "skin_m": 0.2 * r_max_sphere,
+            "wall_modulus_Pa": p.youngs_modulus_Pa / (2.0 * (1.0 - p.poisson**2)),
+            "max_steps": int(math.ceil(p.max_time_s / ts.dt_s)),
+        }
+        deck = render("triaxial.lmp.j2", context)
+        derived = {
+            "n_bodies": len(placed), "n_spheres": int(sum(tpl[b.template].clump.n_spheres
+                                                          for b in placed)),
+            "bodies_per_class": counts, "size_classes_m": [c[0] for c in classes],
+            "volume_shares": [c[1] for c in classes], "d_max_m": d_max, "body_extent_m": extent,
+            "max_steps": context["max_steps"], "wall_modulus_Pa": context["wall_modulus_Pa"],
+            "template_union_over_solid": [t.clump.union_volume() / t.solid_m if t.rigid else 1.0
+                                          for t in tpl],
+        }
+        return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
+
+    def analyze(self, run_dir: Path, output: RunOutput, prepared: Prepared,
+                params: Params) -> dict[str, Any]:
+        p = params
+        assert isinstance(p, TriaxialParams)
+        _, cols, data = read_dump_frames(run_dir / "final.dump")[-1]
+        col = {c: data[:, i] for i, c in enumerate(cols)}
+        xyz = np.column_stack([col["x"], col["y"], col["z"]])
+        r, mol = col["radius"], col["mol"].astype(int)
+        last = output.thermo[0]  # the servo run's last line (at the halt)
+        radius, ztop = float(last["v_radius"][-1]), float(last["v_ztop"][-1])
+        d_max = prepared.derived["d_max_m"]
+        m = p.wall_margin * d_max
+        rm, z_lo, z_hi = radius - m, m, ztop - m
+        if rm < d_max or z_hi - z_lo < 2 * d_max:
+            raise InputError(
+                f"the measurement region (radius {rm * 1e3:.1f} mm, height "
+                f"{(z_hi - z_lo) * 1e3:.1f} mm) is smaller than the bodies ({d_max * 1e3:.1f} mm); "
+                f"lower wall_margin = {p.wall_margin} or use a larger specimen.")
+        v_region = math.pi * rm * rm * (z_hi - z_lo)
+        rigid = bool((np.bincount(mol) > 1).any())
+        if rigid:
+            h = float(r.min()) / 5.0
+            lo = np.array([-rm, -rm, z_lo])
+            hi = np.array([rm, rm, z_hi])
+            phi = pk.union_fraction(xyz, r, lo, hi,
+                                    lambda ax: ax[0] ** 2 + ax[1] ** 2 < rm * rm, h)
+            method = (f"voxel union of the clump spheres (spacing {h:.3g} m) in the measurement "
+                      "cylinder; own overlaps counted once")
+        else:
+            phi = float(pk.sphere_volume_in_cylinder(xyz, r, rm, z_lo, z_hi).sum() / v_region)
+            method = "exact sphere volume in the measurement cylinder (caps, lens quadrature)"
+        ids, cen = pk.body_centres(xyz, mol, col["mass"])
+        in_region = ids[(np.hypot(cen[:, 0], cen[:, 1]) < rm) & (cen[:, 2] > z_lo) & (cen[:, 2] < z_hi)]
+        pairs, ov = pk.body_contacts(xyz, r, mol)
+        z_mean, rattlers = pk.coordination(pairs, in_region)
+        union = prepared.derived["template_union_over_solid"]
+        sr, sz = float(last["f_window[1]"][-1]), float(last["f_window[2]"][-1])
+        steps = int(last["Step"][-1])
+        equilibrated = steps < prepared.derived["max_steps"]
+        dt = prepared.timestep.dt_s
+        solid_global = sum(u * s for u, s in zip(
+            union, [n * (math.pi / 6 * d**3) for n, d in zip(prepared.derived["bodies_per_class"],
+                                                            prepared.derived["size_classes_m"])]))
+        result = {
+            "n_bodies": int(len(ids)),
+            "n_spheres": int(len(r)),
+            "packing_fraction": phi,
+            "porosity": 1.0 - phi,
+            "global_packing_fraction": solid_global / (math.pi * radius**2 * ztop),
+            "measurement": {"method": method, "radius_m": rm, "z_lo_m": z_lo, "z_hi_m": z_hi,
+                            "bodies_in_region": int(len(in_region))},
+            "coordination_number": z_mean,
+            "rattler_fraction": rattlers,
+            "final_radius_m": radius, "final_height_m": ztop,
+            "sigma_r_Pa": sr, "sigma_z_Pa": sz,
+            "pressure_error": max(abs(sr / p.confining_pressure_Pa - 1),
+                                  abs(sz / p.confining_pressure_Pa - 1)),
+            "unbalanced_force_ratio": float(last["v_ufr"][-1]),
+            "equilibrated": equilibrated,
+            "equilibrium_criterion": (f"|sigma/target - 1| < {p.pressure_tolerance:g} on side and "
+                                      f"top, rms unbalanced force < {p.unbalanced_force_ratio:g} "
+                                      "x mean contact force"),
+            "equilibrium_time_s": steps * dt,
+            "steps": steps,
+            "max_overlap_over_d": float(ov.max() / d_max) if ov.size else 0.0,
+            "mean_overlap_over_d": float(ov.mean() / d_max) if ov.size else 0.0,
+            "pressure_over_modulus": p.confining_pressure_Pa / p.youngs_modulus_Pa,
+        }
+        if not equilibrated:
+            log.warning("triaxial run in %s reached max_time_s = %g s before equilibrium "
+                        "(pressure error %.3g, unbalanced force ratio %.3g)", run_dir,
+                        p.max_time_s, result["pressure_error"], result["unbalanced_force_ratio"])
+        return result

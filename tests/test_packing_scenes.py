@@ -1,0 +1,165 @@
+"""The triaxial and biaxial packing scenes: golden decks, bad input, measurements, and small
+real LAMMPS runs (servo, equilibrium, packing fraction between RLP and RCP, stiff limestone)."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lmpdem import runner
+from lmpdem.errors import InputError
+from lmpdem.scenes import get_scene
+from lmpdem.scenes import packing as pk
+from lmpdem.scenes.biaxial import BiaxialParams
+from lmpdem.scenes.triaxial import TriaxialParams
+
+GOLDEN = Path(__file__).parent / "golden"
+SMALL_3D = {"cylinder_diameter_m": 0.06, "height_m": 0.12, "diameter_m": 0.008,
+            "wall_margin": 1.0}
+SMALL_2D = {"width_m": 0.06, "height_m": 0.12, "diameter_m": 0.006, "wall_margin": 1.0}
+
+
+def _golden(name: str, text: str) -> None:
+    path = GOLDEN / name
+    if os.environ.get("LMPDEM_REGEN_GOLDEN"):
+        path.write_text(text)
+    assert text == path.read_text(), f"deck differs from {path}; LMPDEM_REGEN_GOLDEN=1 rewrites it"
+
+
+@pytest.mark.parametrize("scene,params,golden", [
+    ("triaxial", TriaxialParams(), "triaxial_default.lmp"),
+    ("triaxial", TriaxialParams(particle="ellipsoid", sar=3.5, cylinder_diameter_m=0.08,
+                                height_m=0.16, diameter_m=0.008, initial_solid_fraction=0.1),
+     "triaxial_ellipsoid.lmp"),
+    ("biaxial", BiaxialParams(), "biaxial_default.lmp"),
+    ("biaxial", BiaxialParams(particle="polygon", pgf=5), "biaxial_polygon.lmp"),
+])
+def test_golden_decks(scene, params, golden):
+    prep = get_scene(scene).prepare(params)
+    _golden(golden, prep.deck)
+    assert "{" not in prep.deck and "}" not in prep.deck
+    # packing decks: no bonds, no plugin, no gravity; rigid only for clumps
+    for absent in ("bond_style", "plugin", "gravity", "burgers"):
+        assert absent not in prep.deck
+    rigid = getattr(params, "particle") in ("ellipsoid", "polygon")
+    assert ("fix             integrate all rigid/small" in prep.deck) == rigid
+    assert ("bodies_rigid.txt" in prep.files) == rigid
+    assert prep.files["bodies.lmp"].count("create_atoms 0 single") == prep.derived["n_bodies"]
+
+
+@pytest.mark.parametrize("bad", [0.0, -1e6])
+def test_confining_pressure_must_be_positive(bad, tmp_path):
+    for scene in ("triaxial", "biaxial"):
+        with pytest.raises(InputError, match="confining_pressure_Pa"):
+            runner.run(scene, {"confining_pressure_Pa": bad}, out=tmp_path / scene)
+        assert not (tmp_path / scene).exists()
+
+
+def test_impossible_sizes_rejected_before_the_run(tmp_path):
+    with pytest.raises(InputError, match="too large for the cylinder diameter"):
+        runner.run("triaxial", {"diameter_m": 0.04}, out=tmp_path / "a")
+    with pytest.raises(InputError, match="too large for the specimen width"):
+        runner.run("biaxial", {"diameter_m": 0.03, "width_m": 0.1}, out=tmp_path / "b")
+    with pytest.raises(InputError, match="no free place"):
+        runner.run("triaxial", {"initial_solid_fraction": 0.35, "cylinder_diameter_m": 0.04,
+                                "height_m": 0.08}, out=tmp_path / "c")
+    with pytest.raises(InputError, match="sar"):
+        TriaxialParams(particle="ellipsoid", sar=5.0)
+    assert not any((tmp_path / n).exists() for n in "abc")
+
+
+def test_exact_sphere_volume_agrees_with_voxel_union():
+    rng = np.random.default_rng(1)
+    xyz = rng.uniform([-0.02, -0.02, 0.0], [0.02, 0.02, 0.04], (60, 3))
+    r = rng.uniform(0.002, 0.004, 60)
+    rm, z_lo, z_hi = 0.015, 0.01, 0.03
+    # the union counts overlaps once, the per-sphere sum twice: compare without overlaps
+    pairs, _ = pk.body_contacts(xyz, r, np.arange(60))
+    keep = np.setdiff1d(np.arange(60), pairs.ravel())
+    exact = pk.sphere_volume_in_cylinder(xyz[keep], r[keep], rm, z_lo, z_hi).sum() / (
+        math.pi * rm**2 * 0.02)
+    vox = pk.union_fraction(xyz[keep], r[keep], np.array([-rm, -rm, z_lo]),
+                            np.array([rm, rm, z_hi]), lambda a: a[0]**2 + a[1]**2 < rm * rm,
+                            2e-4)
+    assert exact > 0.02 and vox == pytest.approx(exact, rel=0.02)
+
+
+def test_exact_disk_area_agrees_with_pixel_union():
+    rng = np.random.default_rng(2)
+    xy = rng.uniform(-0.02, 0.02, (40, 2))
+    r = np.full(40, 0.0015)
+    pairs, _ = pk.body_contacts(np.column_stack([xy, np.zeros(40)]), r, np.arange(40))
+    keep = np.setdiff1d(np.arange(40), pairs.ravel())
+    exact = pk.disk_area_in_rect(xy[keep], r[keep], -0.015, 0.015, -0.01, 0.01).sum() / 6e-4
+    pix = pk.union_fraction(xy[keep], r[keep], np.array([-0.015, -0.01]),
+                            np.array([0.015, 0.01]), lambda a: np.ones((1, 1), bool), 2e-5)
+    assert exact > 0.05 and pix == pytest.approx(exact, rel=0.01)
+
+
+def test_clump_overlaps_count_once_and_contacts_are_between_bodies():
+    t = pk.templates_3d("ellipsoid", 2.0, [(0.01, 1.0)], 2700.0)[0]
+    c = t.clump
+    union = pk.union_fraction(c.centres, c.radii, np.array([-0.02] * 3), np.array([0.02] * 3),
+                              lambda a: np.ones((1, 1, 1), bool), 1e-4) * 0.04**3
+    assert union == pytest.approx(c.union_volume(), rel=0.03)
+    assert union < (4 / 3 * np.pi * c.radii**3).sum()  # own overlaps not counted twice
+    pairs, _ = pk.body_contacts(c.centres, c.radii, np.ones(c.n_spheres, int))
+    assert len(pairs) == 0
+
+
+@pytest.fixture(scope="module")
+def spheres_3d(tmp_path_factory):
+    return runner.run("triaxial", SMALL_3D, out=tmp_path_factory.mktemp("tri") / "run")
+
+
+@pytest.mark.engine
+def test_triaxial_spheres_pack_between_rlp_and_rcp(spheres_3d):
+    res = spheres_3d
+    assert res["equilibrated"], res.values
+    assert 0.55 <= res["packing_fraction"] <= 0.64, res["packing_fraction"]
+    assert res["global_packing_fraction"] < res["packing_fraction"]  # the walls loosen it
+    assert 3.5 < res["coordination_number"] < 7.0
+    assert res["porosity"] == pytest.approx(1 - res["packing_fraction"])
+
+
+@pytest.mark.engine
+def test_triaxial_servo_holds_the_confining_pressure(spheres_3d):
+    res = spheres_3d
+    p = TriaxialParams(**SMALL_3D)
+    assert res["pressure_error"] < p.pressure_tolerance
+    assert res["unbalanced_force_ratio"] < p.unbalanced_force_ratio
+    for key in ("sigma_r_Pa", "sigma_z_Pa"):
+        assert res[key] == pytest.approx(1e7, rel=p.pressure_tolerance)
+
+
+@pytest.mark.engine
+def test_stiff_limestone_runs_stably_at_the_proposed_step(spheres_3d):
+    res = spheres_3d
+    man = res.manifest
+    assert man["parameters"]["youngs_modulus_Pa"] == 39.3e9  # the method's limestone, unsoftened
+    assert man["timestep"]["binding"] == "rayleigh" and man["timestep"]["user_s"] is None
+    assert res["max_overlap_over_d"] < 0.05 and res["mean_overlap_over_d"] < 0.02
+    assert res["pressure_over_modulus"] < 1e-3
+
+
+@pytest.mark.engine
+def test_biaxial_disks_reach_equilibrium_in_2d(tmp_path):
+    res = runner.run("biaxial", SMALL_2D, out=tmp_path / "bi")
+    assert res["equilibrated"], res.values
+    assert res["pressure_error"] < BiaxialParams().pressure_tolerance
+    assert 0.75 <= res["area_fraction"] <= 0.907  # below the hexagonal crystal
+    assert 2.5 < res["coordination_number"] < 4.5
+
+
+@pytest.mark.engine
+def test_biaxial_polygon_clumps_are_rigid_and_confined(tmp_path):
+    res = runner.run("biaxial", {**SMALL_2D, "particle": "polygon", "pgf": 5, "diameter_m": 0.008,
+                                 "wall_margin": 1.0}, out=tmp_path / "poly")
+    assert res["n_spheres"] == 21 * res["n_bodies"]
+    assert res["equilibrated"], res.values
+    assert res["pressure_error"] < BiaxialParams().pressure_tolerance
+    assert 0.4 < res["area_fraction"] < 0.9
