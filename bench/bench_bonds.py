@@ -1,11 +1,16 @@
 """Benchmark (not a test): bond throughput of ``burgers`` against the built-in ``bpm/rotational``.
 
-A simple-cubic lattice of 2.5 mm spheres (37**3 = 50,653 atoms, about 148,000 bonds to the six
+A simple-cubic lattice of 2.5 mm spheres (37**3 = 50,653 atoms, about 152,000 bonds to the six
 nearest neighbours) runs the same number of steps with each bond style, in the same invocation,
-on one rank; the bond time is LAMMPS's own "Bond" share of the timing breakdown. Writes
-``bench/bonds.json`` and prints one line.
+on one rank; the bond time is LAMMPS's own "Bond" share of the timing breakdown (the loop time
+is recorded as well). The pair of runs is repeated ``--repeat`` times (the order of the two
+styles alternates) and every repeat's ratio is kept: the machine is shared, so only ratios
+measured side by side mean anything. ``--rebuild`` adds one pair of runs that rebuild the
+bond list every step (``neigh_modify every 1 delay 0 check no``), the worst case for the
+per-rebuild work of both styles' per-bond history. Writes ``bench/bonds.json`` and prints one
+line per measurement.
 
-    .venv/bin/python bench/bench_bonds.py [--steps 200] [--n 37]
+    .venv/bin/python bench/bench_bonds.py [--steps 200] [--n 37] [--repeat 2] [--rebuild]
 """
 
 from __future__ import annotations
@@ -55,37 +60,79 @@ BPM = ("bond_style bpm/rotational break no smooth no\n"
        "bond_coeff 1 1.2e6 4.4e5 1e-2 1e-2 1e9 1e9 1e9 1e9 0 0 0 0")
 
 
-def bond_time(log: Path) -> tuple[float, int]:
+def bond_time(log: Path) -> tuple[float, int, float]:
+    """Bond time (s), bond count and LAMMPS's "% CPU use" (below 100: the core was shared)."""
     text = log.read_text()
     m = re.findall(r"^Bond\s*\|\s*([\d.eE+-]+)\s*\|\s*([\d.eE+-]+)", text, re.M)
     nb = re.findall(r"(\d+) bonds", text)
-    return float(m[-1][1]), int(nb[-1])
+    cpu = re.findall(r"([\d.]+)% CPU use", text)
+    return float(m[-1][1]), int(nb[-1]), float(cpu[-1]) if cpu else float("nan")
+
+
+def run_pair(args, order, neigh: str = "") -> dict:
+    res = {}
+    for name in order:
+        bond = BURGERS if name == "burgers" else BPM
+        with tempfile.TemporaryDirectory() as tmp:
+            deck = DECK.format(n=args.n, d=D, cut=3 * D, cut2=1.1 * D, lo=0.99 * D, hi=1.01 * D,
+                               bond=bond, steps=args.steps)
+            if neigh:
+                deck = deck.replace("fix 1 all nve/sphere\n", f"fix 1 all nve/sphere\n{neigh}\n")
+            (Path(tmp) / "in.bench").write_text(deck)
+            out = run_deck("in.bench", tmp, mode="lmp")
+            t, nb, cpu = bond_time(out.log_path)
+            res[name] = {"bond_time_s": t, "bonds": nb, "steps": args.steps,
+                         "bond_steps_per_s": nb * args.steps / t, "loop_time_s": out.loop_time_s,
+                         "cpu_use_percent": cpu}
+    b, p = res["burgers"], res["bpm/rotational"]
+    # wall-clock Bond times scaled by the share of the loop the process had a core for
+    cpu_ratio = (p["bond_time_s"] * p["cpu_use_percent"]) / (b["bond_time_s"] * b["cpu_use_percent"])
+    return {"styles": res, "ratio_burgers_over_bpm": b["bond_steps_per_s"] / p["bond_steps_per_s"],
+            "ratio_loop_time_bpm_over_burgers": p["loop_time_s"] / b["loop_time_s"],
+            "ratio_cpu_normalised": cpu_ratio}
+
+
+def report(label: str, rec: dict, args) -> None:
+    b, p = rec["styles"]["burgers"], rec["styles"]["bpm/rotational"]
+    print(f"{label}: {b['bonds']} bonds on {args.n**3} atoms, {args.steps} steps: burgers "
+          f"{b['bond_steps_per_s'] / 1e6:.2f} M bond-steps/s, bpm/rotational "
+          f"{p['bond_steps_per_s'] / 1e6:.2f} M bond-steps/s, ratio "
+          f"{rec['ratio_burgers_over_bpm']:.2f} (target >= 0.9); loop-time ratio "
+          f"{rec['ratio_loop_time_bpm_over_burgers']:.2f}; CPU use {b['cpu_use_percent']:.0f} % / "
+          f"{p['cpu_use_percent']:.0f} % (CPU-normalised ratio {rec['ratio_cpu_normalised']:.2f})")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--n", type=int, default=37)
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--rebuild", action="store_true",
+                    help="also measure a pair of runs that rebuild the bond list every step")
     args = ap.parse_args()
     plugin.build()
-    res = {}
-    for name, bond in (("burgers", BURGERS), ("bpm/rotational", BPM)):
-        with tempfile.TemporaryDirectory() as tmp:
-            deck = DECK.format(n=args.n, d=D, cut=3 * D, cut2=1.1 * D, lo=0.99 * D, hi=1.01 * D,
-                               bond=bond, steps=args.steps)
-            (Path(tmp) / "in.bench").write_text(deck)
-            out = run_deck("in.bench", tmp, mode="lmp")
-            t, nb = bond_time(out.log_path)
-            res[name] = {"bond_time_s": t, "bonds": nb, "steps": args.steps,
-                         "bond_steps_per_s": nb * args.steps / t, "loop_time_s": out.loop_time_s}
-    ratio = res["burgers"]["bond_steps_per_s"] / res["bpm/rotational"]["bond_steps_per_s"]
+    repeats = []
+    for k in range(args.repeat):
+        order = ("burgers", "bpm/rotational") if k % 2 == 0 else ("bpm/rotational", "burgers")
+        repeats.append(run_pair(args, order))
+        report(f"bonds (repeat {k + 1})", repeats[-1], args)
+    ratios = [r["ratio_burgers_over_bpm"] for r in repeats]
     record = {"atoms": args.n**3, "ranks": 1, "machine": platform.processor() or platform.machine(),
-              "styles": res, "ratio_burgers_over_bpm": ratio, "target": 0.9}
+              "styles": repeats[-1]["styles"],
+              "ratio_burgers_over_bpm": min(ratios),
+              "ratios_per_repeat": ratios,
+              "ratio_loop_time_per_repeat": [r["ratio_loop_time_bpm_over_burgers"] for r in repeats],
+              "ratio_cpu_normalised_per_repeat": [r["ratio_cpu_normalised"] for r in repeats],
+              "repeats": repeats, "target": 0.9,
+              "note": ("ratio_burgers_over_bpm is the lowest repeat (wall-clock Bond times); the "
+                       "machine is shared (2 cores): cpu_use_percent below 100 means the run "
+                       "lost its core part of the time, ratio_cpu_normalised corrects for it")}
+    if args.rebuild:
+        rec = run_pair(args, ("burgers", "bpm/rotational"),
+                       neigh="neigh_modify every 1 delay 0 check no")
+        report("bonds, bond list rebuilt every step", rec, args)
+        record["rebuild_every_step"] = rec
     (Path(__file__).parent / "bonds.json").write_text(json.dumps(record, indent=2) + "\n")
-    print(f"bonds: {res['burgers']['bonds']} on {args.n**3} atoms, {args.steps} steps: burgers "
-          f"{res['burgers']['bond_steps_per_s'] / 1e6:.2f} M bond-steps/s, bpm/rotational "
-          f"{res['bpm/rotational']['bond_steps_per_s'] / 1e6:.2f} M bond-steps/s, ratio {ratio:.2f} "
-          f"(target >= 0.9)")
 
 
 if __name__ == "__main__":
