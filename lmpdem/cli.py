@@ -63,6 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("--np", type=int, default=1, help="MPI ranks (>1 uses mpiexec)")
     p_run.add_argument("--mode", choices=("inprocess", "lmp", "mpiexec"),
                        help="how LAMMPS runs (default: inprocess for 1 rank, mpiexec above)")
+    p_run.add_argument("--resume", action="store_true",
+                       help="pick up the killed or interrupted run in --out from its last "
+                            "restart file (the scene's restart_every must have been set)")
     p_deck = sub.add_parser("deck", help="write a scene's deck and files without running",
                             description="Write SCENE's deck into --out; run it later with "
                                         "`cd OUT && lmp -in in.lmp`.")
@@ -141,6 +144,10 @@ def _dispatch(args: argparse.Namespace) -> int:
         rf = runner.write_deck(args.scene, overrides, out=args.out, config=args.config,
                                overwrite=args.overwrite, command=sys.argv)
         print(f"deck written: {rf.path / 'in.lmp'}  (run: cd {rf.path} && lmp -in in.lmp)")
+        return 0
+    if args.command == "run" and args.resume:
+        res = runner.resume(args.out, np=args.np, mode=args.mode)
+        print(json.dumps({"run_dir": str(res.run_dir), **res.values}, indent=2, sort_keys=True))
         return 0
     if args.command == "run":
         res = runner.run(args.scene, overrides, out=args.out, config=args.config, np=args.np,

@@ -146,6 +146,19 @@ def _version_string(lmp) -> str:
         return str(lmp.version())
 
 
+def restart_step(path: str | Path) -> int | None:
+    """The time step a binary restart file was written at, or None if LAMMPS cannot read it
+    (a file cut short by a kill)."""
+    lmp = _new_lammps(["-log", "none", "-screen", "none", "-nocite"])
+    try:
+        lmp.command(f"read_restart {Path(path).resolve()}")
+        return int(lmp.get_thermo("step"))
+    except Exception:  # noqa: BLE001 - any failure means the file is unusable
+        return None
+    finally:
+        lmp.close()
+
+
 def has_style(category: str, name: str) -> bool:
     """Whether this LAMMPS (with lmpdem's plugin path) knows a style, e.g. ``("bond", "burgers")``."""
     lmp = _new_lammps(["-log", "none", "-screen", "none", "-nocite"])
@@ -165,6 +178,7 @@ def run_deck(
     progress_key: str | None = None,
     extra_args: list[str] | None = None,
     launcher: list[str] | None = None,
+    log_name: str = LOG_NAME,
 ) -> RunOutput:
     """Run ``deck`` (a path relative to ``workdir`` or absolute) with ``workdir`` as cwd.
 
@@ -176,6 +190,7 @@ def run_deck(
         extra_args: more LAMMPS command-line arguments (e.g. ``["-var", "seed", "3"]``).
         launcher: for ``mode="mpiexec"``, the MPI launcher to use instead of
             ``mpiexec -n np`` (e.g. ``["srun"]`` inside a SLURM job).
+        log_name: the log file in ``workdir`` (a resumed run keeps the first log).
 
     Raises:
         InputError: unknown mode, ``np < 1``, or ``np > 1`` outside mpiexec.
@@ -191,11 +206,11 @@ def run_deck(
     deck_path = (workdir / deck).resolve()
     if not deck_path.is_file():
         raise InputError(f"deck {deck_path} does not exist; write it first (`lmpdem deck ...`).")
-    log_path = workdir / LOG_NAME
+    log_path = workdir / log_name
     if log_path.exists():
         log_path.unlink()
     args = ["-in", deck_path.name if deck_path.parent == workdir else str(deck_path),
-            "-log", LOG_NAME, "-nocite", *(extra_args or [])]
+            "-log", log_name, "-nocite", *(extra_args or [])]
 
     bar = LogProgress(log_path, key=progress_key, enabled=progress)
     t0 = time.perf_counter()
@@ -212,7 +227,7 @@ def run_deck(
     error = lammps_error or summary.error
     if error is not None:
         last = summary.last_command or _last_echoed_command(deck_path, log_path)
-        raise _engine_error(error, last, deck_path, workdir)
+        raise _engine_error(error, last, deck_path, workdir, log_name)
     _check_finite(summary, deck_path, workdir)
     return RunOutput(
         thermo=summary.thermo,
@@ -317,7 +332,8 @@ def _deck_line_number(deck_path: Path, command: str | None) -> int | None:
     return None
 
 
-def _engine_error(error: str, last_command: str | None, deck_path: Path, workdir: Path) -> EngineError:
+def _engine_error(error: str, last_command: str | None, deck_path: Path, workdir: Path,
+                  log_name: str = LOG_NAME) -> EngineError:
     lines = error.strip().splitlines()
     lammps_msg = lines[0] if lines else error
     cmd = last_command
@@ -331,7 +347,7 @@ def _engine_error(error: str, last_command: str | None, deck_path: Path, workdir
     msg = f"LAMMPS failed at {where}: {at}\n  LAMMPS said: {lammps_msg}"
     if hint:
         msg += f"\n  What to do: {hint}"
-    msg += f"\n  Run folder: {workdir} (see {LOG_NAME})"
+    msg += f"\n  Run folder: {workdir} (see {log_name})"
     return EngineError(msg, deck_line=cmd, lammps_message=lammps_msg, run_dir=str(workdir))
 
 

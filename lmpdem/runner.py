@@ -105,6 +105,49 @@ def execute(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
     return _execute(sc, p, prepared, rf, np=np, mode=mode, progress=progress, launcher=launcher)
 
 
+RESTART_GLOB = "restart.*.bin"
+RESUME_DECK, RESUME_LOG = "in.resume.lmp", "log.resume.lammps"
+
+
+def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
+           launcher: list[str] | None = None, progress: bool | None = None) -> Result:
+    """Pick up a killed or interrupted run from its newest readable restart file.
+
+    The scene prepares a resume deck (``in.resume.lmp``: ``read_restart`` then the same
+    settings and the remaining steps); the first log and deck stay as they were. Granular
+    runs do not restart bit for bit (ENGINE.md), so a resumed result matches an uninterrupted
+    one within a tolerance, not exactly.
+    """
+    from .engine import restart_step
+
+    mode = _mode(np, mode if launcher is None else "mpiexec")
+    rf = RunFolder.open(run_dir)
+    if rf.manifest.get("status") == COMPLETE:
+        raise RunFolderError(f"run in {rf.path} is already complete; nothing to resume.")
+    sc = get_scene(str(rf.manifest.get("scene")))
+    if not hasattr(sc, "resume_point"):
+        raise RunFolderError(f"scene {sc.name!r} cannot resume; rerun it into a new folder.")
+    p = sc.Params.from_mapping(rf.manifest.get("parameters", {}),
+                               source=str(rf.path / "manifest.json"))
+    candidates = sorted(rf.path.glob(RESTART_GLOB), key=lambda f: f.stat().st_mtime, reverse=True)
+    found = [(f, restart_step(f)) for f in candidates]
+    usable = [(f, st) for f, st in found if st is not None]
+    if not usable:
+        raise RunFolderError(
+            f"{rf.path} has no readable restart file ({RESTART_GLOB}); the run wrote none "
+            "before it stopped (set restart_every) — rerun it into a new folder.")
+    restart_file, step = usable[0]
+    point = sc.resume_point(rf.path, restart_file.name, step)  # type: ignore[attr-defined]
+    prepared = sc.prepare(p, resume=point)  # type: ignore[call-arg]
+    rf.write_inputs({RESUME_DECK: prepared.deck})
+    history = list(rf.manifest.get("resumed", []))
+    history.append({"restart_file": restart_file.name, "step": step,
+                    "previous_status": rf.manifest.get("status")})
+    rf.update(resumed=history)
+    return _execute(sc, p, prepared, rf, np=np, mode=mode, progress=progress, launcher=launcher,
+                    deck=RESUME_DECK, log_name=RESUME_LOG)
+
+
 def _mode(np: int, mode: str | None) -> str:
     if isinstance(np, bool) or not isinstance(np, int) or np < 1:
         raise InputError(f"np = {np!r} MPI ranks is outside the allowed range [1, cores]; give 1 or more.")
@@ -112,12 +155,13 @@ def _mode(np: int, mode: str | None) -> str:
 
 
 def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int, mode: str,
-             progress: bool | None, launcher: list[str] | None = None) -> Result:
-    rf.mark(RUNNING, run={"mode": mode, "np": np, "launcher": launcher})
+             progress: bool | None, launcher: list[str] | None = None, deck: str = DECK,
+             log_name: str = "log.lammps") -> Result:
+    rf.mark(RUNNING, run={"mode": mode, "np": np, "launcher": launcher, "deck": deck})
     t0 = time.perf_counter()
     try:
-        output = run_deck(DECK, rf.path, mode=mode, np=np, progress=progress,
-                          progress_key=sc.progress_key, launcher=launcher)
+        output = run_deck(deck, rf.path, mode=mode, np=np, progress=progress,
+                          progress_key=sc.progress_key, launcher=launcher, log_name=log_name)
         t1 = time.perf_counter()
         values = sc.analyze(rf.path, output, prepared, p)
     except EngineError as exc:

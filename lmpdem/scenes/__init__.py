@@ -4,15 +4,15 @@ from __future__ import annotations
 
 from ..errors import InputError
 from .base import Prepared, Scene
-from .compaction import CompactionParams, CompactionScene
 from .biaxial import BiaxialParams, BiaxialScene
+from .compaction import CompactionParams, CompactionScene
 from .pour import PourParams, PourScene
 from .specimen import SpecimenParams, SpecimenScene
 from .triaxial import TriaxialParams, TriaxialScene
+from .uniaxial import UniaxialParams, UniaxialScene
 
-SCENES: dict[str, type[Scene]] = {cls.name: cls for cls in (PourScene, CompactionScene,
-                                                          SpecimenScene, TriaxialScene,
-                                                          BiaxialScene)}
+SCENES: dict[str, type[Scene]] = {cls.name: cls for cls in (
+    PourScene, CompactionScene, SpecimenScene, TriaxialScene, BiaxialScene, UniaxialScene)}
 
 
 def get_scene(name: str) -> Scene:
@@ -24,4 +24,6 @@ def get_scene(name: str) -> Scene:
 
 
 __all__ = ["SCENES", "Prepared", "Scene", "get_scene", "PourParams", "PourScene",
-           "TriaxialParams", "TriaxialScene", "BiaxialParams", "BiaxialScene"]
+           "CompactionParams", "CompactionScene", "SpecimenParams", "SpecimenScene",
+           "TriaxialParams", "TriaxialScene", "BiaxialParams", "BiaxialScene",
+           "UniaxialParams", "UniaxialScene"]

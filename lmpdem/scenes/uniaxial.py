@@ -1,0 +1,279 @@
+"""``uniaxial``: unconfined compression of a specimen to 80 % of its peak after the peak.
+
+The bottom platen is fixed, the top platen moves down at the chosen rate, the side is free.
+Axial stress = force on the top platen / the specimen's initial cross-section; axial strain =
+platen travel / initial height. The deck loads in chunks and checks after each chunk whether
+the stress has fallen to ``post_peak_fraction`` of its running peak after the peak (a LAMMPS
+loop, so ``lmp -in in.lmp`` does the same on its own).
+
+Time scaling (stated, reported in every result): the method's 2 mm/min is sped up by
+``rate_speedup``; the Burger's viscosities are divided by the same factor so that every
+viscoelastic time constant shrinks with the loading time (the response per unit strain is
+kept); densities may be multiplied by ``mass_scale`` (a larger stable step). The quasi-static
+check is the inertial number ``I = strain_rate * d * sqrt(rho / sigma_peak)`` (MiDi 2004);
+above ``inertial_number_max`` the result carries a warning.
+
+Example:
+    >>> from lmpdem.scenes.uniaxial import UniaxialParams
+    >>> UniaxialParams().platen_speed_lab_m_s
+    3.3333333333333335e-05
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..deck import render
+from ..engine import RunOutput
+from ..errors import InputError
+from ..labspecimen import SpecimenFiles, load_specimen, mortar_cylinder
+from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
+from ..params import Params, param
+from ..plugin import burgers_timestep_limit
+from ..timestep import hertz_limit, propose, rayleigh_limit
+from .base import Prepared, Scene
+
+log = logging.getLogger(__name__)
+
+CURVE = "stress_strain.txt"
+LAB_RATE_M_S = 2e-3 / 60.0  # 2 mm/min
+
+
+@dataclass(frozen=True)
+class UniaxialParams(Params):
+    specimen: str = param("", doc="specimen folder (empty: the built-in mortar cylinder below)")
+    diameter_m: float = param(0.05, unit="m", doc="built-in specimen: diameter", lo=0.005, hi=1.0)
+    height_m: float = param(0.05, unit="m", doc="built-in specimen: height", lo=0.005, hi=1.0)
+    fill_diameter_m: float = param(0.0025, unit="m", doc="built-in specimen: mortar sphere "
+                                   "diameter", lo=0.0, lo_open=True, hi=0.05)
+    lattice: str = param("fcc", doc="built-in specimen: lattice of the mortar spheres",
+                         choices=("fcc", "sc"))
+    void_fraction: float = param(0.04, doc="built-in specimen: mortar spheres removed at random",
+                                 lo=0.0, hi=0.3)
+    mortar_density_kg_m3: float = param(2350.0, unit="kg/m^3", doc="built-in specimen: mortar "
+                                        "density (binder + fines, assumed)", lo=500.0, hi=5000.0)
+    specimen_seed: int = param(1, doc="built-in specimen: seed of the void removal", lo=1,
+                               hi=900_000_000)
+    materials: str = param("", doc="parameter set in potentials/ (empty: mortar_20C.toml)")
+    platen_speed_lab_m_s: float = param(LAB_RATE_M_S, unit="m/s", doc="laboratory loading "
+                                        "rate (the method's 2 mm/min)", lo=0.0, lo_open=True, hi=1.0)
+    rate_speedup: float = param(1000.0, doc="factor on the loading rate (viscosities divided "
+                                "by it)", lo=1.0, hi=1e7)
+    mass_scale: float = param(1.0, doc="factor on all densities", lo=1.0, hi=1e6)
+    post_peak_fraction: float = param(0.8, doc="stop when stress < this x peak, after the peak",
+                                      lo=0.0, lo_open=True, hi=1.0, hi_open=True)
+    strain_max: float = param(0.05, doc="stop at this axial strain at the latest", lo=0.0,
+                              lo_open=True, hi=0.5)
+    check_strain: float = param(5e-4, doc="strain between two checks of the stop criterion",
+                                lo=1e-7, hi=0.01)
+    curve_points_per_check: int = param(5, doc="stress-strain points written per check", lo=1,
+                                        hi=1000)
+    mortar_friction: float = param(0.5, doc="mortar contact friction (assumed)", lo=0.0, hi=10.0)
+    aggregate_friction: float = param(0.5, doc="aggregate slip-model friction (assumed)",
+                                      lo=0.0, hi=10.0)
+    restitution: float = param(0.5, doc="normal restitution of contacts (Tsuji damping)",
+                               lo=0.0, hi=1.0, lo_open=True)
+    timestep_factor: float = param(1.0, doc="factor on the proposed time step", lo=0.0,
+                                   lo_open=True, hi=10.0)
+    timestep_s: float | None = param(None, unit="s", doc="time step (default: proposed)",
+                                     lo=0.0, lo_open=True)
+    restart_every: int = param(0, doc="steps between restart files (0: none)", lo=0, hi=10**9)
+    inertial_number_max: float = param(1e-3, doc="quasi-static limit of the inertial number",
+                                       lo=0.0, lo_open=True)
+    thermo_every: int = param(1000, doc="steps between thermo lines", lo=1)
+
+
+def _specimen(p: UniaxialParams) -> SpecimenFiles:
+    if p.specimen:
+        return load_specimen(p.specimen)
+    return mortar_cylinder(p.diameter_m, p.height_m, p.fill_diameter_m,
+                           void_fraction=p.void_fraction, density_kg_m3=p.mortar_density_kg_m3,
+                           seed=p.specimen_seed, lattice=p.lattice)
+
+
+class UniaxialScene(Scene):
+    name = "uniaxial"
+    summary = "unconfined compression to 80 % post-peak; stress-strain, peak, modulus"
+    Params = UniaxialParams
+    progress_key = "v_stress"
+
+    def prepare(self, params: Params, resume: dict[str, Any] | None = None) -> Prepared:
+        p = params if isinstance(params, UniaxialParams) else UniaxialParams(**params.to_dict())
+        spec = _specimen(p)
+        meta = spec.meta
+        mats = load_materials(p.materials or None)
+        d = float(meta["fill_diameter_m"])
+        r = d / 2.0
+        rho = float(meta.get("density_kg_m3", p.mortar_density_kg_m3)) * p.mass_scale
+        H, D = float(meta["height_m"]), float(meta["diameter_m"])
+        has_bodies = spec.infile is not None
+        v = p.platen_speed_lab_m_s * p.rate_speedup
+        coeffs = burgers_bond_coeffs(mats, r, r)
+        for k in ("Cmn", "Ckn", "Cms", "Cks"):
+            coeffs[k] = coeffs[k] / p.rate_speedup
+        m_sphere = rho * 4.0 / 3.0 * math.pi * r**3
+        limits = [burgers_timestep_limit(coeffs, m_sphere, r, r, bonds_per_sphere=12),
+                  rayleigh_limit(r, rho, mats.mortar.E, mats.mortar.nu),
+                  hertz_limit(r, rho, mats.mortar.E, mats.mortar.nu, max(v, 1e-6))]
+        ts = propose(limits, p.timestep_s)
+        dt = ts.dt_s * (p.timestep_factor if p.timestep_s is None else 1.0)
+        step_strain = v * dt / H
+        chunk = max(p.curve_points_per_check, int(round(p.check_strain / step_strain)))
+        chunk -= chunk % p.curve_points_per_check
+        max_step = int(math.ceil(p.strain_max / step_strain))
+        if max_step > 50_000_000:
+            raise InputError(f"rate_speedup = {p.rate_speedup:g} and the time step {dt:.3g} s need "
+                             f"{max_step:,} steps to reach strain_max = {p.strain_max}; allowed up "
+                             "to 50,000,000: raise rate_speedup or mass_scale.")
+        e_eff = {g: E / (1.0 - nu**2) for g, E, nu in (("mortar", mats.mortar.E, mats.mortar.nu),
+                                                      ("aggregate", mats.limestone.E,
+                                                       mats.limestone.nu))}
+        groups = [{"name": "mortar", "E_eff_Pa": e_eff["mortar"], "nu": mats.mortar.nu,
+                   "friction": p.mortar_friction}]
+        if has_bodies:
+            groups.append({"name": "aggregate", "E_eff_Pa": e_eff["aggregate"],
+                           "nu": mats.limestone.nu, "friction": p.aggregate_friction})
+        intact = 2 * int(meta["n_bonds"])  # nbond/atom counts each bond on both atoms (newton off)
+        ctx: dict[str, Any] = {
+            "scene": self.name, "title": self.summary, "lmpdem_version": __version__,
+            "resume": resume is not None, "restart_file": (resume or {}).get("restart_file", ""),
+            "has_bodies": has_bodies,
+            "mortar_density_scaled_kg_m3": (rho if p.mass_scale != 1.0 else None),
+            "mass_scale": p.mass_scale,
+            "comm_cutoff_m": 2.5 * d, "skin_m": 0.1 * d, "timestep_s": dt,
+            "mortar_E_Pa": mats.mortar.E, "mortar_nu": mats.mortar.nu,
+            "aggregate_E_Pa": mats.limestone.E, "aggregate_nu": mats.limestone.nu,
+            "mortar_friction": p.mortar_friction, "aggregate_friction": p.aggregate_friction,
+            "restitution": p.restitution,
+            "bond_coeff_lines": [bond_coeff_line(t, coeffs) for t in (1, 2)],
+            "platen_speed_m_s": v, "start_step": 0,
+            "z_top_m": float(meta["z_top_m"]), "z_bottom_m": float(meta["z_bottom_m"]),
+            "platen_groups": groups, "area_m2": math.pi * D**2 / 4.0, "height_m": H,
+            "intact_bond_sum": intact, "thermo_every": p.thermo_every,
+            "print_every": chunk // p.curve_points_per_check, "curve_file": CURVE,
+            "curve_mode": "append" if resume else "file",
+            "curve_title": "" if resume else ' title "# step strain stress_Pa broken_bonds"',
+            "restart_every": p.restart_every, "post_peak_fraction": p.post_peak_fraction,
+            "peak_stress_start": float((resume or {}).get("peak_Pa", 0.0)),
+            "chunk_steps": chunk, "max_step": max_step,
+        }
+        deck = render("uniaxial.lmp.j2", ctx)
+        derived = {"specimen": meta, "platen_speed_m_s": v, "strain_rate_1_s": v / H,
+                   "bond_coeffs": coeffs, "chunk_steps": chunk, "max_step": max_step,
+                   "mass_scale": p.mass_scale, "rate_speedup": p.rate_speedup,
+                   "viscosity_scale": 1.0 / p.rate_speedup, "timestep_used_s": dt}
+        return Prepared(deck=deck, timestep=ts, files=spec.files(), derived=derived)
+
+    def resume_point(self, run_dir: Path, restart_file: str, step: int) -> dict[str, Any]:
+        """Where a resumed run starts: the restart file, and the running peak so far; the
+        stress-strain file is cut back to the restart's step (atomically)."""
+        from ..runfolder import write_atomic
+
+        path = run_dir / CURVE
+        lines = path.read_text().splitlines(keepends=True) if path.exists() else []
+        kept = [ln for ln in lines if ln.startswith("#") or int(float(ln.split()[0])) <= step]
+        write_atomic(path, "".join(kept))
+        stresses = [float(ln.split()[2]) for ln in kept if not ln.startswith("#")]
+        return {"restart_file": restart_file, "step": step,
+                "peak_Pa": max(stresses) if stresses else 0.0}
+
+    def analyze(self, run_dir: Path, output: RunOutput, prepared: Prepared,
+                params: Params) -> dict[str, Any]:
+        p = params
+        assert isinstance(p, UniaxialParams)
+        curve = read_curve(run_dir / CURVE)
+        res = summarize_curve(curve, p.post_peak_fraction)
+        write_curve_csv(run_dir / "stress_strain.csv", curve)
+        plot_curve(run_dir / "stress_strain.png", curve, res)
+        meta = prepared.derived["specimen"]
+        d = float(meta["fill_diameter_m"])
+        rho = float(meta.get("density_kg_m3", p.mortar_density_kg_m3)) * p.mass_scale
+        rate = prepared.derived["strain_rate_1_s"]
+        inertial = rate * d * math.sqrt(rho / res["peak_stress_Pa"]) if res["peak_stress_Pa"] > 0 else math.inf
+        res.update({
+            "inertial_number": inertial,
+            "quasi_static": inertial <= p.inertial_number_max,
+            "time_scaling": {"rate_speedup": p.rate_speedup, "mass_scale": p.mass_scale,
+                             "viscosity_scale": 1.0 / p.rate_speedup,
+                             "platen_speed_m_s": prepared.derived["platen_speed_m_s"],
+                             "strain_rate_1_s": rate},
+            "timestep_s": prepared.derived["timestep_used_s"],
+            "steps": int(curve[-1, 0]) if len(curve) else 0,
+            "n_atoms": int(meta["n_atoms"]), "n_bonds": int(meta["n_bonds"]),
+        })
+        if not res["quasi_static"]:
+            res["warning"] = (f"inertial number {inertial:.3g} exceeds {p.inertial_number_max:g}: "
+                              "the test is not quasi-static; lower rate_speedup or mass_scale")
+            log.warning(res["warning"])
+        return res
+
+
+def read_curve(path: Path) -> np.ndarray:
+    """The deck's stress-strain file: columns step, strain, stress (Pa), broken bonds."""
+    data = np.loadtxt(path, comments="#", ndmin=2)
+    if data.size == 0:
+        raise InputError(f"{path} holds no stress-strain points; the run stopped before loading.")
+    _, idx = np.unique(data[:, 0], return_index=True)  # a resumed run may repeat a step
+    return data[np.sort(idx)]
+
+
+def summarize_curve(curve: np.ndarray, post_peak_fraction: float) -> dict[str, Any]:
+    """Peak stress, strain at peak, initial modulus, whether the post-peak stop was reached.
+
+    The initial modulus is the least-squares slope of stress on strain over the rising branch
+    between 10 % and 40 % of the peak (a secant-free, noise-tolerant reading of the start).
+    """
+    strain, stress, broken = curve[:, 1], curve[:, 2], curve[:, 3]
+    k = int(np.argmax(stress))
+    peak = float(stress[k])
+    rising = (np.arange(len(stress)) <= k) & (stress >= 0.1 * peak) & (stress <= 0.4 * peak)
+    if rising.sum() >= 2:
+        modulus = float(np.polyfit(strain[rising], stress[rising], 1)[0])
+    else:
+        modulus = float(stress[k] / strain[k]) if strain[k] > 0 else float("nan")
+    after = stress[k:]
+    reached = bool(peak > 0 and np.any(after < post_peak_fraction * peak))
+    return {"peak_stress_Pa": peak, "strain_at_peak": float(strain[k]),
+            "initial_modulus_Pa": modulus, "post_peak_reached": reached,
+            "final_strain": float(strain[-1]), "final_stress_Pa": float(stress[-1]),
+            "broken_bonds_at_peak": int(broken[k]), "broken_bonds_final": int(broken[-1]),
+            "points": int(len(curve))}
+
+
+def write_curve_csv(path: Path, curve: np.ndarray) -> None:
+    from ..runfolder import write_atomic
+
+    lines = ["step,strain,stress_Pa,broken_bonds"]
+    lines += [f"{int(s)},{e:.10g},{sig:.10g},{int(b)}" for s, e, sig, b in curve]
+    write_atomic(path, "\n".join(lines) + "\n")
+
+
+def plot_curve(path: Path, curve: np.ndarray, res: dict[str, Any]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(curve[:, 1] * 100, curve[:, 2] / 1e6, "k-", lw=1.2, label="axial stress")
+    ax.plot(res["strain_at_peak"] * 100, res["peak_stress_Pa"] / 1e6, "ro",
+            label=f"peak {res['peak_stress_Pa'] / 1e6:.3g} MPa")
+    ax.set_xlabel("axial strain (%)")
+    ax.set_ylabel("axial stress (MPa)")
+    ax2 = ax.twinx()
+    ax2.plot(curve[:, 1] * 100, curve[:, 3], "b:", lw=1, label="broken bonds")
+    ax2.set_ylabel("broken bonds", color="b")
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    shutil.move(tmp, path)

@@ -1,0 +1,144 @@
+"""The uniaxial compression scene on the built-in mortar cylinder (real LAMMPS, small)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lmpdem import runner
+from lmpdem.errors import InputError, RunFolderError
+from lmpdem.scenes import get_scene
+from lmpdem.scenes.uniaxial import UniaxialParams, read_curve, summarize_curve
+
+GOLDEN = Path(__file__).parent / "golden"
+SMALL = {"diameter_m": 0.02, "height_m": 0.02}
+
+
+def _golden(name: str, text: str) -> None:
+    path = GOLDEN / name
+    if os.environ.get("LMPDEM_REGEN_GOLDEN"):
+        path.write_text(text)
+    assert text == path.read_text(), f"deck differs from {path}; LMPDEM_REGEN_GOLDEN=1 rewrites it"
+
+
+def test_golden_decks_fresh_and_resume():
+    sc = get_scene("uniaxial")
+    p = UniaxialParams(**SMALL, restart_every=1000)
+    _golden("uniaxial_small.lmp", sc.prepare(p).deck)
+    resume = sc.prepare(p, resume={"restart_file": "restart.a.bin", "step": 3000,
+                                   "peak_Pa": 1.5e5}).deck
+    _golden("uniaxial_small_resume.lmp", resume)
+    assert "read_restart    restart.a.bin" in resume and "read_data" not in resume
+    assert "bond_style" not in resume  # styles and per-bond state come from the restart
+
+
+def test_summary_of_a_known_curve():
+    strain = np.linspace(0, 0.01, 101)
+    stress = np.where(strain <= 0.005, 2e8 * strain, 1e6 - 4e8 * (strain - 0.005))
+    curve = np.column_stack([np.arange(101), strain, stress, np.zeros(101)])
+    s = summarize_curve(curve, 0.8)
+    assert s["peak_stress_Pa"] == pytest.approx(1e6) and s["strain_at_peak"] == pytest.approx(0.005)
+    assert s["initial_modulus_Pa"] == pytest.approx(2e8, rel=1e-9) and s["post_peak_reached"]
+
+
+@pytest.mark.parametrize("kw, words", [
+    ({"rate_speedup": 0.0}, ["rate_speedup = 0.0", "[1, 1e+07]"]),
+    ({"platen_speed_lab_m_s": -1e-5}, ["platen_speed_lab_m_s = -1e-05"]),
+    ({"fill_diameter_m": 0.01, **SMALL}, ["fill_diameter_m = 0.01", "too large"]),
+])
+def test_bad_input_before_any_run(tmp_path, kw, words):
+    with pytest.raises(InputError) as ei:
+        runner.run("uniaxial", kw, out=tmp_path / "x")
+    for w in words:
+        assert w in str(ei.value)
+    assert not (tmp_path / "x").exists()
+
+
+def test_missing_or_incomplete_specimen(tmp_path):
+    with pytest.raises(RunFolderError, match="does not exist"):
+        runner.run("uniaxial", {"specimen": str(tmp_path / "nope")}, out=tmp_path / "a")
+    spec = tmp_path / "spec"
+    spec.mkdir()
+    (spec / "manifest.json").write_text(json.dumps({"status": "running"}))
+    with pytest.raises(RunFolderError, match="not complete"):
+        runner.run("uniaxial", {"specimen": str(spec)}, out=tmp_path / "b")
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+@pytest.fixture(scope="module")
+def compressed(tmp_path_factory):
+    return runner.run("uniaxial", SMALL, out=tmp_path_factory.mktemp("uni") / "run")
+
+
+@pytest.mark.engine
+def test_compression_to_post_peak(compressed):
+    r = compressed
+    assert r["post_peak_reached"] and r["final_stress_Pa"] < 0.8 * r["peak_stress_Pa"]
+    assert 0 < r["strain_at_peak"] < 0.05 and r["initial_modulus_Pa"] > 0
+    assert r["broken_bonds_final"] > r["broken_bonds_at_peak"] >= 0
+    assert r["quasi_static"] and r["inertial_number"] < 1e-3
+    for f in ("stress_strain.csv", "stress_strain.png", "stress_strain.txt"):
+        assert (r.run_dir / f).stat().st_size > 0
+    curve = read_curve(r.run_dir / "stress_strain.txt")
+    assert curve[-1, 2] == pytest.approx(r["final_stress_Pa"])
+
+
+@pytest.mark.engine
+def test_deck_alone_with_lmp_gives_the_same_curve(compressed, lmp_bin, tmp_path):
+    for f in ("in.lmp", "specimen.data", "specimen.json"):
+        shutil.copy(compressed.run_dir / f, tmp_path / f)
+    subprocess.run([lmp_bin, "-in", "in.lmp"], cwd=tmp_path, check=True, capture_output=True)
+    a = np.loadtxt(compressed.run_dir / "stress_strain.txt")
+    b = np.loadtxt(tmp_path / "stress_strain.txt")
+    assert np.array_equal(a, b)
+
+
+@pytest.mark.engine
+@pytest.mark.mpi
+def test_one_and_two_ranks_same_peak(compressed, tmp_path):
+    two = runner.run("uniaxial", SMALL, out=tmp_path / "np2", np=2)
+    # bonds are summed in a rank-independent frame; contact sums change order with the
+    # decomposition (round-off), which a brittle failure could amplify: 0.1 % is stated
+    assert two["peak_stress_Pa"] == pytest.approx(compressed["peak_stress_Pa"], rel=1e-3)
+    assert two["strain_at_peak"] == pytest.approx(compressed["strain_at_peak"], rel=1e-3)
+
+
+@pytest.mark.engine
+def test_killed_run_resumes_to_the_same_result(compressed, tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "lmpdem.cli", "run", "uniaxial", "--out",
+                             str(out), "--set", "diameter_m=0.02", "--set", "height_m=0.02",
+                             "--set", "restart_every=1000"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not (out / "restart.b.bin").exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert json.loads((out / "manifest.json").read_text())["status"] == "running"
+    r = subprocess.run([sys.executable, "-m", "lmpdem.cli", "run", "uniaxial", "--out", str(out),
+                        "--resume"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "complete" and man["resumed"][0]["step"] > 0
+    res = json.loads((out / "result.json").read_text())["values"]
+    # granular contacts do not restart bit for bit: 0.1 % on the peak is the stated tolerance
+    assert res["peak_stress_Pa"] == pytest.approx(compressed["peak_stress_Pa"], rel=1e-3)
+    assert res["steps"] == compressed["steps"]
+    assert (out / "in.lmp").exists() and (out / "log.lammps").exists()
+
+
+def test_resume_refuses_without_restarts(tmp_path):
+    rf = runner.write_deck("uniaxial", SMALL, out=tmp_path / "d")
+    with pytest.raises(RunFolderError, match="no readable restart file"):
+        runner.resume(rf.path)
