@@ -150,6 +150,50 @@ def mortar_cylinder(diameter_m: float, height_m: float, fill_diameter_m: float, 
     return SpecimenFiles(text, meta, None, n, int(len(pairs)))
 
 
+def atoms_table(data: str) -> np.ndarray:
+    """The Atoms section of a ``bpm/sphere`` data file: id, mol, type, diameter, density, x, y, z."""
+    start = data.index("Atoms")
+    body = data[start:].split("\n", 2)[2]
+    end = body.find("\n\n", 1)
+    block = body[: end if end > 0 else None].strip()
+    return np.array(block.split(), dtype=float).reshape(-1, 8)
+
+
+def largest_body_extent_m(data: str) -> float:
+    """The largest distance between two sphere surfaces of one rigid body (0 without bodies):
+    LAMMPS needs a ghost cut-off above it."""
+    t = atoms_table(data)
+    mol = t[:, 1].astype(int)
+    best = 0.0
+    for m in np.unique(mol[mol > 0]):
+        pts = t[mol == m, 5:8]
+        c = pts.mean(axis=0)
+        reach = np.linalg.norm(pts - c, axis=1).max()
+        best = max(best, 2.0 * reach + t[mol == m, 3].max())
+    return float(best)
+
+
+def scale_infile_masses(text: str, factor: float) -> str:
+    """A ``fix rigid/small`` infile with every body's mass and inertia times ``factor``
+    (mass scaling); centres, velocities and image flags unchanged."""
+    out = []
+    for line in text.splitlines():
+        toks = line.split()
+        if line.lstrip().startswith("#") or len(toks) < 11:
+            out.append(line)
+            continue
+        vals = [float(t) for t in toks[1:11]]
+        vals[0] *= factor
+        vals[4:10] = [v * factor for v in vals[4:10]]
+        out.append(" ".join([toks[0], *(repr(v) for v in vals), *toks[11:]]))
+    return "\n".join(out) + "\n"
+
+
+def mortar_density(meta: dict[str, Any], default_kg_m3: float) -> float:
+    """The mortar spheres' density recorded by the specimen build (kg/m^3)."""
+    return float(meta.get("mortar_density_kg_m3", meta.get("density_kg_m3", default_kg_m3)))
+
+
 def describe(spec: SpecimenFiles) -> dict[str, Any]:
     """The specimen's description, for a test's manifest."""
     return {k: v for k, v in asdict(spec).items() if k in ("n_atoms", "n_bonds")} | spec.meta

@@ -34,7 +34,8 @@ from .. import __version__
 from ..deck import render
 from ..engine import RunOutput
 from ..errors import InputError
-from ..labspecimen import SpecimenFiles, load_specimen, mortar_cylinder
+from ..labspecimen import (INFILE, SpecimenFiles, largest_body_extent_m, load_specimen,
+                           mortar_cylinder, mortar_density, scale_infile_masses)
 from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
 from ..params import Params, param
 from ..plugin import burgers_timestep_limit
@@ -112,9 +113,16 @@ class UniaxialScene(Scene):
         mats = load_materials(p.materials or None)
         d = float(meta["fill_diameter_m"])
         r = d / 2.0
-        rho = float(meta.get("density_kg_m3", p.mortar_density_kg_m3)) * p.mass_scale
+        rho = mortar_density(meta, p.mortar_density_kg_m3) * p.mass_scale
         H, D = float(meta["height_m"]), float(meta["diameter_m"])
         has_bodies = spec.infile is not None
+        files = spec.files()
+        cutoff = 2.5 * d
+        if has_bodies:
+            # ghost atoms must reach across the largest rigid body (ENGINE.md)
+            cutoff = max(cutoff, largest_body_extent_m(spec.data) + 2.0 * d)
+            if p.mass_scale != 1.0:
+                files[INFILE] = scale_infile_masses(spec.infile, p.mass_scale)
         v = p.platen_speed_lab_m_s * p.rate_speedup
         coeffs = burgers_bond_coeffs(mats, r, r)
         for k in ("Cmn", "Ckn", "Cms", "Cks"):
@@ -148,7 +156,7 @@ class UniaxialScene(Scene):
             "has_bodies": has_bodies,
             "mortar_density_scaled_kg_m3": (rho if p.mass_scale != 1.0 else None),
             "mass_scale": p.mass_scale,
-            "comm_cutoff_m": 2.5 * d, "skin_m": 0.1 * d, "timestep_s": dt,
+            "comm_cutoff_m": cutoff, "skin_m": 0.1 * d, "timestep_s": dt,
             "mortar_E_Pa": mats.mortar.E, "mortar_nu": mats.mortar.nu,
             "aggregate_E_Pa": mats.limestone.E, "aggregate_nu": mats.limestone.nu,
             "mortar_friction": p.mortar_friction, "aggregate_friction": p.aggregate_friction,
@@ -170,7 +178,7 @@ class UniaxialScene(Scene):
                    "bond_coeffs": coeffs, "chunk_steps": chunk, "max_step": max_step,
                    "mass_scale": p.mass_scale, "rate_speedup": p.rate_speedup,
                    "viscosity_scale": 1.0 / p.rate_speedup, "timestep_used_s": dt}
-        return Prepared(deck=deck, timestep=ts, files=spec.files(), derived=derived)
+        return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
     def resume_point(self, run_dir: Path, restart_file: str, step: int) -> dict[str, Any]:
         """Where a resumed run starts: the restart file, and the running peak so far; the
@@ -195,7 +203,7 @@ class UniaxialScene(Scene):
         plot_curve(run_dir / "stress_strain.png", curve, res)
         meta = prepared.derived["specimen"]
         d = float(meta["fill_diameter_m"])
-        rho = float(meta.get("density_kg_m3", p.mortar_density_kg_m3)) * p.mass_scale
+        rho = mortar_density(meta, p.mortar_density_kg_m3) * p.mass_scale
         rate = prepared.derived["strain_rate_1_s"]
         inertial = rate * d * math.sqrt(rho / res["peak_stress_Pa"]) if res["peak_stress_Pa"] > 0 else math.inf
         res.update({
