@@ -15,8 +15,14 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -e .
 	touch $(STAMP)
 
+# the main job: a small graded specimen (AC-16, 50 mm) built from the published shape
+# statistics, then compressed to 80 % post-peak; prints the result (a few minutes)
+DEMO_SPECIMEN := --set gradation=AC-16 --set specimen_diameter_m=0.05 \
+                 --set specimen_height_m=0.05 --set column_height_m=0.125
 demo: install
-	$(VENV)/bin/lmpdem run pour --out runs/demo --overwrite
+	$(VENV)/bin/lmpdem run specimen --out runs/demo/specimen --overwrite $(DEMO_SPECIMEN)
+	$(VENV)/bin/lmpdem run uniaxial --out runs/demo/uniaxial --overwrite \
+	    --set specimen=runs/demo/specimen
 
 # pytest exits 5 when it collects no test: that is a failure here, like any non-zero code.
 test: install

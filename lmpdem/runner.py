@@ -204,3 +204,13 @@ class Result:
     def thermo(self) -> list[dict[str, np.ndarray]]:
         """Thermo tables of the run's log, one per ``run`` command."""
         return parse_log(self.run_dir / "log.lammps").thermo
+
+    def curve(self) -> dict[str, np.ndarray]:
+        """The stress-strain curve of a compression test, as arrays (strain, stress_Pa,
+        broken_bonds, step); an error for scenes that write none."""
+        path = self.run_dir / "stress_strain.csv"
+        if not path.exists():
+            raise RunFolderError(f"{self.run_dir} holds no stress-strain curve (scene {self.scene!r}).")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        return {"step": data[:, 0], "strain": data[:, 1], "stress_Pa": data[:, 2],
+                "broken_bonds": data[:, 3]}

@@ -55,3 +55,11 @@ def test_bad_input_one_message_no_traceback_no_folder(tmp_path, args, words):
     for w in words:
         assert w in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_package_api_is_lazy_and_complete():
+    code = ("import sys, lmpdem; assert 'lmpdem.runner' not in sys.modules; "
+            "assert callable(lmpdem.run) and lmpdem.Result and 'uniaxial' in lmpdem.SCENES; "
+            "print('ok')")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.stdout.strip() == "ok", r.stderr
