@@ -28,6 +28,8 @@ SUITE: dict[str, tuple[str, list[str], str]] = {
     "bonds": ("bench_bonds.py", [], "bonds.json"),
     "clumps": ("bench_clumps.py", [], "clumps.json"),
     "shape": ("bench_shape.py", [], "shape.json"),
+    "specimen": ("bench_specimen.py", [], "specimen.json"),
+    "uniaxial": ("bench_uniaxial.py", [], "uniaxial.json"),
 }
 
 
@@ -44,6 +46,11 @@ def headline(name: str, rec: dict) -> str:
     if name == "bonds":
         return (f"burgers/bpm bond-steps ratio {rec['ratio_burgers_over_bpm']:.2f} "
                 f"(target {rec.get('target', 0.9)})")
+    if name == "uniaxial":
+        one = rec["ac20_np1"]
+        return (f"AC-20 {one['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s, outside loop "
+                f"{one['share_outside_run_loop']:.1%}, 2-rank speed-up "
+                f"{rec['mpi_speedup_2_ranks']:.2f}, time/step ~ N^{rec['wall_per_step_vs_atoms_exponent']:.2f}")
     keys = [k for k, v in rec.items() if isinstance(v, (int, float)) and k != "machine"]
     return ", ".join(f"{k}={rec[k]:.3g}" for k in keys[:4])
 

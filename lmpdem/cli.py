@@ -70,8 +70,10 @@ def build_parser() -> argparse.ArgumentParser:
                             description="Write SCENE's deck into --out; run it later with "
                                         "`cd OUT && lmp -in in.lmp`.")
     scene_args(p_deck)
-    p_par = sub.add_parser("params", help="list a scene's parameters")
+    p_par = sub.add_parser("params", help="list a scene's parameters (or write a TOML config)")
     p_par.add_argument("scene", metavar="SCENE")
+    p_par.add_argument("--toml", action="store_true",
+                       help="print a TOML config with every parameter documented")
     sub.add_parser("scenes", help="list the scenes")
     p_show = sub.add_parser("show", help="print the result of a run folder")
     p_show.add_argument("run_dir")
@@ -104,6 +106,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     shape_cli.add_parser(sub)
     clumps_cli.add_parser(sub)
+    p_rep = sub.add_parser("report", help="a table of results over run folders (CSV or text)")
+    p_rep.add_argument("paths", nargs="+", help="run folders or folders of run folders")
+    p_rep.add_argument("--keys", help="result keys, comma-separated (default: every number)")
+    p_rep.add_argument("--csv", metavar="FILE", help="write the table as CSV")
     p_stat = sub.add_parser("status", help="status of run folders (or of the folders below a folder)")
     p_stat.add_argument("paths", nargs="+")
     return ap
@@ -122,7 +128,12 @@ def _dispatch(args: argparse.Namespace) -> int:
         return 0
     if args.command == "params":
         sc = get_scene(args.scene)
-        print(f"{sc.name}: {sc.summary}\n{sc.Params.describe()}")
+        if args.toml:
+            from .params import toml_template
+
+            print(toml_template(sc.Params, f"lmpdem {sc.name}: {sc.summary}"))
+        else:
+            print(f"{sc.name}: {sc.summary}\n{sc.Params.describe()}")
         return 0
     if args.command == "show":
         res = runner.Result.load(args.run_dir)
@@ -132,6 +143,9 @@ def _dispatch(args: argparse.Namespace) -> int:
         launcher = None if args.launcher is None else engine.launcher_command(args.launcher, args.np)
         res = runner.execute(args.run_dir, np=args.np, launcher=launcher)
         print(json.dumps({"run_dir": str(res.run_dir), **res.values}, indent=2, sort_keys=True))
+        return 0
+    if args.command == "report":
+        print(report(args.paths, args.keys.split(",") if args.keys else None, args.csv))
         return 0
     if args.command == "status":
         for line in status_lines(args.paths):
@@ -204,9 +218,8 @@ def _sweep(text: str) -> tuple[str, list[Any]]:
     return key.strip(), values
 
 
-def status_lines(paths: list[str]) -> list[str]:
-    """One line per run folder: path, scene, status, start and end."""
-    from .runfolder import MANIFEST, RunFolder
+def _folders(paths: list[str]) -> list[Path]:
+    from .runfolder import MANIFEST
 
     folders: list[Path] = []
     for p in map(Path, paths):
@@ -216,6 +229,49 @@ def status_lines(paths: list[str]) -> list[str]:
             folders.extend(sorted(q.parent for q in p.glob(f"*/{MANIFEST}")))
         else:
             raise ConfigError(f"{p} is neither a run folder nor a folder of run folders.")
+    return folders
+
+
+def report(paths: list[str], keys: list[str] | None, csv_path: str | None) -> str:
+    """Results of the complete runs among ``paths`` as a table (parameters that differ, then
+    the chosen result keys); incomplete runs are listed with their status."""
+    from .runfolder import RunFolder, write_atomic
+
+    rows, skipped = [], []
+    for f in _folders(paths):
+        rf = RunFolder.open(f)
+        if rf.manifest.get("status") != "complete":
+            skipped.append(f"{f}: {rf.manifest.get('status')}")
+            continue
+        vals = rf.result()["values"]
+        rows.append((f, rf.manifest.get("parameters", {}), vals))
+    if not rows:
+        return "no complete runs" + ("".join(f"\n  {s}" for s in skipped))
+    varying = sorted(k for k in rows[0][1] if len({json.dumps(r[1].get(k)) for r in rows}) > 1)
+    if keys is None:
+        keys = [k for k, v in rows[0][2].items() if isinstance(v, (int, float))
+                and not isinstance(v, bool)]
+    missing = [k for k in keys if all(k not in r[2] for r in rows)]
+    if missing:
+        raise ConfigError(f"result key(s) {', '.join(missing)} are in none of the runs; they have: "
+                          f"{', '.join(sorted(rows[0][2]))}.")
+    header = ["run", *varying, *keys]
+    table = [[str(f), *(str(p.get(k)) for k in varying),
+              *(f"{v[k]:.6g}" if isinstance(v.get(k), float) else str(v.get(k, "")) for k in keys)]
+             for f, p, v in rows]
+    if csv_path:
+        write_atomic(csv_path, "\n".join(",".join(r) for r in [header, *table]) + "\n")
+    widths = [max(len(r[i]) for r in [header, *table]) for i in range(len(header))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in [header, *table]]
+    lines += [f"not complete: {s}" for s in skipped]
+    return "\n".join(lines)
+
+
+def status_lines(paths: list[str]) -> list[str]:
+    """One line per run folder: path, scene, status, start and end."""
+    from .runfolder import RunFolder
+
+    folders = _folders(paths)
     rows = []
     for f in folders:
         m = RunFolder.open(f).manifest

@@ -88,6 +88,41 @@ class Params:
         return "\n".join(rows)
 
 
+def toml_template(cls: type[Params], title: str = "") -> str:
+    """A TOML config with every parameter, its description, unit and range as comments and its
+    default as the value (parameters whose default is 'none' are left commented out)."""
+    lines = [f"# {title}" if title else f"# {cls.__name__}", ""]
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        m = f.metadata
+        unit = f" [{m['unit']}]" if m.get("unit") else ""
+        if m.get("choices"):
+            rng = "one of " + ", ".join(m["choices"])
+        elif m.get("lo") is None and m.get("hi") is None:
+            rng = ""
+        else:
+            lo = "-inf" if m["lo"] is None else f"{m['lo']:g}"
+            hi = "inf" if m["hi"] is None else f"{m['hi']:g}"
+            rng = f"{'(' if m['lo_open'] else '['}{lo}, {hi}{')' if m['hi_open'] else ']'}"
+        lines.append(f"# {m.get('doc', '')}{unit}{'; range ' + rng if rng else ''}")
+        value = f.default
+        if value is None:
+            lines.append(f"# {f.name} =")
+        else:
+            lines.append(f"{f.name} = {_toml_value(value)}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (tuple, list)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(v)
+
+
 def _check_field(f: dataclasses.Field, hint: Any, value: Any, owner: str) -> None:
     m = f.metadata
     name = f.name

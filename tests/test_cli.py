@@ -63,3 +63,37 @@ def test_package_api_is_lazy_and_complete():
             "print('ok')")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.stdout.strip() == "ok", r.stderr
+
+
+@pytest.mark.parametrize("scene", ["pour", "uniaxial", "specimen", "triaxial"])
+def test_toml_template_documents_every_parameter_and_reads_back(tmp_path, scene):
+    import tomllib
+
+    from lmpdem.scenes import get_scene
+
+    r = _run("params", scene, "--toml")
+    assert r.returncode == 0, r.stderr
+    cls = get_scene(scene).Params
+    data = tomllib.loads(r.stdout)
+    assert cls.from_mapping(data) == cls()
+    import dataclasses
+
+    for f in dataclasses.fields(cls):
+        assert f.name in r.stdout and f.metadata["doc"] in r.stdout
+
+
+def test_report_tables_complete_runs_and_names_bad_keys(tmp_path):
+    from lmpdem.runfolder import RunFolder
+
+    for i, peak in enumerate((1.0e6, 1.2e6)):
+        rf = RunFolder.create(tmp_path / f"r{i}", command=["x"])
+        rf.update(scene="uniaxial", parameters={"seed": i, "rate": 1})
+        rf.write_result({"scene": "uniaxial", "values": {"peak_stress_Pa": peak, "ok": True}})
+    RunFolder.create(tmp_path / "r9", command=["x"])
+    r = _run("report", str(tmp_path), "--csv", str(tmp_path / "t.csv"))
+    assert r.returncode == 0, r.stderr
+    assert "seed" in r.stdout and "rate" not in r.stdout and "1.2e+06" in r.stdout
+    assert "not complete" in r.stdout and "r9" in r.stdout
+    assert (tmp_path / "t.csv").read_text().splitlines()[0] == "run,seed,peak_stress_Pa"
+    bad = _run("report", str(tmp_path), "--keys", "nope")
+    assert bad.returncode == 2 and "'nope'" not in bad.stderr and "nope" in bad.stderr
