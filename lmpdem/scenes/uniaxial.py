@@ -86,7 +86,8 @@ class UniaxialParams(Params):
                                    lo_open=True, hi=10.0)
     timestep_s: float | None = param(None, unit="s", doc="time step (default: proposed)",
                                      lo=0.0, lo_open=True)
-    restart_every: int = param(0, doc="steps between restart files (0: none)", lo=0, hi=10**9)
+    restart_every: int = param(20000, doc="steps between restart files (two alternating "
+                               "files; 0: none), for `lmpdem run ... --resume`", lo=0, hi=10**9)
     inertial_number_max: float = param(1e-3, doc="quasi-static limit of the inertial number",
                                        lo=0.0, lo_open=True)
     thermo_every: int = param(1000, doc="steps between thermo lines", lo=1)
