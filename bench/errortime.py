@@ -1,0 +1,101 @@
+"""Error against run time of the uniaxial test (issue 7): ladders of rate speed-up, mass
+scaling, time-step factor (and fill-sphere size on the built-in specimen).
+
+Not part of the test suite. Run (each case is a study folder under runs/, reusable):
+
+    .venv/bin/python bench/errortime.py --case mortar20     # built-in 20 mm mortar cylinder, ~3 min
+    .venv/bin/python bench/errortime.py --case ac16_50      # 50 mm AC-16 specimen, ~8 min on a free core
+    .venv/bin/python bench/errortime.py --merge             # -> bench/errortime.json
+
+Each case writes ``runs/errortime_<case>/errortime.{json,csv,png}``; ``--merge`` collects them
+into ``bench/errortime.json`` and copies the figures to ``bench/errortime_<case>.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import shutil
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+from common import machine  # noqa: E402
+
+from lmpdem import runner, study  # noqa: E402
+
+SPEC50 = {"gradation": "AC-16", "specimen_diameter_m": 0.05, "specimen_height_m": 0.05,
+          "column_height_m": 0.125}
+
+CASES = {
+    "mortar20": {
+        "what": "built-in mortar cylinder 20 x 20 mm, fcc 2.5 mm spheres, 4 % voids (331 atoms)",
+        "base": {"diameter_m": 0.02, "height_m": 0.02},
+        "ladders": ["rate_speedup=100,300,1000,3000,10000", "mass_scale=1,10,100",
+                    "timestep_factor=0.5,1,1.5", "fill_diameter_m=0.0015,0.002,0.0025"],
+    },
+    "ac16_50": {
+        "what": "AC-16 specimen 50 x 50 mm (column 125 mm), 2.5 mm sc fill, 4 % voids",
+        "base": {"specimen": "runs/errortime_spec50"},
+        # rate 300 (~5 min on a free core), mass scaling and time-step factor left out:
+        # the shared machine was loaded ~4x (load average ~9 on 2 cores) during the study
+        "ladders": ["rate_speedup=1000,3000,10000"],
+    },
+}
+
+
+def run_case(name: str) -> dict:
+    case = CASES[name]
+    out = ROOT / "runs" / f"errortime_{name}"
+    t0 = time.perf_counter()
+    if name == "ac16_50" and not (ROOT / "runs/errortime_spec50/result.json").is_file():
+        runner.run("specimen", SPEC50, out=ROOT / "runs/errortime_spec50", overwrite=True)
+    st = study.errortime("uniaxial", [study.parse_ladder(t) for t in case["ladders"]],
+                         case["base"], out=out)
+    study.write_errortime(st, out)
+    table = study.errortime_table(st)
+    print(table)
+    rec = {"case": name, "what": case["what"], "study_wall_s": time.perf_counter() - t0,
+           "table": table.splitlines(), **st.to_dict()}
+    (out / "errortime_case.json").write_text(json.dumps(rec, indent=2, default=str) + "\n")
+    return rec
+
+
+def merge() -> None:
+    cases = {}
+    for name in CASES:
+        f = ROOT / "runs" / f"errortime_{name}" / "errortime_case.json"
+        if f.is_file():
+            cases[name] = json.loads(f.read_text())
+            shutil.copy(f.parent / "errortime.png", HERE / f"errortime_{name}.png")
+    rec = {"machine": machine(), "command": "bench/errortime.py", "cases": cases,
+           "note": "each ladder varies one setting with the others at the scene defaults "
+                   "(rate_speedup 1000, mass_scale 1, timestep_factor 1); deviation of the peak "
+                   "stress from the ladder's most expensive point; recommended = cheapest point "
+                   "for which it and every costlier point stay within 5 % and are quasi-static; "
+                   "the combination is verified against the most expensive run of the case. "
+                   "Wall times on a shared 2-core machine (compare ratios)."}
+    (HERE / "errortime.json").write_text(json.dumps(rec, indent=2, default=str) + "\n")
+    print(f"wrote {HERE / 'errortime.json'} ({', '.join(cases)})")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--case", choices=sorted(CASES), action="append", default=[])
+    ap.add_argument("--merge", action="store_true")
+    args = ap.parse_args()
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    for name in args.case:
+        run_case(name)
+    if args.merge or not args.case:
+        merge()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

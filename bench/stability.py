@@ -1,0 +1,260 @@
+"""Stability of the stiff and extreme cases (issue 7): each case either runs stably at the
+proposed time step or stops with a message that says what to change.
+
+Not part of the test suite (``tests/test_stability.py`` runs the tiny scale). Run:
+
+    .venv/bin/python bench/stability.py                 # bench scale, ~5 min -> bench/stability.json
+    .venv/bin/python bench/stability.py --scale tiny    # what the tests run, ~1 min
+
+Outcomes:
+
+- ``stable``: the run finished, every thermo value is finite, the kinetic energy stayed below
+  the work the platen put in (``KE_max <= W``, W = A H int sigma d(eps); no energy from
+  nowhere) and the stress stayed below ``STRESS_BOUND_PA`` (100 MPa, 20x the strongest test);
+- ``stopped``: lmpdem refused the case before the run (InputError) or stopped the run with an
+  EngineError (non-finite thermo, lost atoms, the blow-up guard); the message is recorded and
+  must say what to change;
+- ``unstable``: the run finished but broke a bound above (this is a bug to report).
+
+Materials variants are written as TOML parameter sets beside the run folders
+(``lmpdem.materials`` format, every value ``[value, "unit"]``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+import time
+import tomllib
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+
+STRESS_BOUND_PA = 1e8
+log = logging.getLogger("stability")
+
+
+# ----------------------------------------------------------------------------- materials
+
+def write_materials(path: Path, scale: dict[str, float]) -> Path:
+    """A copy of ``potentials/mortar_20C.toml`` with values multiplied.
+
+    ``scale`` keys are ``section.key`` with ``*`` for all keys of a section whose name starts
+    so, e.g. ``{"burgers.*.C_*": 1000}`` multiplies every dashpot, ``{"limestone.E": 10}``.
+    """
+    from fnmatch import fnmatch
+
+    from lmpdem.materials import DEFAULT_FILE
+
+    data = tomllib.loads(DEFAULT_FILE.read_text())
+    lines = [f"# variant of {DEFAULT_FILE.name}: " + ", ".join(f"{k} x{v:g}" for k, v in scale.items())]
+
+    def walk(node: dict, prefix: str) -> None:
+        scalars = {k: v for k, v in node.items() if not isinstance(v, dict)}
+        if scalars:
+            lines.append(f"[{prefix}]")
+            for k, (val, unit) in scalars.items():
+                f = 1.0
+                for pat, s in scale.items():
+                    if fnmatch(f"{prefix}.{k}", pat):
+                        f *= s
+                lines.append(f'{k} = [{val * f!r}, "{unit}"]')
+        for k, v in node.items():
+            if isinstance(v, dict):
+                walk(v, f"{prefix}.{k}" if prefix else k)
+
+    walk(data, "")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+# ----------------------------------------------------------------------------- assessment
+
+def assess_uniaxial(run_dir: Path) -> dict[str, Any]:
+    """Finite, KE below the platen work, stress below the bound."""
+    from lmpdem.runner import Result
+    from lmpdem.scenes.uniaxial import read_curve
+
+    res = Result.load(run_dir)
+    meta = res.manifest["derived"]["specimen"]
+    area = math.pi * float(meta["diameter_m"]) ** 2 / 4.0
+    h = float(meta["height_m"])
+    curve = read_curve(run_dir / "stress_strain.txt")
+    eps, sig = curve[:, 1], curve[:, 2]
+    work = float(area * h * np.sum(0.5 * (sig[1:] + sig[:-1]) * np.diff(eps))) if len(eps) > 1 else 0.0
+    ke = np.concatenate([t["KinEng"] for t in res.thermo() if "KinEng" in t])
+    finite = bool(np.all(np.isfinite(ke)) and np.all(np.isfinite(sig)))
+    ke_max = float(np.max(ke)) if ke.size else 0.0
+    out = {"finite": finite, "ke_max_J": ke_max, "platen_work_J": work,
+           "ke_over_work": ke_max / work if work > 0 else None,
+           "stress_max_Pa": float(np.max(np.abs(sig))), "peak_stress_Pa": res["peak_stress_Pa"],
+           "strain_at_peak": res["strain_at_peak"], "final_strain": res["final_strain"],
+           "post_peak_reached": res["post_peak_reached"], "timestep_s": res["timestep_s"],
+           "steps": res["steps"], "n_atoms": res["n_atoms"],
+           "binding_limit": res.manifest["timestep"]["binding"],
+           "inertial_number": res["inertial_number"], "quasi_static": res["quasi_static"],
+           "wall_s": res.manifest["timings_s"].get("lammps")}
+    ok = finite and (work <= 0 or ke_max <= work) and out["stress_max_Pa"] < STRESS_BOUND_PA
+    out["outcome"] = "stable" if ok else "unstable"
+    return out
+
+
+def assess_packing(run_dir: Path) -> dict[str, Any]:
+    """Finite thermo, the run's own equilibrium/blow-up report, porosity in (0, 1)."""
+    from lmpdem.runner import Result
+
+    res = Result.load(run_dir)
+    finite = all(np.all(np.isfinite(c)) for t in res.thermo() for c in t.values())
+    por = res.values.get("porosity")
+    out = {"finite": bool(finite), "porosity": por,
+           "values": {k: v for k, v in res.values.items()
+                      if isinstance(v, (int, float, bool, str)) and len(str(v)) < 80},
+           "binding_limit": res.manifest["timestep"]["binding"],
+           "timestep_s": res.manifest["timestep"]["dt_s"],
+           "wall_s": res.manifest["timings_s"].get("lammps")}
+    ok = finite and por is not None and 0.0 < por < 1.0
+    out["outcome"] = "stable" if ok else "unstable"
+    return out
+
+
+def attempt(scene: str, params: dict[str, Any], run_dir: Path,
+            assess: Callable[[Path], dict[str, Any]]) -> dict[str, Any]:
+    """Run one case; classify it (stable / stopped / unstable)."""
+    from lmpdem import runner
+    from lmpdem.errors import EngineError, InputError
+
+    t0 = time.perf_counter()
+    try:
+        runner.run(scene, params, out=run_dir, overwrite=True, progress=False)
+    except InputError as exc:
+        return {"outcome": "stopped", "when": "before the run", "error": type(exc).__name__,
+                "message": str(exc), "wall_s": time.perf_counter() - t0}
+    except EngineError as exc:
+        return {"outcome": "stopped", "when": "during the run", "error": type(exc).__name__,
+                "message": str(exc), "wall_s": time.perf_counter() - t0}
+    out = assess(run_dir)
+    out["wall_s_total"] = time.perf_counter() - t0
+    return out
+
+
+# ----------------------------------------------------------------------------- cases
+
+def cases(scale: str, work: Path, specimen: str | None) -> list[dict[str, Any]]:
+    """The cases at ``scale`` (``tiny``: seconds each, for the tests; ``bench``)."""
+    tiny = scale == "tiny"
+    mortar = ({"diameter_m": 0.01, "height_m": 0.01, "fill_diameter_m": 0.002,
+               "strain_max": 0.004} if tiny else
+              {"diameter_m": 0.02, "height_m": 0.02})
+    mats = work / "materials"
+    out: list[dict[str, Any]] = []
+
+    def add(name: str, what: str, scene: str, params: dict[str, Any], expect: str,
+            assess: Callable = assess_uniaxial) -> None:
+        out.append({"name": name, "what": what, "scene": scene, "params": params,
+                    "expect": expect, "assess": assess})
+
+    add("reference", "defaults (rate_speedup 1000, mass_scale 1)", "uniaxial", dict(mortar),
+        "stable")
+    if specimen:
+        agg = {"specimen": specimen, "strain_max": 0.004 if tiny else 0.008}
+        add("limestone_aggregates", "specimen with aggregates: aggregate contacts at "
+            "limestone E = 39.3 GPa (62x the mortar)", "uniaxial", agg, "stable")
+        add("limestone_x10", "aggregate E x10 (393 GPa, 620x the mortar)", "uniaxial",
+            {**agg, "materials": str(write_materials(mats / "limestone_x10.toml",
+                                                      {"limestone.E": 10.0}))}, "stable")
+    small = ({"diameter_m": 0.008, "height_m": 0.008, "fill_diameter_m": 0.001,
+              "strain_max": 0.003} if tiny else
+             {"diameter_m": 0.015, "height_m": 0.015, "fill_diameter_m": 0.001,
+              "strain_max": 0.004})
+    add("small_fill", "fill spheres 1 mm (method 2.5 mm)", "uniaxial", small, "stable")
+    for r in ((1e5, 1e7) if tiny else (1e5, 1e6, 1e7)):
+        add(f"rate_{r:.0e}", f"rate_speedup {r:.0e} (platen {r * 2e-3 / 60:.3g} m/s)",
+            "uniaxial", {**mortar, "rate_speedup": r}, "stable (not quasi-static)")
+    add("rate_1", "rate_speedup 1 (the lab's 2 mm/min)", "uniaxial",
+        {**mortar, "rate_speedup": 1.0}, "stopped before the run")
+    add("viscous_x1e4", "Burger's dashpots C x1e4", "uniaxial",
+        {**mortar, "materials": str(write_materials(mats / "viscous_x1e4.toml",
+                                                     {"burgers.*.C_*": 1e4}))}, "stable")
+    add("soft_burgers_x1e-3", "Burger's springs K x1e-3", "uniaxial",
+        {**mortar, "materials": str(write_materials(mats / "soft_x1e-3.toml",
+                                                     {"burgers.*.K_*": 1e-3}))}, "stable")
+    add("soft_viscous", "Burger's springs K x1e-3 and dashpots C x1e-3 (fast, soft)",
+        "uniaxial", {**mortar, "materials": str(write_materials(
+            mats / "soft_fast.toml", {"burgers.*.K_*": 1e-3, "burgers.*.C_*": 1e-3}))},
+        "stable")
+    add("stiff_burgers_x1e3", "Burger's springs K x1e3 (stiffer than the parallel bond)",
+        "uniaxial", {**mortar, "materials": str(write_materials(
+            mats / "stiff_x1e3.toml", {"burgers.*.K_*": 1e3}))}, "stable (smaller step)")
+    add("soft_mortar_E_x1e-2", "mortar E x1e-2 (6.3 MPa; parallel bond and contacts)",
+        "uniaxial", {**mortar, "materials": str(write_materials(mats / "soft_mortar.toml",
+                                                                 {"mortar.E": 1e-2}))}, "stable")
+    add("timestep_x8", "timestep_factor 8 (8x the proposed step)", "uniaxial",
+        {**mortar, "timestep_factor": 8.0}, "stopped during the run, or visibly wrong")
+    tri = ({"particle": "ellipsoid", "sar": 3.5, "cylinder_diameter_m": 0.03, "height_m": 0.06,
+            "diameter_m": 0.006, "wall_margin": 1.0, "max_time_s": 0.004,
+            "initial_solid_fraction": 0.15, "servo_strain_rate_per_s": 20.0} if tiny else
+           {"particle": "ellipsoid", "sar": 3.5, "cylinder_diameter_m": 0.04, "height_m": 0.08,
+            "diameter_m": 0.006, "wall_margin": 1.0, "max_time_s": 0.05,
+            "initial_solid_fraction": 0.15, "servo_strain_rate_per_s": 20.0})
+    add("sar_3.5_triaxial", "SAR 3.5 ellipsoid clumps (11 spheres), limestone E, 10 MPa",
+        "triaxial", tri, "stable", assess_packing)
+    return out
+
+
+def run_all(scale: str, work: Path, specimen: str | None,
+            only: list[str] | None = None) -> list[dict[str, Any]]:
+    rows = []
+    for c in cases(scale, work, specimen):
+        if only and c["name"] not in only:
+            continue
+        log.info("case %s: %s", c["name"], c["what"])
+        r = attempt(c["scene"], c["params"], work / c["name"], c["assess"])
+        rows.append({"name": c["name"], "what": c["what"], "scene": c["scene"],
+                     "params": c["params"], "expected": c["expect"], **r})
+        log.info("  -> %s %s", r["outcome"], (r.get("message") or "").splitlines()[0]
+                 if r.get("message") else "")
+    return rows
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scale", choices=("tiny", "bench"), default="bench")
+    ap.add_argument("--specimen", default="runs/errortime_spec50",
+                    help="a specimen folder with aggregates (empty: skip those cases)")
+    ap.add_argument("--only", action="append", help="run only these cases")
+    ap.add_argument("--out", default=str(HERE / "stability.json"))
+    args = ap.parse_args()
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    sys.path.insert(0, str(HERE))
+    from common import machine
+
+    spec = args.specimen if args.specimen and (Path(args.specimen) / "result.json").is_file() \
+        else None
+    work = ROOT / "runs" / f"stability_{args.scale}"
+    t0 = time.perf_counter()
+    rows = run_all(args.scale, work, spec, args.only)
+    rec = {"machine": machine(), "scale": args.scale, "specimen": spec,
+           "criteria": {"stable": "finished; thermo finite; KE_max <= platen work; |stress| < "
+                                  f"{STRESS_BOUND_PA:g} Pa (packing: finite, porosity in (0,1))",
+                        "stopped": "InputError before the run or EngineError during it, with "
+                                   "its message"},
+           "total_wall_s": time.perf_counter() - t0, "cases": rows}
+    Path(args.out).write_text(json.dumps(rec, indent=2, default=str) + "\n")
+    for r in rows:
+        extra = (r.get("message") or "").splitlines()[0][:110] if r["outcome"] == "stopped" else (
+            f"KE/W {r.get('ke_over_work')}, peak {r.get('peak_stress_Pa')}, dt {r.get('timestep_s')}"
+            if "ke_over_work" in r else f"porosity {r.get('porosity')}")
+        print(f"{r['name']:<22} {r['outcome']:<9} {extra}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,121 @@
+"""``lmpdem study``: error against run time, and parameter sweeps with replicate seeds.
+
+    lmpdem study errortime SCENE --ladder KEY=V1,V2,... [--ladder ...] [--set KEY=V ...]
+                           --out DIR [--reference KEY=V] [--tolerance 0.05]
+    lmpdem study sweep SCENE --vary KEY=V1,V2 [--vary ...] --seeds N [--set ...] --out DIR
+
+Every point is a run folder under DIR (``lmpdem status DIR``); the summary goes to
+``DIR/errortime.{json,csv,png}`` or ``DIR/sweep.{json,csv,png}``. ``--write-only`` writes the
+folders without running them (run them as a job array, e.g. ``lmpdem execute`` per folder),
+``--summarize-only`` reads finished folders back.
+
+The lead wires :func:`add_parser` into ``lmpdem/cli.py``; :func:`run` returns an exit code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from typing import Any
+
+log = logging.getLogger(__name__)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scene", metavar="SCENE", help="scene to study, e.g. uniaxial")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="base value of a parameter (repeatable)")
+    p.add_argument("--out", required=True, metavar="DIR", help="study folder (one run folder "
+                   "per point inside)")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks per run (default 1)")
+    p.add_argument("--no-reuse", action="store_true", help="rerun points whose folder is "
+                   "already complete")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--write-only", action="store_true", help="write the run folders, run nothing")
+    g.add_argument("--summarize-only", action="store_true", help="only read finished folders")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``study`` subcommand (``errortime``, ``sweep``) to ``subparsers``."""
+    p = subparsers.add_parser("study", help="error against run time; parameter sweeps with seeds")
+    sub = p.add_subparsers(dest="study_command", required=True)
+    e = sub.add_parser("errortime", help="run a test at a ladder of settings; deviation from "
+                       "the most expensive one against run time; recommended setting")
+    _common(e)
+    e.add_argument("--ladder", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="a setting and its values (repeatable), e.g. rate_speedup=300,1000,3000")
+    e.add_argument("--reference", action="append", default=[], metavar="KEY=V",
+                   help="reference point of a ladder (default: its most expensive point)")
+    e.add_argument("--tolerance", type=float, default=0.05,
+                   help="largest accepted relative deviation (default 0.05 = 5 %%)")
+    e.add_argument("--metric", action="append", default=[], help="result key(s) to compare "
+                   "(default: peak_stress_Pa for uniaxial, porosity for packing)")
+    e.add_argument("--no-verify", action="store_true", help="do not run the combined "
+                   "recommended setting")
+    s = sub.add_parser("sweep", help="parameter study with replicate seeds (mean, std, 95 %% CI)")
+    _common(s)
+    s.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="a parameter and its values (repeatable: all combinations)")
+    s.add_argument("--seeds", type=int, default=5, help="replicate seeds 1..N (default 5)")
+    s.add_argument("--seed-key", help="seed parameter (default: seed or specimen_seed)")
+    s.add_argument("--metric", action="append", default=[], help="result key(s) to tabulate")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the parsed ``study`` command; prints the table and where the summary went."""
+    from . import study
+
+    base = study.parse_overrides(args.set)
+    progress = False if args.no_progress else None
+    common = dict(out=args.out, np=args.np, reuse=not args.no_reuse, write_only=args.write_only,
+                  summarize_only=args.summarize_only, progress=progress)
+    if args.study_command == "errortime":
+        ladders = [study.parse_ladder(t) for t in args.ladder]
+        st = study.errortime(args.scene, ladders, base,
+                             reference=study.parse_overrides(args.reference, "--reference"),
+                             tolerance=args.tolerance, metrics=args.metric or None,
+                             verify=not args.no_verify, **common)
+        if args.write_only:
+            print(f"{len(st.points)} run folders written under {args.out}; run them, then "
+                  f"`lmpdem study errortime ... --summarize-only`")
+            return 0
+        paths = study.write_errortime(st, args.out)
+        print(study.errortime_table(st))
+    else:
+        vary = [study.parse_ladder(t, "--vary", min_values=1) for t in args.vary]
+        st2 = study.sweep(args.scene, vary, args.seeds, base, seed_key=args.seed_key, **common)
+        if args.write_only:
+            print(f"{len(st2.points)} run folders written under {args.out}; run them, then "
+                  f"`lmpdem study sweep ... --summarize-only`")
+            return 0
+        paths = study.write_sweep(st2, args.out, metrics=args.metric or None)
+        print(study.sweep_table(st2, args.metric or None))
+    print("summary: " + ", ".join(str(p) for p in paths.values()))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry (``python -m lmpdem.study_cli ...``) until ``lmpdem study`` is wired."""
+    import sys
+
+    from .errors import LmpdemError
+
+    ap = argparse.ArgumentParser(prog="lmpdem")
+    sub = ap.add_subparsers(dest="command", required=True)
+    add_parser(sub)
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="lmpdem: %(levelname)s: %(message)s",
+                        stream=sys.stderr)
+    try:
+        return int(args.func(args))
+    except LmpdemError as exc:
+        print(f"lmpdem: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
