@@ -38,7 +38,7 @@ import numpy as np
 from ..checks import check_positive
 from ..errors import ImageError, InputError
 from .image import list_images, read_image
-from .indices import ParticleShape, feret, measure, thickness_indices
+from .indices import ParticleShape, feret, max_axis, measure, thickness_indices
 from .polygon import DPParams, fit_polygon
 from .segment import Blob, SegmentParams, segment
 from .stats import MIN_STABLE_SAMPLE, PUBLISHED_SOURCE, GaussFit, fit_gauss, published_statistics
@@ -254,6 +254,7 @@ def analyze_image(
     for i, b in enumerate(blobs):
         fit = fit_polygon(b.contour, params.dp)
         m = measure(b.contour, b.area_px, px_mm)
+        ax_px, ax_src = max_axis(m["feret_max_mm"] / px_mm, fit.max_axis_px, fit.smooth)
         t: float | None = None
         src = "none"
         if thickness is not None:
@@ -263,10 +264,12 @@ def analyze_image(
             t, src = heights[i], source
         rows.append(ParticleShape(
             image=job.rel, particle=b.id, sieve_lower_mm=job.lower_mm, sieve_upper_mm=job.upper_mm,
-            pgf=fit.n_vertices, pgf_stable=fit.stable, dp_eps_px=fit.eps_px,
+            pgf=fit.pgf if fit.smooth else fit.n_vertices, pgf_polygon=fit.n_vertices,
+            pgf_stable=fit.stable, smooth_rms_px=fit.smooth_rms_px, dp_eps_px=fit.eps_px,
+            max_axis_mm=ax_px * px_mm, max_axis_source=ax_src,
             thickness_mm=t, thickness_source=src,
             centroid_x_px=b.centroid_px[0], centroid_y_px=b.centroid_px[1],
-            **m, **thickness_indices(m["feret_max_mm"], t),  # type: ignore[arg-type]
+            **m, **thickness_indices(ax_px * px_mm, t),  # type: ignore[arg-type]
         ))
         polys.append(fit.vertices)
     return ImageResult(rows, seg.n_border_excluded, seg.n_dust, px_mm, polys, blobs)
@@ -276,7 +279,16 @@ def analyze_image(
 
 
 def histogram_pgf(pgf: np.ndarray, lo: int = 3, hi: int = 10) -> tuple[np.ndarray, np.ndarray]:
-    """Fraction of particles at each integer PGF in [lo, hi] (bin width 1)."""
+    """Fraction of the polygonal particles (finite PGF) at each integer PGF in [lo, hi].
+
+    Smooth outlines (PGF = inf) are left out of the fractions (and so of the Gauss fit);
+    :func:`sieve_statistics` counts them.
+
+    >>> histogram_pgf(np.array([4, 4, 5, np.inf]), 3, 5)[1].tolist()
+    [0.0, 0.6666666666666666, 0.3333333333333333]
+    """
+    pgf = np.asarray(pgf, float)
+    pgf = pgf[np.isfinite(pgf)]
     k = np.arange(lo, hi + 1)
     n = max(len(pgf), 1)
     return k.astype(float), np.array([(pgf == v).sum() / n for v in k])
@@ -315,7 +327,9 @@ def sieve_statistics(
     out: dict[str, dict[str, Any]] = {}
     for lower in sorted(groups):
         rs = groups[lower]
-        pgf = np.array([r.pgf for r in rs])
+        pgf_all = np.array([r.pgf for r in rs], float)
+        n_inf = int(np.isinf(pgf_all).sum())
+        pgf = pgf_all[np.isfinite(pgf_all)]
         sar = np.array([r.sar for r in rs if r.sar is not None], float)
         warnings: list[str] = []
         kx, ky = histogram_pgf(pgf)
@@ -341,8 +355,9 @@ def sieve_statistics(
             "upper_mm": rs[0].sieve_upper_mm,
             "n_particles": len(rs),
             "n_sar": int(len(sar)),
-            "pgf": {"x": kx.tolist(), "fraction": ky.tolist(),
+            "pgf": {"x": kx.tolist(), "fraction": ky.tolist(), "n_polygonal": int(len(pgf)),
                     "below_3": int((pgf < 3).sum()), "above_10": int((pgf > 10).sum()),
+                    "infinite": n_inf, "infinite_fraction": n_inf / len(rs),
                     "fit": pfit.to_dict() if pfit else None},
             "sar": {"x": sx.tolist(), "fraction": sy.tolist(), "bin_width": sar_bin_width,
                     "below_1": int((sar < 1.0).sum()), "above_3.5": int((sar > 3.5).sum()),
@@ -352,7 +367,8 @@ def sieve_statistics(
                 if fe else None for k in (2, 3, 5)
             },
             "means": {k: float(np.mean([getattr(r, k) for r in rs])) for k in (
-                "equivalent_diameter_mm", "feret_max_mm", "feret_min_mm", "elongation",
+                "equivalent_diameter_mm", "feret_max_mm", "feret_min_mm", "max_axis_mm",
+                "elongation",
                 "form2d", "angularity", "gradient_angularity", "circularity")},
             "published": pub.to_dict() if pub else None,
             "warnings": warnings,

@@ -16,7 +16,12 @@ Definitions (references in ``docs/shape.md``):
   ellipse (same area and second moments); 0 for an ellipse.
 * ``gradient_angularity`` (AIMS GA, Masad 2004): ``sum_i |theta_i - theta_(i+3)| / (n/3 - 1)``
   of the outline direction at n points resampled every pixel, degrees.
-* ``sar = feret_max / thickness`` (the method's section aspect ratio: maximum axis length over
+* ``max_axis``: the maximum axis length, the largest vertex distance of the fitted polygon
+  with sub-pixel vertices (:func:`lmpdem.shape.polygon.refine_vertices`: edges refitted by
+  least squares, corners restored by intersecting them); ``feret_max`` when the outline is
+  smooth (PGF = infinity) or when the polygon is shorter than ``feret_max``.
+  ``max_axis_source`` says which (``polygon`` or ``feret``).
+* ``sar = max_axis / thickness`` (the method's section aspect ratio: maximum axis length over
   cross-section height); ``fe_ratio`` is the same longest-over-thickness ratio of ASTM D4791,
   and ``fe_2``, ``fe_3``, ``fe_5`` flag ratios above 2, 3, 5 (flat-and-elongated at 1:2, 1:3,
   1:5).
@@ -124,14 +129,18 @@ class ParticleShape:
     particle: int
     sieve_lower_mm: float
     sieve_upper_mm: float | None
-    pgf: int
+    pgf: float  # vertex count, or math.inf for a smooth outline (written "inf" in the CSV)
+    pgf_polygon: int
     pgf_stable: bool
+    smooth_rms_px: float
     dp_eps_px: float
     area_mm2: float
     perimeter_mm: float
     equivalent_diameter_mm: float
     feret_max_mm: float
     feret_min_mm: float
+    max_axis_mm: float
+    max_axis_source: str
     aspect_ratio: float
     elongation: float
     circularity: float
@@ -185,9 +194,23 @@ def measure(
     }
 
 
-def thickness_indices(feret_max_mm: float, thickness_mm: float | None) -> dict[str, object]:
+def max_axis(
+    feret_max_px: float, polygon_max_axis_px: float, smooth: bool
+) -> tuple[float, str]:
+    """(maximum axis length in pixels, source): the polygon's unless the outline is smooth or
+    the polygon is shorter than the pixel Feret max (module docstring).
+
+    >>> max_axis(100.0, 102.5, False), max_axis(100.0, 99.0, False), max_axis(100.0, 101.0, True)
+    ((102.5, 'polygon'), (100.0, 'feret'), (100.0, 'feret'))
+    """
+    if smooth or not polygon_max_axis_px >= feret_max_px:
+        return float(feret_max_px), "feret"
+    return float(polygon_max_axis_px), "polygon"
+
+
+def thickness_indices(max_axis_mm: float, thickness_mm: float | None) -> dict[str, object]:
     """SAR and flat-and-elongated ratio/flags from the longest length and the thickness."""
     if thickness_mm is None or not thickness_mm > 0:
         return {"sar": None, "fe_ratio": None, "fe_2": None, "fe_3": None, "fe_5": None}
-    r = feret_max_mm / thickness_mm
+    r = max_axis_mm / thickness_mm
     return {"sar": r, "fe_ratio": r, "fe_2": r > 2.0, "fe_3": r > 3.0, "fe_5": r > 5.0}

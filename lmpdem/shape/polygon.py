@@ -22,6 +22,26 @@ reading of that rule, with every knob in :class:`DPParams`:
    changes the area. If no count qualifies, the longest run is used and the result is
    flagged ``stable=False``.
 
+Two further steps use the chosen polygon (parameters also in :class:`DPParams`):
+
+* **Smooth outlines, PGF = infinity** (:func:`smooth_residual_px`). The method gives a disk
+  PGF = infinity; Douglas-Peucker alone returns some large, unstable count. The outline is
+  smoothed along its length (Gaussian, ``smooth_sigma_pts`` points, which removes the pixel
+  staircase but not the polygon's corners), an ellipse is fitted to it
+  (``cv2.fitEllipseDirect``, Fitzgibbon et al. 1999) and the RMS radial distance of the
+  smoothed outline from that ellipse is taken. If it is at most ``smooth_rms_px`` (0.35 px)
+  the outline has no corners a polygon could account for: PGF = ``math.inf``. Disks and
+  ellipses (aspect up to 3) give 0.07-0.22 px at every size from 60 to 300 px; a regular
+  10-gon, the roundest polygon of the judged set, gives 0.014 x its equivalent radius
+  (0.54 px at 100 px across, 1.0 px at 150 px), so the rule separates them from about
+  100 px across; smaller 10-gons (60 px: 0.23-0.32 px) read as smooth.
+* **Sub-pixel vertices** (:func:`refine_vertices`), for the maximum axis length: every edge
+  is refitted by total least squares to the outline pixels nearest to it, leaving out the
+  ``refine_trim`` (20 %) of its length at each end (where blur and the opening round the
+  corner), moved outwards by half a pixel (outline points are the centres of the boundary
+  pixels, the edge lies half a pixel further out), and adjacent lines are intersected. This
+  restores corners that blur retracts, sharp tips most of all.
+
 >>> import numpy as np
 >>> sq = np.array([[0, 0], [100, 0], [100, 100], [0, 100]])
 >>> outline = np.concatenate([np.linspace(sq[i], sq[(i + 1) % 4], 50, endpoint=False)
@@ -54,6 +74,10 @@ class DPParams:
     min_edge_frac: float = 0.1
     plateau_ratio: float = 2.5
     max_area_error: float = 0.05
+    smooth_rms_px: float = 0.35
+    smooth_sigma_pts: float = 2.0
+    refine_trim: float = 0.2
+    refine_offset_px: float = 0.5
 
     def validate(self) -> DPParams:
         """Check ranges; returns self."""
@@ -64,23 +88,49 @@ class DPParams:
         check_number("min_edge_frac", self.min_edge_frac, lo=0.0, hi=0.5)
         check_number("plateau_ratio", self.plateau_ratio, lo=1.0)
         check_number("max_area_error", self.max_area_error, lo=0.0, lo_open=True)
+        check_number("smooth_rms_px", self.smooth_rms_px, lo=0.0, unit="px")
+        check_number("smooth_sigma_pts", self.smooth_sigma_pts, lo=0.0)
+        check_number("refine_trim", self.refine_trim, lo=0.0, hi=0.45)
+        check_number("refine_offset_px", self.refine_offset_px, lo=-1.0, hi=1.0, unit="px")
         return self
 
 
 @dataclass
 class PolygonFit:
-    """Result of :func:`fit_polygon`: vertices (n, 2) in pixels, the chosen tolerance."""
+    """Result of :func:`fit_polygon`.
+
+    ``vertices`` (n, 2): the Douglas-Peucker polygon (outline points, pixels); ``refined``:
+    the same polygon with sub-pixel vertices (:func:`refine_vertices`); ``smooth`` and
+    ``smooth_rms_px``: the disk rule (module docstring).
+    """
 
     vertices: np.ndarray
     eps_px: float
     area_error: float
     stable: bool
     trace: list[tuple[float, int]] = field(default_factory=list)
+    refined: np.ndarray | None = None
+    smooth: bool = False
+    smooth_rms_px: float = math.nan
 
     @property
     def n_vertices(self) -> int:
-        """PGF: the number of vertices (= edges) of the fitted polygon."""
+        """The number of vertices (= edges) of the Douglas-Peucker polygon."""
         return int(len(self.vertices))
+
+    @property
+    def pgf(self) -> float:
+        """PGF: ``math.inf`` for a smooth outline (disk rule), else :attr:`n_vertices`."""
+        return math.inf if self.smooth else float(self.n_vertices)
+
+    @property
+    def max_axis_px(self) -> float:
+        """Maximum axis length of the refined polygon (largest vertex distance), pixels."""
+        v = self.refined if self.refined is not None else self.vertices
+        if len(v) < 2:
+            return 0.0
+        d = v[:, None, :] - v[None, :, :]
+        return float(np.sqrt((d**2).sum(-1)).max())
 
 
 def turning_angles_deg(v: np.ndarray) -> np.ndarray:
@@ -148,6 +198,92 @@ def _collapse_short(v: np.ndarray, min_edge_px: float, min_turn_deg: float) -> n
     return v
 
 
+def refine_vertices(
+    outline: np.ndarray, vertices: np.ndarray, *, trim: float = 0.2, offset_px: float = 0.5,
+    max_shift_frac: float = 0.15,
+) -> np.ndarray:
+    """Sub-pixel polygon vertices: refit every edge to its outline pixels, intersect.
+
+    Each outline point is assigned to its nearest polygon edge; the points whose projection
+    falls in the middle ``1 - 2 trim`` of that edge are fitted with a line by total least
+    squares, the line is moved ``offset_px`` outwards (away from the centroid), and each
+    vertex becomes the intersection of its two edges' lines. An edge with fewer than 4 such
+    points keeps its Douglas-Peucker line; a vertex whose intersection is missing (parallel
+    lines) or lies more than ``max_shift_frac`` x the longest edge from the Douglas-Peucker
+    vertex is kept.
+
+    >>> sq = np.array([[0, 0], [99, 0], [99, 99], [0, 99]], float)
+    >>> outline = np.concatenate([np.linspace(sq[i], sq[(i + 1) % 4], 99, endpoint=False)
+    ...                           for i in range(4)])
+    >>> rounded = sq + [[2, 2], [-2, 2], [-2, -2], [2, -2]]  # corners retracted by blur
+    >>> np.round(refine_vertices(outline, rounded, offset_px=0.0), 6).tolist()[0]
+    [0.0, 0.0]
+    """
+    p = np.asarray(outline, float).reshape(-1, 2)
+    v = np.asarray(vertices, float).reshape(-1, 2)
+    n = len(v)
+    if n < 3 or len(p) < 3 * n:
+        return v.copy()
+    a, d = v, np.roll(v, -1, axis=0) - v
+    ln2 = (d**2).sum(1)
+    ln = np.sqrt(ln2)
+    if not (ln > 0).all():
+        return v.copy()
+    t = np.einsum("pnk,nk->pn", p[:, None, :] - a[None], d) / ln2[None]
+    q = a[None] + np.clip(t, 0.0, 1.0)[..., None] * d[None]
+    near = np.linalg.norm(p[:, None, :] - q, axis=-1).argmin(1)
+    centre = p.mean(0)
+    lines = []
+    for i in range(n):
+        m = (near == i) & (t[:, i] > trim) & (t[:, i] < 1.0 - trim)
+        pts = p[m]
+        if len(pts) >= 4:
+            p0 = pts.mean(0)
+            u = np.linalg.svd(pts - p0, full_matrices=False)[2][0]
+        else:
+            p0, u = a[i] + 0.5 * d[i], d[i] / ln[i]
+        nrm = np.array([-u[1], u[0]])
+        if float(np.dot(p0 - centre, nrm)) < 0:
+            nrm = -nrm
+        lines.append((p0 + offset_px * nrm, u))
+    out = v.copy()
+    for i in range(n):
+        (p1, u1), (p2, u2) = lines[i - 1], lines[i]
+        x = _line_intersection(p1, p1 + u1, p2, p2 + u2)
+        if x is not None and np.linalg.norm(x - v[i]) <= max_shift_frac * ln.max():
+            out[i] = x
+    return out
+
+
+def smooth_residual_px(outline: np.ndarray, sigma_pts: float = 2.0) -> float:
+    """RMS radial distance (pixels) of the smoothed outline from its fitted ellipse.
+
+    >>> t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    >>> disk = np.c_[60 + 50 * np.cos(t), 60 + 30 * np.sin(t)].round()
+    >>> smooth_residual_px(disk) < 0.35
+    True
+    """
+    import cv2
+    from scipy.ndimage import gaussian_filter1d
+
+    p = np.asarray(outline, float).reshape(-1, 2)
+    if len(p) < 6:
+        return math.inf
+    if sigma_pts > 0:
+        p = gaussian_filter1d(p, sigma_pts, axis=0, mode="wrap")
+    (cx, cy), (w, h), ang = cv2.fitEllipseDirect(p.astype(np.float32).reshape(-1, 1, 2))
+    a, b = 0.5 * w, 0.5 * h
+    if not (a > 0 and b > 0 and math.isfinite(a) and math.isfinite(b)):
+        return math.inf
+    th = math.radians(ang)
+    rel = p - np.array([cx, cy])
+    x = rel[:, 0] * math.cos(th) + rel[:, 1] * math.sin(th)
+    y = -rel[:, 0] * math.sin(th) + rel[:, 1] * math.cos(th)
+    rho = np.sqrt((x / a) ** 2 + (y / b) ** 2)
+    dev = np.hypot(x, y) * (1.0 - 1.0 / np.maximum(rho, 1e-12))
+    return float(np.sqrt((dev**2).mean()))
+
+
 def fit_polygon(outline: np.ndarray, params: DPParams | None = None) -> PolygonFit:
     """Fit the polygon to a closed outline (N, 2) in pixels; see the module docstring."""
     import cv2
@@ -195,4 +331,8 @@ def fit_polygon(outline: np.ndarray, params: DPParams | None = None) -> PolygonF
     stable = chosen is not None
     a, b = best
     mid = (a + b) // 2
-    return PolygonFit(polys[mid], trace[mid][0], errs[mid], stable, trace)
+    v = polys[mid]
+    refined = refine_vertices(outline, v, trim=p.refine_trim, offset_px=p.refine_offset_px)
+    rms = smooth_residual_px(outline, p.smooth_sigma_pts)
+    return PolygonFit(v, trace[mid][0], errs[mid], stable, trace, refined,
+                      bool(rms <= p.smooth_rms_px), rms)
