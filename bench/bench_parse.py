@@ -73,7 +73,7 @@ def main() -> None:
         mb, mb_log = os.path.getsize(dump) / 1e6, os.path.getsize(logf) / 1e6
         t_ours, ours = timed(read_dump_frames, dump)
         t_np, ref = timed(numpy_reference, dump, a.atoms, a.frames)
-        assert all(np.array_equal(o[2], r) for o, r in zip(ours, ref))
+        assert len(ours) == len(ref) and all(np.array_equal(o[2], r) for o, r in zip(ours, ref, strict=True))
         t_log, _ = timed(parse_log, logf)
         try:
             import MDAnalysis as mda

@@ -262,7 +262,7 @@ def report(paths: list[str], keys: list[str] | None, csv_path: str | None) -> st
     if csv_path:
         write_atomic(csv_path, "\n".join(",".join(r) for r in [header, *table]) + "\n")
     widths = [max(len(r[i]) for r in [header, *table]) for i in range(len(header))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in [header, *table]]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in [header, *table]]
     lines += [f"not complete: {s}" for s in skipped]
     return "\n".join(lines)
 

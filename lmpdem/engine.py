@@ -241,6 +241,16 @@ def run_deck(
     )
 
 
+def _run_file(lmp, deck: str, failure: list[str], done: threading.Event) -> None:
+    """Worker-thread body: run the deck; record the module's error text."""
+    try:
+        lmp.file(deck)
+    except Exception as exc:  # noqa: BLE001 - the module raises plain Exception
+        failure.append(str(exc))
+    finally:
+        done.set()
+
+
 def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
     """Run through the Python module; returns (error text or None, version).
 
@@ -258,16 +268,8 @@ def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
         # an Event, not Thread.join(): a join interrupted by Ctrl-C can return early on
         # Python < 3.13 while the thread still runs
         done = threading.Event()
-
-        def work() -> None:
-            try:
-                lmp.file(deck)
-            except Exception as exc:  # noqa: BLE001 - the module raises plain Exception
-                failure.append(str(exc))
-            finally:
-                done.set()
-
-        worker = threading.Thread(target=work, name="lammps", daemon=True)
+        worker = threading.Thread(target=_run_file, args=(lmp, deck, failure, done),
+                                  name="lammps", daemon=True)
         worker.start()
         interrupted = False
         while not done.is_set():
@@ -279,7 +281,7 @@ def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
         lmp.close()
         # no reference to the closed instance may outlive this frame (a traceback would keep
         # it until interpreter exit, after MPI is finalised, and its destructor would crash)
-        del lmp, work, worker
+        del lmp, worker
         if interrupted:
             raise KeyboardInterrupt
         return (failure[0] if failure else None), version

@@ -75,17 +75,21 @@ class Params:
         rows = []
         for f in dataclasses.fields(cls):  # type: ignore[arg-type]
             m = f.metadata
-            if m.get("choices"):
-                rng = "one of " + "|".join(m["choices"])
-            elif m.get("lo") is None and m.get("hi") is None:
-                rng = "any"
-            else:
-                lo = "-inf" if m["lo"] is None else f"{m['lo']:g}"
-                hi = "inf" if m["hi"] is None else f"{m['hi']:g}"
-                rng = f"{'(' if m['lo_open'] else '['}{lo}, {hi}{')' if m['hi_open'] else ']'}"
+            rng = _range_text(m, "|") or "any"
             unit = f" [{m['unit']}]" if m.get("unit") else ""
             rows.append(f"  {f.name}{unit} = {f.default!r}  range {rng}\n      {m.get('doc', '')}")
         return "\n".join(rows)
+
+
+def _range_text(m: Any, sep: str) -> str:
+    """A field's allowed values as text: ``one of a|b``, ``(0, 1]``, or empty for any."""
+    if m.get("choices"):
+        return "one of " + sep.join(m["choices"])
+    if m.get("lo") is None and m.get("hi") is None:
+        return ""
+    lo = "-inf" if m["lo"] is None else f"{m['lo']:g}"
+    hi = "inf" if m["hi"] is None else f"{m['hi']:g}"
+    return f"{'(' if m['lo_open'] else '['}{lo}, {hi}{')' if m['hi_open'] else ']'}"
 
 
 def toml_template(cls: type[Params], title: str = "") -> str:
@@ -95,14 +99,7 @@ def toml_template(cls: type[Params], title: str = "") -> str:
     for f in dataclasses.fields(cls):  # type: ignore[arg-type]
         m = f.metadata
         unit = f" [{m['unit']}]" if m.get("unit") else ""
-        if m.get("choices"):
-            rng = "one of " + ", ".join(m["choices"])
-        elif m.get("lo") is None and m.get("hi") is None:
-            rng = ""
-        else:
-            lo = "-inf" if m["lo"] is None else f"{m['lo']:g}"
-            hi = "inf" if m["hi"] is None else f"{m['hi']:g}"
-            rng = f"{'(' if m['lo_open'] else '['}{lo}, {hi}{')' if m['hi_open'] else ']'}"
+        rng = _range_text(m, ", ")
         lines.append(f"# {m.get('doc', '')}{unit}{'; range ' + rng if rng else ''}")
         value = f.default
         if value is None:

@@ -18,10 +18,9 @@ from typing import Any
 import numpy as np
 
 from .engine import run_deck
-from .errors import EngineError, InputError
+from .errors import EngineError, InputError, RunFolderError
 from .logparse import parse_log
 from .params import Params, load_toml
-from .errors import RunFolderError
 from .runfolder import COMPLETE, DECK, FAILED, INTERRUPTED, RUNNING, RunFolder
 from .scenes import Prepared, Scene, get_scene
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -22,3 +23,19 @@ def lmp_bin() -> str:
 @pytest.fixture
 def has_mpiexec() -> bool:
     return (VENV_BIN / "mpiexec").exists() or shutil.which("mpiexec") is not None
+
+
+GOLDEN = Path(__file__).parent / "golden"
+
+
+@pytest.fixture
+def golden():
+    """Compare a rendered text with ``tests/golden/NAME``; ``LMPDEM_REGEN_GOLDEN=1`` rewrites it."""
+
+    def check(name: str, text: str) -> None:
+        path = GOLDEN / name
+        if os.environ.get("LMPDEM_REGEN_GOLDEN"):
+            path.write_text(text)
+        assert text == path.read_text(), f"{name} differs from {path}; LMPDEM_REGEN_GOLDEN=1 rewrites it"
+
+    return check

@@ -13,15 +13,8 @@ import pytest
 from lmpdem.errors import InputError, SchedulerError
 from lmpdem.hpc import JobSpec, render_job, submit, write_job
 
-GOLDEN = Path(__file__).parent / "golden"
 LMPDEM = [sys.executable, "-m", "lmpdem.cli"]
 
-
-def _golden(name: str, text: str) -> None:
-    path = GOLDEN / name
-    if os.environ.get("LMPDEM_REGEN_GOLDEN"):
-        path.write_text(text)
-    assert text == path.read_text(), f"script differs from {path}; LMPDEM_REGEN_GOLDEN=1 rewrites it"
 
 
 SPEC = dict(job_name="ac20", nodes=2, ntasks=8, walltime="1-02:00:00", partition="cpu queue",
@@ -29,10 +22,10 @@ SPEC = dict(job_name="ac20", nodes=2, ntasks=8, walltime="1-02:00:00", partition
 
 
 @pytest.mark.parametrize("scheduler", ["slurm", "pbs"])
-def test_scripts_match_golden_and_pass_bash_n(tmp_path, scheduler):
+def test_scripts_match_golden_and_pass_bash_n(tmp_path, scheduler, golden):
     text = render_job(JobSpec(scheduler=scheduler, **SPEC), ["/scratch/r 1", "/scratch/r2"],
                       lmpdem="/opt/venv/bin/lmpdem", log_pattern="/scratch/job.out")
-    _golden(f"job_array.{scheduler}", text)
+    golden(f"job_array.{scheduler}", text)
     f = tmp_path / "job.sh"
     f.write_text(text)
     subprocess.run(["bash", "-n", str(f)], check=True)

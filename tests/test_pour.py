@@ -3,35 +3,26 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from lmpdem import runner
-from lmpdem.errors import InputError, RenderError
 from lmpdem.deck import render
+from lmpdem.errors import InputError, RenderError
 from lmpdem.logparse import read_dump_frames
 from lmpdem.scenes import get_scene
 from lmpdem.scenes.pour import PourParams
 
-GOLDEN = Path(__file__).parent / "golden"
 SMALL = {"n_spheres": 600, "diameter_m": 0.01}
 
 
-def _golden(name: str, text: str) -> None:
-    path = GOLDEN / name
-    if os.environ.get("LMPDEM_REGEN_GOLDEN"):
-        path.write_text(text)
-    assert text == path.read_text(), f"deck differs from {path}; LMPDEM_REGEN_GOLDEN=1 rewrites it"
 
-
-def test_golden_default_deck():
+def test_golden_default_deck(golden):
     deck = get_scene("pour").prepare(PourParams()).deck
-    _golden("pour_default.lmp", deck)
+    golden("pour_default.lmp", deck)
     assert "{" not in deck and "}" not in deck
     # what the scene does not need is absent, not commented out
     for absent in ("bond_style", "fix rigid", "molecule", "plugin"):

@@ -9,7 +9,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,24 +18,17 @@ from lmpdem.errors import InputError, RunFolderError
 from lmpdem.scenes import get_scene
 from lmpdem.scenes.uniaxial import UniaxialParams, read_curve, summarize_curve
 
-GOLDEN = Path(__file__).parent / "golden"
 SMALL = {"diameter_m": 0.02, "height_m": 0.02}
 
 
-def _golden(name: str, text: str) -> None:
-    path = GOLDEN / name
-    if os.environ.get("LMPDEM_REGEN_GOLDEN"):
-        path.write_text(text)
-    assert text == path.read_text(), f"deck differs from {path}; LMPDEM_REGEN_GOLDEN=1 rewrites it"
 
-
-def test_golden_decks_fresh_and_resume():
+def test_golden_decks_fresh_and_resume(golden):
     sc = get_scene("uniaxial")
     p = UniaxialParams(**SMALL, restart_every=1000)
-    _golden("uniaxial_small.lmp", sc.prepare(p).deck)
+    golden("uniaxial_small.lmp", sc.prepare(p).deck)
     resume = sc.prepare(p, resume={"restart_file": "restart.a.bin", "step": 3000,
                                    "peak_Pa": 1.5e5}).deck
-    _golden("uniaxial_small_resume.lmp", resume)
+    golden("uniaxial_small_resume.lmp", resume)
     assert "read_restart    restart.a.bin" in resume and "read_data" not in resume
     assert "bond_style" not in resume  # styles and per-bond state come from the restart
 

@@ -34,8 +34,15 @@ from .. import __version__
 from ..deck import render
 from ..engine import RunOutput
 from ..errors import InputError
-from ..labspecimen import (INFILE, SpecimenFiles, largest_body_extent_m, load_specimen,
-                           mortar_cylinder, mortar_density, scale_infile_masses)
+from ..labspecimen import (
+    INFILE,
+    SpecimenFiles,
+    largest_body_extent_m,
+    load_specimen,
+    mortar_cylinder,
+    mortar_density,
+    scale_infile_masses,
+)
 from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
 from ..params import Params, param
 from ..plugin import burgers_timestep_limit
