@@ -1,7 +1,11 @@
 """Accuracy sweep of the shape pipeline on synthetic photos -> bench/shape_accuracy.json.
 
-PGF exact-match rate and Feret/SAR error against particle size in pixels, noise level and
-blur; and the sample -> refit round trip of the built-in fits over many seeds.
+PGF exact-match rate and SAR error (maximum axis length from the sub-pixel polygon, and the
+pixel Feret max it replaced) against particle size in pixels, noise level and blur; the
+smooth-outline rule (PGF = inf) on disks, ellipses and 8-10-gons; the sample -> refit round
+trip of the built-in fits over many seeds, and the spread of the 19.0 mm SAR refit against
+sample size; the photo pipeline's PGF on projections of generated clumps against the clump
+generator's own measure_pgf.
 
     python bench/shape_accuracy.py [--quick]
 """
@@ -15,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lmpdem.shape.indices import measure
-from lmpdem.shape.polygon import fit_polygon
+from lmpdem.shape.indices import max_axis, measure
+from lmpdem.shape.polygon import DPParams, fit_polygon
 from lmpdem.shape.segment import segment
 from lmpdem.shape.stats import fit_samples, published_statistics, sample_pgf, sample_sar
-from lmpdem.shape.synth import grid_photo
+from lmpdem.shape.synth import clump_projection_photo, grid_photo, polygon_photo, random_convex_polygon
 
 
 def pgf_sweep(n_particles: int, sizes, noises, blurs, seed: int = 100) -> list[dict]:
@@ -32,25 +36,40 @@ def pgf_sweep(n_particles: int, sizes, noises, blurs, seed: int = 100) -> list[d
                                         blur_sigma_px=blur)
                 seg = segment(img)
                 tc = np.array([t.centre_px for t in truth])
-                ok, by_n, ferr = 0, {}, []
+                ok, by_n, ferr, aerr, n_smooth = 0, {}, [], [], 0
                 for b in seg.particles:
                     t = truth[int(np.argmin(((tc - np.array(b.centroid_px)) ** 2).sum(1)))]
-                    hit = fit_polygon(b.contour).n_vertices == t.n_edges
+                    f = fit_polygon(b.contour)
+                    hit = f.pgf == t.n_edges  # a polygon read as smooth (PGF = inf) is a miss
+                    n_smooth += f.smooth
                     ok += hit
                     by_n.setdefault(t.n_edges, []).append(hit)
-                    ferr.append(measure(b.contour, b.area_px, 1.0)["feret_max_mm"] / t.feret_max_px - 1)
-                ferr = np.abs(ferr)
+                    fmax = measure(b.contour, b.area_px, 1.0)["feret_max_mm"]
+                    ferr.append(fmax / t.feret_max_px - 1)
+                    aerr.append(max_axis(fmax, f.max_axis_px, f.smooth)[0] / t.feret_max_px - 1)
+                sferr, ferr = np.array(ferr), np.abs(ferr)
+                saerr, aerr = np.array(aerr), np.abs(aerr)
                 row = {
                     "size_px": size, "noise_sigma_grey": noise, "blur_sigma_px": blur,
                     "contrast_grey": 160, "n_found": len(seg.particles), "n_drawn": n_particles,
                     "pgf_exact": ok / max(len(seg.particles), 1),
                     "pgf_exact_by_edges": {str(k): float(np.mean(v)) for k, v in sorted(by_n.items())},
-                    # SAR = Feret max / given thickness: its error is the Feret max error
-                    "sar_abs_err_max": float(ferr.max()), "sar_abs_err_p95": float(np.percentile(ferr, 95)),
-                    "sar_within_3pct": float((ferr < 0.03).mean()),
+                    "n_read_smooth": int(n_smooth),
+                    # SAR = max axis / given thickness: its error is the max axis error.
+                    # max axis = sub-pixel polygon (what SAR uses now)
+                    "sar_abs_err_max": float(aerr.max()), "sar_abs_err_p95": float(np.percentile(aerr, 95)),
+                    "sar_within_3pct": float((aerr < 0.03).mean()),
+                    "sar_rel_err_mean": float(saerr.mean()),
+                    # the pixel Feret max (what SAR used before; still the feret_max column)
+                    "feret_sar_abs_err_max": float(ferr.max()),
+                    "feret_sar_abs_err_p95": float(np.percentile(ferr, 95)),
+                    "feret_sar_within_3pct": float((ferr < 0.03).mean()),
+                    "feret_sar_rel_err_mean": float(sferr.mean()),
                 }
                 print(f"size {size:4.0f} px noise {noise:4.1f} blur {blur:3.1f}: PGF exact "
-                      f"{row['pgf_exact']:.3f}  SAR err max {row['sar_abs_err_max']:.4f}")
+                      f"{row['pgf_exact']:.3f} (smooth {n_smooth})  SAR<3% {row['sar_within_3pct']:.3f} "
+                      f"max {row['sar_abs_err_max']:.4f} | pixel Feret {row['feret_sar_within_3pct']:.3f} "
+                      f"max {row['feret_sar_abs_err_max']:.4f}")
                 out.append(row)
     return out
 
@@ -77,6 +96,112 @@ def refit_sweep(n_seeds: int, n: int = 2000) -> list[dict]:
     return out
 
 
+def _circle(n: int = 720) -> np.ndarray:
+    t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    return np.c_[np.cos(t), np.sin(t)]
+
+
+SMOOTH_KINDS = ("disk", "ellipse 1.5", "ellipse 2", "ellipse 3", "8-gon", "9-gon", "10-gon",
+                "regular 8-gon", "regular 10-gon")
+
+
+def smooth_sweep(n_each: int, cases, seed: int = 7) -> list[dict]:
+    """Fraction read as smooth (PGF = inf) per shape kind, size, noise, blur."""
+    out = []
+    for size, noise, blur in cases:
+        rng = np.random.default_rng(seed)
+        row = {"size_px": size, "noise_sigma_grey": noise, "blur_sigma_px": blur, "n_each": n_each,
+               "inf_fraction": {}, "rms_px_range": {}, "pgf_exact_of_polygons": {}}
+        for kind in SMOOTH_KINDS:
+            infs, rms, exact = [], [], []
+            for _ in range(n_each):
+                if kind == "disk":
+                    p = _circle()
+                elif kind.startswith("ellipse"):
+                    p = _circle() * [1.0, 1.0 / float(kind.split()[1])]
+                else:
+                    k = int(kind.split()[-1].split("-")[0])
+                    p = random_convex_polygon(k, rng, regular=kind.startswith("regular"))
+                side = int(size * 1.6)
+                img, _ = polygon_photo([p], [(side / 2, side / 2)], size, (side, side), rng,
+                                       noise_sigma=noise, blur_sigma_px=blur)
+                (b,) = segment(img).particles
+                f = fit_polygon(b.contour)
+                infs.append(f.smooth)
+                rms.append(f.smooth_rms_px)
+                if kind.endswith("gon"):
+                    exact.append(f.pgf == len(p))
+            row["inf_fraction"][kind] = float(np.mean(infs))
+            row["rms_px_range"][kind] = [float(min(rms)), float(max(rms))]
+            if exact:
+                row["pgf_exact_of_polygons"][kind] = float(np.mean(exact))
+        print(f"smooth rule size {size} noise {noise} blur {blur}: " + ", ".join(
+            f"{k} {v:.2f}" for k, v in row["inf_fraction"].items()))
+        out.append(row)
+    return out
+
+
+def refit_vs_n(sieve: float, sizes, n_seeds: int) -> list[dict]:
+    """Spread of the SAR refit of one sieve row against the sample size."""
+    f = published_statistics()[sieve].sar
+    out = []
+    for n in sizes:
+        e = []
+        for seed in range(n_seeds):
+            g = fit_samples(sample_sar(f, n, np.random.default_rng(seed)), "sar")
+            e.append((g.xc / f.xc - 1, g.w / f.w - 1))
+        e = np.array(e)
+        row = {"sieve_mm": sieve, "n_samples": n, "n_seeds": n_seeds,
+               "xc_rel_err_sd": float(e[:, 0].std()), "w_rel_err_sd": float(e[:, 1].std()),
+               "w_rel_err_mean": float(e[:, 1].mean()),
+               "w_pass_rate_5pct": float((np.abs(e[:, 1]) < 0.05).mean()),
+               "pass_rate_5pct": float((np.abs(e) < 0.05).all(1).mean())}
+        print(f"refit SAR {sieve:g} n {n:6d}: w sd {row['w_rel_err_sd']:.4f} "
+              f"pass {row['pass_rate_5pct']:.3f}")
+        out.append(row)
+    return out
+
+
+def clump_round_trip(sieves, n_clumps: int, size_px: float = 200.0, seed: int = 1) -> list[dict]:
+    """Photo-pipeline PGF of clump projections (from above) vs the generator's measure_pgf."""
+    from lmpdem.clumps import CuboidCutGenerator, measure_pgf
+
+    out = []
+    hull = DPParams(convex_hull=True)
+    for sieve in sieves:
+        gen = CuboidCutGenerator(sieve, seed=seed)
+        recs = []
+        for i in range(n_clumps):
+            c = gen.clump(i)
+            xy = c.centres[:, :2]
+            d = xy[:, None] - xy[None]
+            F = float(np.sqrt((d**2).sum(-1)).max() + 2 * c.radii.max())
+            img = clump_projection_photo(c.centres, c.radii, size_px / F, np.random.default_rng(i),
+                                         noise_sigma=5.0, blur_sigma_px=1.0)
+            (b,) = segment(img).particles
+            recs.append((measure_pgf(c), c.drawn["PGF"], fit_polygon(b.contour).pgf,
+                         fit_polygon(b.contour, hull).pgf))
+        r = np.array(recs, float)
+        row = {"sieve_mm": sieve, "n_clumps": n_clumps, "size_px": size_px, "seed": seed,
+               "mean_pgf_measure_pgf": float(r[:, 0].mean()), "mean_pgf_drawn": float(r[:, 1].mean()),
+               "measure_pgf_equals_drawn": float((r[:, 0] == r[:, 1]).mean())}
+        for j, name in ((2, "outline"), (3, "hull")):
+            fin = np.isfinite(r[:, j])
+            row[name] = {
+                "equal_measure_pgf": float((r[:, j] == r[:, 0]).mean()),
+                "within_1_of_measure_pgf": float((np.abs(r[:, j] - r[:, 0]) <= 1).mean()),
+                "equal_drawn": float((r[:, j] == r[:, 1]).mean()),
+                "mean_pgf": float(r[fin, j].mean()), "n_inf": int((~fin).sum()),
+                "mean_diff_vs_measure_pgf": float((r[fin, j] - r[fin, 0]).mean()),
+            }
+        print(f"clumps {sieve:g}: measure_pgf {row['mean_pgf_measure_pgf']:.2f}; photo outline "
+              f"{row['outline']['mean_pgf']:.2f} (= {row['outline']['equal_measure_pgf']:.2f}), "
+              f"hull {row['hull']['mean_pgf']:.2f} (= {row['hull']['equal_measure_pgf']:.2f}, "
+              f"+-1 {row['hull']['within_1_of_measure_pgf']:.2f})")
+        out.append(row)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -89,7 +214,13 @@ def main() -> None:
                 "grid_photo(); noise sigma and contrast in 8-bit grey levels",
         "pgf_sweep": pgf_sweep(n, (60, 100, 150, 200, 300), (2.0, 5.0, 10.0, 20.0), (1.0,)),
         "blur_sweep": pgf_sweep(n, (150,), (5.0,), (0.5, 1.0, 2.0, 3.0)),
+        "smooth_rule": smooth_sweep(4 if a.quick else 12, [
+            (60, 5.0, 1.0), (100, 5.0, 1.0), (150, 5.0, 1.0), (150, 20.0, 1.0), (150, 5.0, 2.0),
+            (200, 5.0, 1.0), (300, 5.0, 1.0)]),
         "refit": refit_sweep(50 if a.quick else 200),
+        "refit_19mm_sar_vs_n": refit_vs_n(19.0, (500, 1000, 2000, 5000, 10000, 20000),
+                                          50 if a.quick else 200),
+        "clump_projection_pgf": clump_round_trip((4.75, 13.2, 26.5), 15 if a.quick else 60),
     }
     doc["seconds"] = time.time() - t0
     Path(a.out).write_text(json.dumps(doc, indent=2))

@@ -129,3 +129,131 @@ def test_scale_bar(tmp_path):
     assert len(res.rows) == 1
     # Feret max of the bar is about sqrt(300^2 + 12^2) + pixel -> 0.1 mm/px
     assert abs(res.pixel_size_mm / (30.0 / np.hypot(300, 12)) - 1) < 0.02
+
+
+# ---------------------------------------------------------------- sub-pixel maximum axis
+
+
+def _sharp_triangle(tip_deg):
+    """Isosceles triangle with a tip of ``tip_deg`` (the case pixel Feret got wrong)."""
+    h = 1.0 / np.tan(np.radians(tip_deg) / 2)
+    v = np.array([[0.0, h], [-1.0, 0.0], [1.0, 0.0]])
+    return v - v.mean(0)
+
+
+def test_max_axis_restores_blurred_sharp_tips(tmp_path):
+    """Triangles with 30-45 deg tips at 150 px, blur 1 px: the pixel Feret max loses up to
+    ~4 %, the sub-pixel polygon's max axis stays within 3 % (SAR uses it)."""
+    rng = np.random.default_rng(21)
+    tips = np.linspace(30, 45, 16)
+    polys = [_sharp_triangle(a) for a in tips]
+    centres = [(110 + 220 * (i % 4), 110 + 220 * (i // 4)) for i in range(16)]
+    img, truth = polygon_photo(polys, centres, 150, (880, 880), rng, noise_sigma=5.0)
+    path = tmp_path / "t.png"
+    cv2.imwrite(str(path), img)
+    seg = segment(img)
+    tt = _match(seg.particles, truth)
+    thick = {("t.png", b.id): t.feret_max_px * 0.05 / 2.0 for b, t in zip(seg.particles, tt)}
+    res = analyze_image(PhotoJob(path, "t.png", 9.5, 13.2), AnalysisParams(pixel_size_mm=0.05),
+                        thickness=thick)
+    assert len(res.rows) == 16 and all(r.pgf == 3 for r in res.rows)
+    assert all(r.max_axis_source == "polygon" for r in res.rows)
+    sar = np.array([r.sar for r in res.rows])
+    assert np.abs(sar / 2.0 - 1).max() < 0.03
+    # the pixel Feret stays reported, and is the shorter one on these tips
+    true_len = np.array([t.feret_max_px * 0.05 for t in tt])
+    feret_err = np.array([r.feret_max_mm for r in res.rows]) / true_len - 1
+    assert (np.array([r.max_axis_mm for r in res.rows]) >= np.array([r.feret_max_mm for r in res.rows])).all()
+    assert feret_err.min() < -0.015
+
+
+def test_sar_within_3_percent_grid_150px():
+    rng = np.random.default_rng(12)
+    img, truth = grid_photo(64, rng, size_px=150, noise_sigma=10.0, blur_sigma_px=1.5)
+    seg = segment(img)
+    err = [fit_polygon(b.contour).max_axis_px / t.feret_max_px - 1
+           for b, t in zip(seg.particles, _match(seg.particles, truth))]
+    assert len(err) == 64 and np.abs(err).max() < 0.03
+
+
+# ---------------------------------------------------------------- smooth outlines: PGF = inf
+
+
+def _disk(n=720):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.c_[np.cos(t), np.sin(t)]
+
+
+@pytest.mark.parametrize("size_px", [100, 150, 250])
+def test_disks_and_ellipses_are_pgf_inf_polygons_are_not(size_px):
+    rng = np.random.default_rng(size_px)
+    smooth = [_disk(), _disk() * [1, 1 / 1.5], _disk() * [1, 0.5], _disk() * [1, 1 / 3]]
+    polys = [random_convex_polygon(n, rng, regular=reg) for n in (8, 9, 10) for reg in (True, False)]
+    shapes = smooth + polys
+    cell = int(size_px * 1.4)
+    centres = [(cell * (0.5 + i % 5), cell * (0.5 + i // 5)) for i in range(len(shapes))]
+    img, truth = polygon_photo(shapes, centres, size_px, (cell * 2, cell * 5), rng,
+                               noise_sigma=8.0, blur_sigma_px=1.2)
+    seg = segment(img)
+    assert len(seg.particles) == len(shapes)
+    for b, t in zip(seg.particles, _match(seg.particles, truth)):
+        f = fit_polygon(b.contour)
+        if t.n_edges > 100:  # disk or ellipse
+            assert f.pgf == np.inf and f.smooth_rms_px <= 0.35, (size_px, f.smooth_rms_px)
+        else:
+            assert np.isfinite(f.pgf) and f.smooth_rms_px > 0.45, (size_px, t.n_edges)
+            if size_px >= 150:  # the judged range; at 100 px PGF is exact on ~95-100 %
+                assert f.pgf == t.n_edges, (size_px, t.n_edges)
+
+
+def test_pgf_inf_in_csv_json_and_fits(tmp_path):
+    """A disk is stored as PGF "inf" in the CSV, counted in the JSON (`infinite`) and left
+    out of the PGF fractions and the Gauss fit."""
+    import csv
+    import json
+
+    from lmpdem.shape.batch import AnalysisParams, analyze_batch
+
+    rng = np.random.default_rng(30)
+    shapes = [_disk(), _disk() * [1, 0.5]] + [random_convex_polygon(n, rng) for n in (4, 5, 5, 6, 6, 6, 7)]
+    centres = [(110 + 220 * (i % 3), 110 + 220 * (i // 3)) for i in range(len(shapes))]
+    img, _ = polygon_photo(shapes, centres, 150, (660, 660), rng, noise_sigma=5.0)
+    (tmp_path / "ph" / "9.5").mkdir(parents=True)
+    cv2.imwrite(str(tmp_path / "ph" / "9.5" / "a.png"), img)
+    res = analyze_batch(tmp_path / "ph", tmp_path / "s.json", AnalysisParams(pixel_size_mm=0.1),
+                        progress=False)
+    rows = list(csv.DictReader(res.particles_csv.open()))
+    assert sorted(r["pgf"] for r in rows).count("inf") == 2
+    assert all(r["max_axis_source"] == "feret" for r in rows if r["pgf"] == "inf")
+    doc = json.loads(res.out_json.read_text())  # strict JSON: no Infinity in it
+    pg = doc["sieves"]["9.5"]["pgf"]
+    assert pg["infinite"] == 2 and pg["n_polygonal"] == 7 and abs(sum(pg["fraction"]) - 1) < 1e-9
+    assert pg["fit"]["n"] == 7
+    assert "Infinity" not in res.out_json.read_text()
+
+
+# ---------------------------------------------------------------- clump projections
+
+
+def test_photo_pgf_of_clump_projections_vs_measure_pgf():
+    """Round trip: generated clumps drawn from above (synth.clump_projection_photo, 200 px)
+    and read by the photo pipeline on the convex hull of the outline agree with the clump
+    generator's own measure_pgf within one edge for most clumps (numbers in docs/shape.md;
+    bench/shape_accuracy.json clump_projection_pgf)."""
+    from lmpdem.clumps import CuboidCutGenerator, measure_pgf
+    from lmpdem.shape.polygon import DPParams
+    from lmpdem.shape.synth import clump_projection_photo
+
+    gen = CuboidCutGenerator(26.5, seed=1)
+    d_pgf = []
+    for i in range(12):
+        c = gen.clump(i)
+        xy = c.centres[:, :2]
+        F = np.sqrt(((xy[:, None] - xy[None]) ** 2).sum(-1)).max() + 2 * c.radii.max()
+        img = clump_projection_photo(c.centres, c.radii, 200.0 / F, np.random.default_rng(i),
+                                     noise_sigma=5.0, blur_sigma_px=1.0)
+        (b,) = segment(img).particles
+        d_pgf.append(fit_polygon(b.contour, DPParams(convex_hull=True)).pgf - measure_pgf(c))
+    d_pgf = np.array(d_pgf)
+    assert np.isfinite(d_pgf).all()
+    assert (np.abs(d_pgf) <= 1).mean() >= 0.75 and abs(d_pgf.mean()) <= 0.8

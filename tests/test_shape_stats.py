@@ -114,3 +114,37 @@ def test_bad_fit_and_sampling_input():
         sample_sar(GaussFit(0, 2, 0.0, 1), 10, np.random.default_rng(0))
     with pytest.raises(InputError, match="no probability"):
         sample_sar(GaussFit(0, 50.0, 0.1, 1), 10, np.random.default_rng(0))
+
+
+def test_19mm_sar_refit_spread_vs_sample_size():
+    """Quantified (docs/shape.md, bench/shape_accuracy.json refit_19mm_sar_vs_n): the ML
+    refit's w has a relative sd of ~6-7 % at 2,000 samples for the 19.0 mm row, falling as
+    1/sqrt(n) to ~2 % at 20,000, where 5 % holds for about 99 % of seeds."""
+    f = published_statistics()[19.0].sar
+
+    def w_err(n, seeds):
+        return np.array([fit_samples(sample_sar(f, n, np.random.default_rng(s)), "sar").w / f.w - 1
+                         for s in seeds])
+
+    e2k = w_err(2000, range(40))
+    e20k = w_err(20000, range(40))
+    assert 0.04 < e2k.std() < 0.09
+    assert e20k.std() < 0.025 and (np.abs(e20k) < 0.05).mean() >= 0.95
+    assert 2.0 < e2k.std() / e20k.std() < 4.5  # ~ sqrt(10)
+
+
+def test_fit_samples_sar_is_the_truncated_normal_mle():
+    """fit_samples("sar") maximises the truncated-Gaussian likelihood (scipy's truncnorm):
+    no better estimator of that family is left on the table."""
+    from scipy.stats import truncnorm
+
+    f = published_statistics()[19.0].sar
+    v = sample_sar(f, 2000, np.random.default_rng(4))
+    g = fit_samples(v, "sar")
+
+    def ll(xc, s):
+        return truncnorm.logpdf(v, (1.0 - xc) / s, (3.5 - xc) / s, loc=xc, scale=s).sum()
+
+    best = ll(g.xc, g.w / 2)
+    for dx, ds in ((0.01, 0), (-0.01, 0), (0, 0.01), (0, -0.01), (0.01, 0.01), (-0.01, -0.01)):
+        assert ll(g.xc + dx, g.w / 2 + ds) < best

@@ -35,6 +35,9 @@ Two further steps use the chosen polygon (parameters also in :class:`DPParams`):
   10-gon, the roundest polygon of the judged set, gives 0.014 x its equivalent radius
   (0.54 px at 100 px across, 1.0 px at 150 px), so the rule separates them from about
   100 px across; smaller 10-gons (60 px: 0.23-0.32 px) read as smooth.
+* ``convex_hull=True`` fits the convex hull of the outline (resampled every pixel) instead
+  of the outline: the convention of :func:`lmpdem.clumps.measure_pgf`, for projections of
+  sphere clumps whose lattice leaves steps and scallops in the outline. Off by default.
 * **Sub-pixel vertices** (:func:`refine_vertices`), for the maximum axis length: every edge
   is refitted by total least squares to the outline pixels nearest to it, leaving out the
   ``refine_trim`` (20 %) of its length at each end (where blur and the opening round the
@@ -78,6 +81,7 @@ class DPParams:
     smooth_sigma_pts: float = 2.0
     refine_trim: float = 0.2
     refine_offset_px: float = 0.5
+    convex_hull: bool = False
 
     def validate(self) -> DPParams:
         """Check ranges; returns self."""
@@ -284,11 +288,31 @@ def smooth_residual_px(outline: np.ndarray, sigma_pts: float = 2.0) -> float:
     return float(np.sqrt((dev**2).mean()))
 
 
+def hull_outline(outline: np.ndarray) -> np.ndarray:
+    """Convex hull of an outline, resampled about every pixel along its edges (N, 2).
+
+    >>> len(hull_outline(np.array([[0, 0], [10, 0], [5, 2], [10, 10], [0, 10]])))
+    40
+    """
+    import cv2
+
+    h = cv2.convexHull(np.asarray(outline, np.float32).reshape(-1, 1, 2)).reshape(-1, 2)
+    h = h.astype(float)
+    out = []
+    for i in range(len(h)):
+        a, b = h[i], h[(i + 1) % len(h)]
+        n = max(int(math.ceil(float(np.linalg.norm(b - a)))), 1)
+        out.append(a + (b - a) * (np.arange(n)[:, None] / n))
+    return np.concatenate(out) if out else h
+
+
 def fit_polygon(outline: np.ndarray, params: DPParams | None = None) -> PolygonFit:
     """Fit the polygon to a closed outline (N, 2) in pixels; see the module docstring."""
     import cv2
 
     p = (params or DPParams()).validate()
+    if p.convex_hull:
+        outline = hull_outline(outline)
     pts = np.asarray(outline, np.float32).reshape(-1, 1, 2)
     a_out = abs(float(cv2.contourArea(pts)))
     hull = cv2.convexHull(pts).reshape(-1, 2)
