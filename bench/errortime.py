@@ -9,6 +9,10 @@ Not part of the test suite. Run (each case is a study folder under runs/, reusab
 
 Each case writes ``runs/errortime_<case>/errortime.{json,csv,png}``; ``--merge`` collects them
 into ``bench/errortime.json`` and copies the figures to ``bench/errortime_<case>.png``.
+
+The fill-sphere ladder changes the model (bond count and size per volume), not only the
+integration, so a case with it is not verified as a combination against the most expensive
+run (that comparison mixes a model change into the numerical error).
 """
 
 from __future__ import annotations
@@ -49,14 +53,15 @@ CASES = {
 }
 
 
-def run_case(name: str) -> dict:
+def run_case(name: str, verify: bool = True, summarize_only: bool = False) -> dict:
     case = CASES[name]
     out = ROOT / "runs" / f"errortime_{name}"
     t0 = time.perf_counter()
     if name == "ac16_50" and not (ROOT / "runs/errortime_spec50/result.json").is_file():
         runner.run("specimen", SPEC50, out=ROOT / "runs/errortime_spec50", overwrite=True)
     st = study.errortime("uniaxial", [study.parse_ladder(t) for t in case["ladders"]],
-                         case["base"], out=out)
+                         case["base"], out=out, verify=verify and "fill_diameter_m" not in
+                         " ".join(case["ladders"]), summarize_only=summarize_only)
     study.write_errortime(st, out)
     table = study.errortime_table(st)
     print(table)
@@ -88,10 +93,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", choices=sorted(CASES), action="append", default=[])
     ap.add_argument("--merge", action="store_true")
+    ap.add_argument("--summarize-only", action="store_true", help="read finished folders only")
     args = ap.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     for name in args.case:
-        run_case(name)
+        run_case(name, summarize_only=args.summarize_only)
     if args.merge or not args.case:
         merge()
     return 0
