@@ -38,7 +38,8 @@ def main() -> None:
             t0 = time.perf_counter()
             d = deliver(t, column_diameter_m=p.specimen_diameter_m,
                         column_height_m=p.column_height_m, seed=seed,
-                        sphere_ratio=p.sphere_ratio, shell_only=p.shell_only)
+                        sphere_ratio=p.sphere_ratio, size_over_r_e=p.size_over_r_e,
+                        dem_size_over_r=p.dem_size_over_r, shell_only=p.shell_only)
             rep = gradation_check(g, d.volume_by_group(), design_v)
             rows.append({
                 "gradation": name, "seed": seed, "r2": rep["r2"],

@@ -102,3 +102,28 @@ def test_delivered_default_ac20_meets_the_method():
     d = deliver(t, seed=1, sphere_ratio=0.3)
     rep = gradation_check(g, d.volume_by_group(), sum(x["volume_m3"] for x in t["groups"]))
     assert rep["r2"] >= 0.99 and rep["all_in_band"], rep
+
+
+def test_last_clumps_of_a_group_are_chosen_jointly():
+    from lmpdem.specimen.delivery import best_subset
+
+    # one clump of 70.4 g was the old pick for a 91.8 g rest (-23 %, AC-25 seed 3, 26.5 mm)
+    assert best_subset([56.7, 39.4, 48.0, 57.0, 56.5, 70.4, 52.0, 56.8], 91.8) == [1, 6]
+    assert best_subset([50.0, 60.0], 20.0) == []
+    t = mass_targets(builtin("AC-25"))
+    d = deliver(t, seed=3, groups_mm=[26.5])
+    assert abs(d.groups[0]["mass_error_pct"]) < 5.0, d.groups
+
+
+def test_remesh_keeps_the_solid_and_coarsens_the_spheres():
+    from lmpdem.clumps import CuboidCutGenerator
+    from lmpdem.specimen.delivery import remesh
+    from scipy.spatial import ConvexHull
+
+    c = CuboidCutGenerator(4.75, seed=1).clump(0)  # default shape resolution, mean opening / 10
+    r = 7.125e-3 / 5
+    m = remesh(c, r)
+    assert m.mass_kg == c.mass_kg and np.allclose(m.inertia, c.inertia)
+    assert 0 < m.n_spheres < c.n_spheres and (m.radii == r).all()
+    eq = ConvexHull(m.solid_vertices).equations
+    assert (m.centres @ eq[:, :3].T + eq[:, 3] <= 1e-12).all()  # centres inside the solid

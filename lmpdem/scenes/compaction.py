@@ -5,9 +5,14 @@ Python (``prepare``): gradation -> mass per coarse group -> capacity check -> cl
 at random without overlap (:mod:`lmpdem.specimen.delivery`) -> a ``bpm/sphere`` data file and
 a ``fix rigid/small`` infile with each solid's true mass, centre and inertia.
 
-LAMMPS: gravity; Hertz-Mindlin with Coulomb friction between aggregates (the "slip" contact)
-and with the floor, the side and the top wall; the top wall moves down at ``wall_speed_m_s``
-from the column top to the specimen height, then stays there.
+LAMMPS: Hertz-Mindlin with Coulomb friction between aggregates (the "slip" contact) and with
+the floor, the side and the top wall; the top wall moves down at ``wall_speed_m_s`` from the
+column top to the specimen height, then stays there. Gravity ``gravity_m_s2`` is 0 by default
+(stated reading of "compress to 100 mm": the coarse fraction of the specimen, 0.44-0.54, is
+below what a skeleton settled under gravity packs to, ~0.6, so under gravity alone it would
+rest at 70-85 mm with a mortar cap above; in the mix the mortar carries the aggregates, so the
+skeleton is compacted without gravity and stays spread over the specimen height, held by the
+walls; docs/specimen.md).
 
 Equilibrium criterion (stated): the hold ends when, at a check every ``halt_every`` steps,
 (1) the kinetic energy of the skeleton is below ``settle_ke_ratio`` times ``M g d`` (total
@@ -80,8 +85,20 @@ class CompactionParams(Params):
     column_height_m: float = param(0.25, unit="m", doc="height of the delivery column",
                                    lo=0.02, hi=2.0)
     seed: int = param(1, doc="seed of clump generation and placement", lo=0, hi=900_000_000)
-    sphere_ratio: float = param(0.3, doc="DEM sphere radius of a group's clumps over its "
-                                "lower sieve", lo=0.05, hi=0.45)
+    size_over_r_e: float = param(10.0, doc="shape resolution: mean sieve opening of a group "
+                                 "over the clump generator's r_e (10: its default rule, every "
+                                 "sieve passes the PGF/SAR round trip)", lo=2.0, lo_open=True,
+                                 hi=40.0)
+    dem_size_over_r: float = param(5.0, doc="contact resolution: mean sieve opening over the "
+                                   "radius of the spheres each solid is re-meshed with for "
+                                   "the compaction", lo=1.0, hi=40.0)
+    sphere_ratio: float | None = param(None, doc="if given, one sphere radius for shape and "
+                                       "contacts: this times the group's lower sieve (the old "
+                                       "rule, 0.3)", lo=0.05, hi=0.45)
+    gravity_m_s2: float = param(0.0, unit="m/s^2", doc="gravity during the compaction (0: the "
+                                "skeleton stays spread over the specimen height, as the mortar "
+                                "would hold it; 9.81: it settles, see docs/specimen.md)",
+                                lo=0.0, hi=100.0)
     shell_only: bool = param(True, doc="drop the clump spheres buried inside the lattice")
     youngs_modulus_Pa: float = param(
         5e7, unit="Pa", lo=1e5, hi=1e12,
@@ -103,10 +120,12 @@ class CompactionParams(Params):
     halt_every: int = param(500, doc="steps per check window of the equilibrium criterion",
                             lo=20, hi=1_000_000)
     hold_damping_time_s: float = param(
-        0.01, unit="s", doc="time constant m/gamma of the viscous damping during the hold "
+        0.005, unit="s", doc="time constant m/gamma of the viscous damping during the hold "
         "(0 = none)", lo=0.0, hi=10.0)
     hold_max_time_s: float = param(0.15, unit="s", doc="cap on the hold", lo=0.0, lo_open=True,
                                    hi=100.0)
+    skin_over_r_min: float = param(1.0, doc="neighbour skin over the smallest clump sphere "
+                                   "radius", lo=0.05, hi=20.0)
     thermo_every: int = param(1000, doc="steps between thermo lines", lo=1, hi=10_000_000)
     timestep_s: float | None = param(None, unit="s", doc="time step (default: from the Hertz "
                                      "collision time of the lightest clump)", lo=0.0,
@@ -169,6 +188,7 @@ class CompactionScene(Scene):
         t0 = time.perf_counter()
         d = deliver(targets, column_diameter_m=p.specimen_diameter_m,
                     column_height_m=p.column_height_m, seed=p.seed, sphere_ratio=p.sphere_ratio,
+                    size_over_r_e=p.size_over_r_e, dem_size_over_r=p.dem_size_over_r,
                     shell_only=p.shell_only)
         stages["delivery_s"] = time.perf_counter() - t0
         stages.update({f"delivery_{k}_s": v for k, v in d.seconds.items()})
@@ -180,7 +200,7 @@ class CompactionScene(Scene):
         mc = [(contact_mass(x.mass_kg, float(x.clump.principal_moments[0]),
                             x.clump.bounding_radius), float(x.clump.radii.max())) for x in d.placed]
         m_c, r_c = min(mc)
-        speed = max(p.wall_speed_m_s, math.sqrt(2 * G * p.column_height_m))
+        speed = max(p.wall_speed_m_s, math.sqrt(2 * p.gravity_m_s2 * p.column_height_m))
         ts = propose([clump_hertz_limit(m_c, r_c, p.youngs_modulus_Pa, p.poisson, speed)],
                      p.timestep_s)
         dt = ts.dt_s
@@ -196,7 +216,7 @@ class CompactionScene(Scene):
             "dump_file": DUMP_FILE, "hold_file": HOLD_FILE,
             "column_radius_m": rc,
             "comm_cutoff_m": 2.0 * sk.max_bound_m + 4.0 * sk.max_radius_m,
-            "skin_m": 0.5 * sk.min_radius_m,
+            "skin_m": p.skin_over_r_min * sk.min_radius_m,
             "wall_modulus_Pa": p.youngs_modulus_Pa / (2.0 * (1.0 - p.poisson**2)),
             "wall_travel_m": travel,
             # a whole number of windows, so that the hold's checks meet the averages' outputs
@@ -266,6 +286,12 @@ class CompactionScene(Scene):
         v_solid = sum(x.volume_m3 for x in d.placed)
         top = max(float((x.clump.solid_vertices @ x.rotation.T + x.com_m)[:, 2].max())
                   for x in d.placed)
+        # coarse solid fraction per third of the specimen height (solids by centre of mass)
+        zc = np.array([x.com_m[2] for x in d.placed])
+        vol = np.array([x.volume_m3 for x in d.placed])
+        slab = math.pi * rc * rc * h / 3
+        thirds = [float(vol[(zc >= k * h / 3) & (zc < (k + 1) * h / 3)].sum() / slab)
+                  for k in range(3)]
         hold = output.thermo[1] if len(output.thermo) > 1 else {}
         hold_steps = int(hold["Step"][-1] - hold["Step"][0]) if hold else 0
         checks = np.loadtxt(run_dir / HOLD_FILE, ndmin=2) if (run_dir / HOLD_FILE).is_file() \
@@ -285,6 +311,9 @@ class CompactionScene(Scene):
             "coarse_solid_fraction": v_solid / (math.pi * rc * rc * h),
             "porosity_measurement": "1 - sum of solid volumes / (pi R^2 H), H = specimen height",
             "skeleton_top_m": top,
+            "solid_fraction_by_third": thirds,
+            "solid_fraction_by_third_measurement": "solid volume of the clumps whose centre "
+            "of mass is in the bottom / middle / top third, over the third's volume",
             "settled": settled,
             "equilibrium_criterion": prepared.derived["equilibrium_criterion"],
             "hold_steps": hold_steps,

@@ -13,22 +13,24 @@ Placement, in Python and seeded:
 * overlap test: the clump centres and bounding radii give the few neighbours whose bounding
   spheres intersect the candidate's (a vectorised distance test); only for those a k-d tree
   of the neighbour's spheres is queried with the candidate's spheres;
-* a group stops at the clump count whose mass is nearest its target (a clump is added while
-  that brings the total closer: ``|M + m - T| < |M - T|``), so no group overshoots by more
-  than half a clump; once less than two clump masses are missing, ``final_candidates``
-  clumps are drawn and the one that fits the rest best is taken (stated deviation from the
-  plain "place until reached": the 19-31.5 mm groups hold three to five clumps, and one clump
-  more or less moves their share by 20-30 %, R^2 below 0.99; the shapes still come from
-  the group's statistics, only the size of the last clumps is chosen).
+* a group takes clumps while one more brings its mass nearer the target
+  (``|M + m - T| < |M - T|``); once less than two clump masses are missing,
+  ``final_candidates`` clumps are drawn and the subset of them whose total fits the rest best
+  is placed (:func:`best_subset`; stated deviation from the plain "place until reached": the
+  19-31.5 mm groups hold two to ten clumps, and one clump more or less moves their share by
+  20-50 %; the single best clump of the old rule left AC-25 seed 3 at R^2 = 0.983).
 
 Before anything is generated, :func:`check_capacity` refuses a mass target the column (or
 the compacted specimen) cannot hold at a sensible porosity.
 
-Sphere size of the clumps: the DEM clumps of group ``[d, D)`` use spheres of radius
-``sphere_ratio * d`` on the generator's lattice (spacing one radius), so every clump has about
-the same number of spheres whatever its size; with ``shell_only`` the spheres buried inside the
-lattice (all six lattice neighbours present) are dropped, since they never touch anything. The
-mass, centre and inertia of each body are the solid's (the infile), never the spheres'.
+Two resolutions (docs/specimen.md): the shapes come from the generator at its default rule
+(``r_e = mean opening / size_over_r_e``, 10: every sieve passes the PGF/SAR round trip); for
+the compaction each solid is re-meshed (:func:`remesh`) with spheres of radius ``mean opening
+/ dem_size_over_r`` (5: about 35 spheres per clump in every group). With ``shell_only`` the
+spheres buried inside the lattice (all six lattice neighbours present) are dropped, since they
+never touch anything. ``sphere_ratio`` given: the old single rule ``r_e = sphere_ratio * lower``
+for shape and contacts. The mass, centre and inertia of each body are the solid's (the
+infile), never the spheres'.
 
 >>> from lmpdem.specimen.gradation import builtin, mass_targets
 >>> t = mass_targets(builtin("AC-16"), diameter_m=0.05, height_m=0.05)
@@ -56,7 +58,8 @@ from ..errors import InputError
 log = logging.getLogger(__name__)
 
 __all__ = ["PlacedClump", "Delivery", "deliver", "check_capacity", "shell_spheres",
-           "MAX_DELIVERY_FRACTION", "MAX_PACKING_FRACTION"]
+           "MAX_DELIVERY_FRACTION", "MAX_PACKING_FRACTION", "DEFAULT_SIZE_OVER_R_E",
+           "DEFAULT_DEM_SIZE_OVER_R", "best_subset", "remesh"]
 
 #: Largest solid fraction the random sequential placement reaches in reasonable time in the
 #: delivery column (random sequential addition of compact bodies jams near 0.3-0.38).
@@ -64,6 +67,13 @@ MAX_DELIVERY_FRACTION = 0.30
 #: Largest coarse solid fraction a compacted skeleton can reach: random close packing of
 #: polydisperse angular particles is about 0.60-0.65; above it no compaction reaches the height.
 MAX_PACKING_FRACTION = 0.62
+#: Shape resolution: the solids come from the clump generator at its own default rule
+#: (r_e = mean sieve opening / 10: every sieve passes the PGF/SAR round trip, docs/clumps.md).
+DEFAULT_SIZE_OVER_R_E = 10.0
+#: Contact resolution of the compaction: each solid re-meshed with spheres of radius mean
+#: opening / 5 (about five radii across every clump, ~50 spheres; 1.425 mm for 4.75-9.5 mm,
+#: as the old 0.3 x lower sieve); docs/specimen.md gives the cost and the round trip numbers.
+DEFAULT_DEM_SIZE_OVER_R = 5.0
 
 
 @dataclass
@@ -157,6 +167,68 @@ def shell_spheres(clump: Clump) -> np.ndarray:
     return c[keep] if keep.any() else c
 
 
+
+
+def remesh(clump: Clump, r: float, inset_r: float = 0.75) -> Clump:
+    """The clump's solid re-meshed with spheres of radius ``r`` on a cubic lattice of spacing
+    ``r`` centred on the solid's box, centres at least ``inset_r * r`` inside every face (the
+    generator's convention); a solid too thin for that gets the inset halved until one point
+    fits (at last its centre of mass). Mass properties, solid and drawn values are kept.
+
+    >>> from lmpdem.clumps import CuboidCutGenerator
+    >>> c = CuboidCutGenerator(9.5, seed=1).clump(0)
+    >>> coarse = remesh(c, 2.27e-3)
+    >>> coarse.n_spheres < c.n_spheres and coarse.mass_kg == c.mass_kg
+    True
+    """
+    from dataclasses import replace
+
+    from scipy.spatial import ConvexHull
+
+    v = clump.solid_vertices
+    if v is None:
+        raise InputError("remesh needs a clump with its solid (solid_vertices).")
+    eq = ConvexHull(v).equations
+    lo, hi = v.min(0), v.max(0)
+    inset = inset_r * r
+    pts = np.zeros((0, 3))
+    for _ in range(8):
+        axes = []
+        for k in range(3):
+            n = int(math.floor(max(hi[k] - lo[k] - 2 * inset, 0.0) / r + 1e-9)) + 1
+            axes.append(0.5 * (lo[k] + hi[k]) + (np.arange(n) - 0.5 * (n - 1)) * r)
+        g = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+        pts = g[(g @ eq[:, :3].T + eq[:, 3] <= -inset + 1e-12 * r).all(1)]
+        if len(pts):
+            break
+        inset *= 0.5
+    if not len(pts):
+        pts = np.zeros((1, 3))
+    out = replace(clump, centres=pts, radii=np.full(len(pts), r),
+                  drawn={**clump.drawn, "dem_r_m": r, "shape_r_e_m": float(clump.radii.max())})
+    return out
+
+def best_subset(masses: Sequence[float], rest: float) -> list[int]:
+    """Indices of the subset of ``masses`` whose sum is nearest ``rest`` (the empty subset
+    included; ties go to fewer clumps, then to the earlier ones).
+
+    >>> best_subset([56.7, 39.4, 48.0, 70.4], 91.8)
+    [0, 1]
+    >>> best_subset([50.0], 20.0)
+    []
+    """
+    n = len(masses)
+    if n > 16:
+        raise InputError(f"final_candidates = {n} is above 16 (the subset search is exhaustive).")
+    m = np.asarray(masses, dtype=float)
+    best: tuple[float, int, tuple[int, ...]] = (abs(rest), 0, ())
+    for k in range(1, 1 << n):
+        idx = tuple(i for i in range(n) if k >> i & 1)
+        key = (abs(rest - float(m[list(idx)].sum())), len(idx), idx)
+        if key < best:
+            best = key
+    return list(best[2])
+
 def check_capacity(coarse_volume_m3: float, column_radius_m: float, column_height_m: float,
                    specimen_height_m: float) -> dict[str, float]:
     """Refuse a coarse volume that the delivery column or the specimen cannot hold.
@@ -232,7 +304,9 @@ def deliver(
     column_diameter_m: float = 0.1,
     column_height_m: float = 0.25,
     seed: int = 1,
-    sphere_ratio: float = 0.3,
+    sphere_ratio: float | None = None,
+    size_over_r_e: float = DEFAULT_SIZE_OVER_R_E,
+    dem_size_over_r: float | None = DEFAULT_DEM_SIZE_OVER_R,
     shell_only: bool = True,
     max_attempts: int = 20000,
     groups_mm: Sequence[float] | None = None,
@@ -244,7 +318,13 @@ def deliver(
     Args:
         column_diameter_m, column_height_m: the delivery column (the method's 100 x 250 mm).
         seed: seeds the clump generators and the placement.
-        sphere_ratio: DEM sphere radius over the group's lower sieve (module docstring).
+        sphere_ratio: DEM sphere radius over the group's lower sieve; None (default): the
+            generator's rule ``r_e = mean opening / size_over_r_e`` (module docstring).
+        size_over_r_e: mean sieve opening of a group over the generator's r_e, the shape
+            resolution (default 10, :data:`DEFAULT_SIZE_OVER_R_E`).
+        dem_size_over_r: mean sieve opening over the radius of the DEM spheres each solid is
+            re-meshed with for the compaction (:func:`remesh`; default 5); None keeps the
+            generator's spheres. ``sphere_ratio`` given: its radius is used for both.
         shell_only: keep only the clump spheres that can touch anything.
         max_attempts: positions tried for one clump before the column counts as full.
         groups_mm: deliver only these groups (lower sieves), e.g. for tests.
@@ -257,7 +337,11 @@ def deliver(
     """
     radius = 0.5 * check_positive("column_diameter_m", column_diameter_m, unit="m")
     height = check_positive("column_height_m", column_height_m, unit="m")
-    ratio = check_number("sphere_ratio", sphere_ratio, lo=0.05, hi=0.45)
+    ratio = None if sphere_ratio is None else check_number("sphere_ratio", sphere_ratio,
+                                                            lo=0.05, hi=0.45)
+    size_over = check_number("size_over_r_e", size_over_r_e, lo=2.0, lo_open=True, hi=40.0)
+    dem_over = None if (dem_size_over_r is None or ratio is not None) else check_number(
+        "dem_size_over_r", dem_size_over_r, lo=1.0, hi=40.0)
     max_attempts = int(check_number("max_attempts", max_attempts, lo=1, integer=True))
     groups = sorted(targets["groups"], key=lambda g: -g["lower_mm"])
     if groups_mm is not None:
@@ -272,23 +356,40 @@ def deliver(
     for gi, grp in enumerate(groups):
         lower = float(grp["lower_mm"])
         target = float(grp["mass_kg"])
-        gen = CuboidCutGenerator(lower, r_e_m=ratio * lower * 1e-3,
-                                 seed=int(seed) * 1000 + gi, **(generator_options or {}))
+        gen = CuboidCutGenerator(lower, r_e_m=None if ratio is None else ratio * lower * 1e-3,
+                                 size_over_r_e=size_over, seed=int(seed) * 1000 + gi,
+                                 **(generator_options or {}))
         mass, count, attempts, drawn = 0.0, 0, 0, 0
+        queue: list[Clump] = []
+        final = False
         while True:
-            t0 = time.perf_counter()
-            cands = [gen.clump(drawn)]
-            drawn += 1
-            # the last clumps of a group: pick, among a few drawn, the one whose mass fits the
-            # rest of the target best (large groups hold only a handful of clumps)
-            if target - mass < 2.0 * cands[0].mass_kg:
-                for _ in range(final_candidates - 1):
-                    cands.append(gen.clump(drawn))
-                    drawn += 1
-            c = min(cands, key=lambda x: abs(mass + x.mass_kg - target))
-            t_gen += time.perf_counter() - t0
-            if not abs(mass + c.mass_kg - target) < abs(mass - target):
-                break
+            if not queue:
+                if final:
+                    break
+                t0 = time.perf_counter()
+                first = gen.clump(drawn)
+                drawn += 1
+                if target - mass < 2.0 * first.mass_kg:
+                    # the last clumps of a group, chosen jointly: among ``final_candidates``
+                    # drawn, the subset whose mass fits the rest of the target best (large
+                    # groups hold only a handful of clumps)
+                    pool = [first]
+                    for _ in range(final_candidates - 1):
+                        pool.append(gen.clump(drawn))
+                        drawn += 1
+                    queue = best_subset([x.mass_kg for x in pool], target - mass)
+                    queue = [pool[i] for i in queue]
+                    final = True
+                elif abs(mass + first.mass_kg - target) < abs(mass - target):
+                    queue = [first]
+                t_gen += time.perf_counter() - t0
+                if not queue:
+                    break
+            c = queue.pop(0)
+            if dem_over is not None:
+                t0 = time.perf_counter()
+                c = remesh(c, 0.5e-3 * (lower + float(grp["upper_mm"])) / dem_over)
+                t_gen += time.perf_counter() - t0
             t0 = time.perf_counter()
             body = shell_spheres(c) if shell_only else c.centres
             r = float(c.radii.max())
@@ -329,7 +430,10 @@ def deliver(
         out_groups.append({"lower_mm": lower, "upper_mm": grp["upper_mm"], "count": count,
                            "target_mass_kg": target, "mass_kg": mass,
                            "mass_error_pct": 100 * (mass - target) / target if target else 0.0,
-                           "sphere_radius_m": ratio * lower * 1e-3, "attempts": attempts,
+                           "shape_r_e_m": gen.r_e, "r_e_rule": gen.r_e_rule,
+                           "sphere_radius_m": gen.r_e if dem_over is None else
+                           0.5e-3 * (lower + float(grp["upper_mm"])) / dem_over,
+                           "attempts": attempts,
                            "clumps_drawn": drawn,
                            "generator": gen.report.to_dict()})
         log.info("delivered %d clumps of %g mm: %.1f g of %.1f g (%d attempts)", count, lower,
