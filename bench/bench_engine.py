@@ -57,6 +57,27 @@ def plain_lmp(folder: Path, np: int = 1) -> float:
     return time.perf_counter() - t0
 
 
+def packing_rate(root: Path, steps: int) -> dict:
+    """The project's triaxial packing scene with about as many spheres as the chute, for a
+    fixed number of steps: atom-steps/s inside LAMMPS's run loop."""
+    from lmpdem import runner
+    from lmpdem.scenes import get_scene
+
+    sc = get_scene("triaxial")
+    base = {"diameter_m": 0.00265}
+    dt = sc.prepare(sc.Params.from_mapping(base)).timestep.dt_s
+    res = runner.run("triaxial", {**base, "max_time_s": steps * dt}, out=root / "packing")
+    t = res.manifest["timings_s"]
+    atoms = int(res.values.get("n_bodies", res.values.get("n_particles", 0)) or 0)
+    log = (res.run_dir / "log.lammps").read_text()
+    import re
+
+    atoms = max([int(x) for x in re.findall(r"with (\d+) atoms", log)] or [atoms])
+    done = sum(int(x) for x in re.findall(r"for (\d+) steps", log))
+    return {"atoms": atoms, "steps": done, "loop_s": t["lammps_loop"],
+            "atom_steps_per_s": atoms * done / t["lammps_loop"]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
@@ -76,6 +97,7 @@ def main() -> None:
             d = root / f"plain{i}"
             prepare(d, a.steps)
             walls["plain"].append(plain_lmp(d))
+        packing = packing_rate(root, a.steps)
         mpi = {}
         for np in (1, 2):
             d = root / f"np{np}"
@@ -91,6 +113,8 @@ def main() -> None:
         "wall_s_median": med,
         "inprocess_over_lmp": ratio, "target_inprocess_over_lmp": "within 3 % of 1",
         "share_outside_run_loop": outside,
+        "packing_scene": packing,
+        "packing_over_chute": packing["atom_steps_per_s"] / rate,
         "chute_1_rank_s": mpi[1], "chute_2_ranks_s": mpi[2],
         "machine_2_process_speedup": mpi[1] / mpi[2],
     }
@@ -98,6 +122,9 @@ def main() -> None:
     print(f"chute (plain lmp, 1 rank): {rate / 1e6:.2f} M atom-steps/s")
     print(f"engine: in-process / lmp wall = {ratio:.3f}  (outside run loop: "
           f"in-process {outside['inprocess']:.1%}, lmp {outside['lmp']:.1%})")
+    print(f"triaxial packing scene: {packing['atoms']} spheres, "
+          f"{packing['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s = "
+          f"{rec['packing_over_chute']:.2f} x chute")
     print(f"chute 1 -> 2 ranks speed-up: {mpi[1] / mpi[2]:.2f}")
 
 

@@ -37,6 +37,7 @@ def headline(name: str, rec: dict) -> str:
     """The one line of the table for a benchmark's record."""
     if name == "engine":
         return (f"chute {rec['chute_plain_lmp_atom_steps_per_s'] / 1e6:.1f} M atom-steps/s (plain lmp); "
+                f"packing scene {rec['packing_over_chute']:.2f} x chute; "
                 f"in-process/lmp {rec['inprocess_over_lmp']:.3f}; "
                 f"2-rank speed-up {rec['machine_2_process_speedup']:.2f}")
     if name == "parse":

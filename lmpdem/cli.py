@@ -101,11 +101,13 @@ def build_parser() -> argparse.ArgumentParser:
     p_sub.add_argument("--module", action="append", dest="modules", help="module to load (repeatable)")
     p_sub.add_argument("--launcher", choices=("auto", "srun", "mpiexec"))
     p_sub.add_argument("--dry-run", action="store_true", help="write everything, submit nothing")
+    from . import study_cli
     from .clumps import cli as clumps_cli
     from .shape import cli as shape_cli
 
     shape_cli.add_parser(sub)
     clumps_cli.add_parser(sub)
+    study_cli.add_parser(sub)
     p_rep = sub.add_parser("report", help="a table of results over run folders (CSV or text)")
     p_rep.add_argument("paths", nargs="+", help="run folders or folders of run folders")
     p_rep.add_argument("--keys", help="result keys, comma-separated (default: every number)")
@@ -118,11 +120,12 @@ def build_parser() -> argparse.ArgumentParser:
 def _dispatch(args: argparse.Namespace) -> int:
     from . import engine, runner
 
-    if args.command in ("shape", "clumps"):
+    if args.command in ("shape", "clumps", "study"):
+        from . import study_cli
         from .clumps import cli as clumps_cli
         from .shape import cli as shape_cli
 
-        return (shape_cli if args.command == "shape" else clumps_cli).run(args)
+        return {"shape": shape_cli, "clumps": clumps_cli, "study": study_cli}[args.command].run(args)
     if args.command == "scenes":
         print(_scene_list())
         return 0

@@ -172,7 +172,9 @@ class UniaxialScene(Scene):
             "bond_coeff_lines": [bond_coeff_line(t, coeffs) for t in (1, 2)],
             "platen_speed_m_s": v, "start_step": 0,
             "z_top_m": float(meta["z_top_m"]), "z_bottom_m": float(meta["z_bottom_m"]),
-            "platen_groups": groups, "area_m2": math.pi * D**2 / 4.0, "height_m": H,
+            "platen_groups": groups,
+            # spheres farther from a platen than this cannot reach it before strain_max
+            "platen_band_m": 3.0 * d + p.strain_max * H, "area_m2": math.pi * D**2 / 4.0, "height_m": H,
             "intact_bond_sum": intact, "thermo_every": p.thermo_every,
             "print_every": chunk // p.curve_points_per_check, "curve_file": CURVE,
             "curve_mode": "append" if resume else "file",
