@@ -122,6 +122,11 @@ class CompactionParams(Params):
     hold_damping_time_s: float = param(
         0.005, unit="s", doc="time constant m/gamma of the viscous damping during the hold "
         "(0 = none)", lo=0.0, hi=10.0)
+    compaction_drag_time_s: float = param(
+        0.005, unit="s", doc="during the wall's travel every atom is dragged with this time "
+        "constant toward the uniform compression field (v_z = -v_wall z / z_wall): the clumps "
+        "follow the mix's compaction and stay spread over the height (0 = free clumps, which "
+        "the wall sweeps into a dense band)", lo=0.0, hi=10.0)
     hold_max_time_s: float = param(0.15, unit="s", doc="cap on the hold", lo=0.0, lo_open=True,
                                    hi=100.0)
     skin_over_r_min: float = param(1.0, doc="neighbour skin over the smallest clump sphere "
