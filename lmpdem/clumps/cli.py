@@ -11,12 +11,11 @@ Examples::
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 from pathlib import Path
 
 from ..errors import LmpdemError
-from ..shape.stats import GaussFit, SieveStatistics
+from ..shape.stats import SieveStatistics, load_statistics
 from .generator import CuboidCutGenerator
 from .lammps_io import write_library
 from .massprops import LIMESTONE_DENSITY_KG_M3
@@ -27,16 +26,8 @@ log = logging.getLogger(__name__)
 
 
 def _load_stats(path: str | None) -> dict[float, SieveStatistics] | None:
-    if path is None:
-        return None
-    raw = json.loads(Path(path).read_text())
-    rows = raw.values() if isinstance(raw, dict) else raw
-    out = {}
-    for r in rows:
-        s = SieveStatistics(float(r["lower_mm"]), float(r["upper_mm"]), GaussFit.from_dict(r["pgf"]),
-                            GaussFit.from_dict(r["sar"]), str(r.get("source", path)))
-        out[s.lower_mm] = s
-    return out
+    """``--stats``: the output of ``lmpdem shape analyze`` or a list of SieveStatistics rows."""
+    return None if path is None else load_statistics(path)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -55,7 +46,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--workers", type=int, default=1,
                    help="processes to generate with (the clumps do not depend on it)")
-    g.add_argument("--stats", help="statistics JSON (list of SieveStatistics dicts)")
+    g.add_argument("--stats", help="statistics JSON: `lmpdem shape analyze --out` output, or a "
+                                   "list of SieveStatistics dicts (default: the published fits)")
     g.add_argument("--rule", choices=["sieve", "published"], default="sieve")
     g.add_argument("--size-check", choices=["diameter", "radius", "none"], default="diameter")
     sub.add_parser("ellipsoids", parents=[common], help="ellipsoid clumps by SAR 1.5-3.5")

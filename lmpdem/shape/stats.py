@@ -48,6 +48,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -406,3 +407,60 @@ def fit_samples(
     if np.std(y_hist) > 0 and np.std(model) > 0:
         R = float(np.corrcoef(y_hist, model)[0, 1])
     return GaussFit(y0=0.0, xc=float(xc), w=float(w), A=1.0, R=R, n=int(v.size))
+
+
+def load_statistics(path: str | Path, *, fill_from_published: bool = True
+                    ) -> dict[float, SieveStatistics]:
+    """Sieve statistics from a JSON file: the output of ``lmpdem shape analyze`` (its
+    ``sieves`` table with ``pgf.fit`` / ``sar.fit``) or a list/dict of
+    :meth:`SieveStatistics.to_dict` rows.
+
+    A sieve whose photos gave no fit (too few particles) takes the published row when
+    ``fill_from_published`` (logged, and named in its ``source``); otherwise it is an error.
+    A file that is missing or of neither form is an :class:`~lmpdem.errors.InputError`.
+
+    >>> import json, tempfile, os
+    >>> f = os.path.join(tempfile.mkdtemp(), "s.json")
+    >>> _ = open(f, "w").write(json.dumps([published_statistics()[9.5].to_dict()]))
+    >>> load_statistics(f)[9.5].pgf.xc
+    5.436
+    """
+    import json
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"shape statistics file {p} does not exist; write one with "
+                         "`lmpdem shape analyze PHOTOS --out FILE`.")
+    try:
+        raw = json.loads(p.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"shape statistics file {p} is not JSON: {exc}.") from None
+    rows = raw.get("sieves", raw) if isinstance(raw, dict) else raw
+    rows = list(rows.values()) if isinstance(rows, dict) else list(rows)
+    published = published_statistics()
+    out: dict[float, SieveStatistics] = {}
+    for r in rows:
+        try:
+            lower, upper = float(r["lower_mm"]), float(r["upper_mm"])
+            fits = {}
+            for what in ("pgf", "sar"):
+                d = r[what]
+                d = d.get("fit", d) if isinstance(d, dict) and ("fit" in d or "x" in d) else d
+                fits[what] = GaussFit.from_dict(d) if d else None
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"shape statistics file {p}: a sieve row lacks {exc}; expected the "
+                             "output of `lmpdem shape analyze` or SieveStatistics rows.") from None
+        source = str(r.get("source", p))
+        for what in ("pgf", "sar"):
+            if fits[what] is None:
+                if not (fill_from_published and lower in published):
+                    raise InputError(f"shape statistics file {p}: sieve {lower:g} mm has no "
+                                     f"{what.upper()} fit (too few particles) and no published row.")
+                fits[what] = getattr(published[lower], what)
+                source += f"; {what.upper()} from the published table (no fit from photos)"
+                logging.getLogger(__name__).warning(
+                    "sieve %g mm: %s fit taken from the published table", lower, what.upper())
+        out[lower] = SieveStatistics(lower, upper, fits["pgf"], fits["sar"], source)
+    if not out:
+        raise InputError(f"shape statistics file {p} holds no sieve.")
+    return out

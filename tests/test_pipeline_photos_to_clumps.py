@@ -1,0 +1,58 @@
+"""Photos -> `lmpdem shape analyze` -> statistics file -> clumps drawn from those statistics."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+from lmpdem.errors import InputError
+from lmpdem.shape.stats import load_statistics, published_statistics
+from lmpdem.shape.synth import grid_photo
+
+LMPDEM = [sys.executable, "-m", "lmpdem.cli"]
+
+
+def test_analyze_output_feeds_the_clump_generator(tmp_path):
+    rng = np.random.default_rng(7)
+    sieve = tmp_path / "photos" / "9.5"
+    sieve.mkdir(parents=True)
+    for i in range(4):  # 5-7 edges only: a narrower PGF distribution than the published one
+        img, _ = grid_photo(16, rng, size_px=150, edges=(5, 7))
+        cv2.imwrite(str(sieve / f"p{i}.png"), img)
+    stats = tmp_path / "stats.json"
+    r = subprocess.run([*LMPDEM, "shape", "analyze", str(tmp_path / "photos"), "--pixel-size",
+                        "0.05", "--out", str(stats)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    loaded = load_statistics(stats)
+    s = loaded[9.5]
+    fit = json.loads(stats.read_text())["sieves"]["9.5"]["pgf"]["fit"]
+    assert s.pgf.xc == fit["xc"] and s.pgf.w == fit["w"] and 5.0 <= s.pgf.xc <= 7.0
+    assert s.pgf != published_statistics()[9.5].pgf
+    # SAR needs thickness: none given here, so the SAR fit comes from the published table
+    assert "SAR from the published table" in s.source and "PGF from" not in s.source
+    out = tmp_path / "lib"
+    g = subprocess.run([*LMPDEM, "clumps", "generate", "--sieve", "9.5", "--count", "20",
+                        "--seed", "1", "--stats", str(stats), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert g.returncode == 0, g.stderr
+    index = json.loads((out / "index.json").read_text())
+    assert index["count"] == 20
+    assert index["meta"]["statistics"]["pgf"]["xc"] == fit["xc"]  # drawn from the photos' fit
+
+
+def test_bad_statistics_files(tmp_path):
+    with pytest.raises(InputError, match="does not exist"):
+        load_statistics(tmp_path / "none.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(InputError, match="not JSON"):
+        load_statistics(bad)
+    wrong = tmp_path / "wrong.json"
+    wrong.write_text(json.dumps([{"lower_mm": 9.5}]))
+    with pytest.raises(InputError, match="lacks"):
+        load_statistics(wrong)
