@@ -46,9 +46,9 @@ CASES = {
     "ac16_50": {
         "what": "AC-16 specimen 50 x 50 mm (column 125 mm), 2.5 mm sc fill, 4 % voids",
         "base": {"specimen": "runs/errortime_spec50"},
-        # rate 300 (~5 min on a free core), mass scaling and time-step factor left out:
+        # mass scaling and time-step factor left out (rate 300 run by the lead afterwards):
         # the shared machine was loaded ~4x (load average ~9 on 2 cores) during the study
-        "ladders": ["rate_speedup=1000,3000,10000"],
+        "ladders": ["rate_speedup=300,1000,3000,10000"],
     },
 }
 

@@ -11,7 +11,8 @@ from lmpdem import study
 from lmpdem.errors import ConfigError, InputError
 from lmpdem.runfolder import RunFolder
 
-SMALL = {"diameter_m": 0.02, "height_m": 0.02}
+# the mortar-only cylinder is rate-converged at 1000 (bench/errortime.json: -0.03 % against 100)
+SMALL = {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 1000.0}
 
 
 # ----------------------------------------------------------------------------- bad input

@@ -18,7 +18,8 @@ from lmpdem.errors import InputError, RunFolderError
 from lmpdem.scenes import get_scene
 from lmpdem.scenes.uniaxial import UniaxialParams, read_curve, summarize_curve
 
-SMALL = {"diameter_m": 0.02, "height_m": 0.02}
+# the mortar-only cylinder is rate-converged at 1000 (bench/errortime.json: -0.03 % against 100)
+SMALL = {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 1000.0}
 
 
 
@@ -109,7 +110,7 @@ def test_killed_run_resumes_to_the_same_result(compressed, tmp_path):
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "lmpdem.cli", "run", "uniaxial", "--out",
                              str(out), "--set", "diameter_m=0.02", "--set", "height_m=0.02",
-                             "--set", "restart_every=1000"],
+                             "--set", "rate_speedup=1000", "--set", "restart_every=1000"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
     while not (out / "restart.b.bin").exists() and proc.poll() is None and time.time() < deadline:

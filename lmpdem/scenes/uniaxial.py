@@ -73,8 +73,9 @@ class UniaxialParams(Params):
     materials: str = param("", doc="parameter set in potentials/ (empty: mortar_20C.toml)")
     platen_speed_lab_m_s: float = param(LAB_RATE_M_S, unit="m/s", doc="laboratory loading "
                                         "rate (the method's 2 mm/min)", lo=0.0, lo_open=True, hi=1.0)
-    rate_speedup: float = param(1000.0, doc="factor on the loading rate (viscosities divided "
-                                "by it)", lo=1.0, hi=1e7)
+    rate_speedup: float = param(300.0, doc="factor on the loading rate (viscosities divided "
+                                "by it); 300 keeps the peak within 5 % on the 50 mm AC-16 "
+                                "specimen (bench/errortime.json)", lo=1.0, hi=1e7)
     mass_scale: float = param(1.0, doc="factor on all densities", lo=1.0, hi=1e6)
     post_peak_fraction: float = param(0.8, doc="stop when stress < this x peak, after the peak",
                                       lo=0.0, lo_open=True, hi=1.0, hi_open=True)
