@@ -151,8 +151,8 @@ def cases(scale: str, work: Path, specimen: str | None) -> list[dict[str, Any]]:
     """The cases at ``scale`` (``tiny``: seconds each, for the tests; ``bench``)."""
     tiny = scale == "tiny"
     mortar = ({"diameter_m": 0.01, "height_m": 0.01, "fill_diameter_m": 0.002,
-               "strain_max": 0.004} if tiny else
-              {"diameter_m": 0.02, "height_m": 0.02})
+               "strain_max": 0.004, "rate_speedup": 1000.0} if tiny else
+              {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 1000.0})
     mats = work / "materials"
     out: list[dict[str, Any]] = []
 
@@ -161,7 +161,7 @@ def cases(scale: str, work: Path, specimen: str | None) -> list[dict[str, Any]]:
         out.append({"name": name, "what": what, "scene": scene, "params": params,
                     "expect": expect, "assess": assess})
 
-    add("reference", "defaults (rate_speedup 1000, mass_scale 1)", "uniaxial", dict(mortar),
+    add("reference", "rate_speedup 1000, mass_scale 1", "uniaxial", dict(mortar),
         "stable")
     if specimen:
         agg = {"specimen": specimen, "strain_max": 0.004 if tiny else 0.008}
