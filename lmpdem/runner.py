@@ -122,7 +122,8 @@ def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
     mode = _mode(np, mode if launcher is None else "mpiexec")
     rf = RunFolder.open(run_dir)
     if rf.manifest.get("status") == COMPLETE:
-        raise RunFolderError(f"run in {rf.path} is already complete; nothing to resume.")
+        log.info("run in %s is already complete; nothing to resume", rf.path)
+        return Result.load(rf.path)
     sc = get_scene(str(rf.manifest.get("scene")))
     if not hasattr(sc, "resume_point"):
         raise RunFolderError(f"scene {sc.name!r} cannot resume; rerun it into a new folder.")

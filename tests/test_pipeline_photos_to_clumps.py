@@ -56,3 +56,14 @@ def test_bad_statistics_files(tmp_path):
     wrong.write_text(json.dumps([{"lower_mm": 9.5}]))
     with pytest.raises(InputError, match="lacks"):
         load_statistics(wrong)
+
+
+def test_shape_synth_writes_photos_per_sieve_and_refuses_a_full_folder(tmp_path):
+    out = tmp_path / "ph"
+    r = subprocess.run([*LMPDEM, "shape", "synth", str(out), "--sieve", "9.5", "13.2",
+                        "--photos", "1", "--particles", "4"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["13.2", "9.5"]
+    assert (out / "9.5" / "photo1.png").stat().st_size > 0
+    again = subprocess.run([*LMPDEM, "shape", "synth", str(out)], capture_output=True, text=True)
+    assert again.returncode == 2 and "not empty" in again.stdout + again.stderr

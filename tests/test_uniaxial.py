@@ -135,3 +135,11 @@ def test_resume_refuses_without_restarts(tmp_path):
     rf = runner.write_deck("uniaxial", SMALL, out=tmp_path / "d")
     with pytest.raises(RunFolderError, match="no readable restart file"):
         runner.resume(rf.path)
+
+
+@pytest.mark.engine
+def test_resume_of_a_complete_run_changes_nothing(compressed):
+    before = (compressed.run_dir / "manifest.json").read_text()
+    again = runner.resume(compressed.run_dir)
+    assert again.values == compressed.values
+    assert (compressed.run_dir / "manifest.json").read_text() == before

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+from pathlib import Path
 from typing import Any
 
 from ..errors import LmpdemError
@@ -22,6 +23,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``shape`` subcommand (with ``analyze`` and ``published``) to ``subparsers``."""
     p = subparsers.add_parser("shape", help="aggregate shape from photos: PGF, SAR, Gauss fits")
     sub = p.add_subparsers(dest="shape_command", required=True)
+    y = sub.add_parser("synth", help="write synthetic photos (polygons with known answers)")
+    y.add_argument("out", help="folder to create; one subfolder per sieve")
+    y.add_argument("--sieve", type=float, nargs="+", default=[9.5], help="lower sieves, mm")
+    y.add_argument("--photos", type=int, default=2, help="photos per sieve")
+    y.add_argument("--particles", type=int, default=25, help="particles per photo")
+    y.add_argument("--size-px", type=float, default=150.0, help="particle size across, px")
+    y.add_argument("--seed", type=int, default=1)
     a = sub.add_parser("analyze", help="analyse a folder of photos (one subfolder per sieve)")
     a.add_argument("photos_dir", help="folder with one subfolder per sieve group, e.g. 9.5/")
     a.add_argument("--pixel-size", type=float, metavar="MM", help="pixel size in mm per pixel")
@@ -91,11 +99,38 @@ def _analyze(args: argparse.Namespace) -> int:
     return 0 if not res.errors else 3
 
 
+def _synth(args: argparse.Namespace) -> int:
+    """Synthetic photos of convex polygons (known answers) in OUT/<sieve>/, to try the pipeline."""
+    import cv2
+    import numpy as np
+
+    from ..checks import check_number
+    from ..errors import InputError
+    from .synth import grid_photo
+
+    out = Path(args.out)
+    if out.exists() and any(out.iterdir()):
+        raise InputError(f"{out} is not empty; choose a new folder for the synthetic photos.")
+    rng = np.random.default_rng(int(check_number("seed", args.seed, lo=0, integer=True)))
+    n = int(check_number("particles", args.particles, lo=1, hi=400, integer=True))
+    for sieve in args.sieve:
+        folder = out / f"{sieve:g}"
+        folder.mkdir(parents=True, exist_ok=True)
+        for i in range(int(check_number("photos", args.photos, lo=1, hi=100, integer=True))):
+            img, _ = grid_photo(n, rng, size_px=float(args.size_px))
+            cv2.imwrite(str(folder / f"photo{i + 1}.png"), img)
+    print(f"wrote {args.photos} photo(s) of {n} particles for sieve(s) "
+          f"{', '.join(f'{x:g}' for x in args.sieve)} mm into {out}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``lmpdem shape ...``; 0 ok, 2 bad input, 3 some photos skipped."""
     try:
         if args.shape_command == "published":
             return _published(args.json)
+        if args.shape_command == "synth":
+            return _synth(args)
         return _analyze(args)
     except LmpdemError as exc:
         print(f"lmpdem shape: error: {exc}")
