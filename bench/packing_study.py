@@ -31,7 +31,8 @@ T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 
 SCALES = {
     # small: what fits tens of minutes on 2 shared cores
     "small": {"triaxial": {"cylinder_diameter_m": 0.04, "height_m": 0.08, "diameter_m": 0.006,
-                           "wall_margin": 1.0, "servo_strain_rate_per_s": 20.0},
+                           "wall_margin": 1.0, "servo_strain_rate_per_s": 20.0,
+                           "initial_solid_fraction": 0.15},
               "biaxial": {"width_m": 0.06, "height_m": 0.12, "diameter_m": 0.008,
                           "wall_margin": 1.0, "servo_strain_rate_per_s": 20.0}},
     "method": {"triaxial": {"cylinder_diameter_m": 0.1, "height_m": 0.2, "diameter_m": 0.01},
@@ -53,7 +54,16 @@ def _one(job: tuple[str, str, dict, int, str]) -> dict:
 
     scene, name, params, seed, out = job
     t0 = time.perf_counter()
-    res = runner.run(scene, {**params, "seed": seed}, out=out, overwrite=True, mode="lmp")
+    want = {**params, "seed": seed}
+    try:  # a finished run with the same parameters is reused (the study can be resumed)
+        res = runner.Result.load(out)
+        if any(res.manifest["parameters"].get(k) != v for k, v in want.items()):
+            raise ValueError("other parameters")
+    except Exception:  # noqa: BLE001 - missing, incomplete or different: run it
+        try:
+            res = runner.run(scene, want, out=out, overwrite=True, mode="lmp")
+        except Exception as exc:  # noqa: BLE001 - a failed replicate is recorded, not fatal
+            return {"scene": scene, "case": name, "seed": seed, "error": str(exc)}
     v = res.values
     frac = v["packing_fraction"] if scene == "triaxial" else v["area_fraction"]
     return {"scene": scene, "case": name, "seed": seed, "porosity": 1.0 - frac,
@@ -146,11 +156,12 @@ def main() -> None:
         rows = list(ex.map(_one, jobs))
     summary = {}
     for _, name, _ in cases():
-        sel = [r for r in rows if r["case"] == name]
+        sel = [r for r in rows if r["case"] == name and "error" not in r]
         summary[name] = {k: _stats([r[k] for r in sel]) for k in
                          ("porosity", "global_porosity", "coordination_number",
                           "equilibrium_time_s", "wall_s")}
         summary[name]["all_equilibrated"] = all(r["equilibrated"] for r in sel)
+        summary[name]["failed"] = [r for r in rows if r["case"] == name and "error" in r]
     out = {"scale": args.scale, "parameters": scale, "seeds": args.seeds,
            "gradation": "mono (one size per study; graded runs are possible, not run here)",
            "confining_pressure_Pa": 1e7, "wall_time_s": time.perf_counter() - t0,

@@ -178,7 +178,8 @@ class TriaxialScene(Scene):
             "comm_cutoff_m": extent + 0.4 * r_max_sphere,
             "skin_m": 0.2 * r_max_sphere,
             "wall_modulus_Pa": p.youngs_modulus_Pa / (2.0 * (1.0 - p.poisson**2)),
-            "max_steps": int(math.ceil(p.max_time_s / ts.dt_s)),
+            # a multiple of check_every: the run's last thermo line must fall on a window output
+            "max_steps": p.check_every * int(math.ceil(p.max_time_s / ts.dt_s / p.check_every)),
         }
         deck = render("triaxial.lmp.j2", context)
         derived = {
