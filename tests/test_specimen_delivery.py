@@ -116,9 +116,10 @@ def test_last_clumps_of_a_group_are_chosen_jointly():
 
 
 def test_remesh_keeps_the_solid_and_coarsens_the_spheres():
+    from scipy.spatial import ConvexHull
+
     from lmpdem.clumps import CuboidCutGenerator
     from lmpdem.specimen.delivery import remesh
-    from scipy.spatial import ConvexHull
 
     c = CuboidCutGenerator(4.75, seed=1).clump(0)  # default shape resolution, mean opening / 10
     r = 7.125e-3 / 5

@@ -25,6 +25,11 @@ Skeleton porosity (stated): ``1 - V_solid / (pi R^2 H)`` with ``V_solid`` the su
 aggregates' solid volumes (not their spheres') and ``H`` the specimen height; the height of
 the skeleton itself (highest solid vertex) is reported beside it.
 
+Compaction flow (stated): while the wall travels, every atom is dragged with the time constant
+``compaction_drag_time_s`` toward the uniform compression field ``v_z = -v_wall z / z_wall``
+(``v_x = v_y = 0``), the clumps carried by the mix as it compacts, so that the wall does not
+sweep them into a dense band under it; during the hold, ``-m v / hold_damping_time_s`` per atom.
+
 Contact stiffness: limestone's E = 39.3 GPa would need a step about 16 times smaller; the
 default softens it to 0.05 GPa and the result reports the overlaps it gives.
 
@@ -52,11 +57,11 @@ from ..errors import InputError
 from ..logparse import read_dump_frames
 from ..params import Params, param
 from ..runfolder import write_atomic
-from ..timestep import Limit, propose
 from ..specimen.check import check_table, gradation_check, plot_check
 from ..specimen.delivery import Delivery, check_capacity, deliver
 from ..specimen.gradation import Gradation, get_gradation, mass_targets
 from ..specimen.skeleton import read_poses, skeleton_files
+from ..timestep import Limit, propose
 from .base import Prepared, Scene
 
 log = logging.getLogger(__name__)
@@ -120,8 +125,8 @@ class CompactionParams(Params):
     halt_every: int = param(500, doc="steps per check window of the equilibrium criterion",
                             lo=20, hi=1_000_000)
     hold_damping_time_s: float = param(
-        0.005, unit="s", doc="time constant m/gamma of the viscous damping during the hold "
-        "(0 = none)", lo=0.0, hi=10.0)
+        0.005, unit="s", doc="time constant tau of the damping -m v / tau per atom during the "
+        "hold (0 = none)", lo=0.0, hi=10.0)
     compaction_drag_time_s: float = param(
         0.005, unit="s", doc="during the wall's travel every atom is dragged with this time "
         "constant toward the uniform compression field (v_z = -v_wall z / z_wall): the clumps "
@@ -232,12 +237,6 @@ class CompactionScene(Scene):
             "force_reference_N": 0.01 * mass * G,
             "halt_every": halt_every, "sample_every": sample_every,
         }
-        if p.hold_damping_time_s > 0:
-            gam = [sk.atom_mass_by_type[k] / p.hold_damping_time_s
-                   for k in sorted(sk.atom_mass_by_type)]
-            context.update(viscous_gamma=gam, viscous_scale=[x / gam[0] for x in gam])
-        else:
-            context.update(viscous_gamma=[], viscous_scale=[])
         deck = render("compaction.lmp.j2", context)
         stages["files_s"] = time.perf_counter() - t0
         derived = {

@@ -15,7 +15,9 @@ sphere joins an aggregate when it overlaps the solid at all (signed distance of 
 the convex solid below the radius), the literal reading of the method; it inflates every
 aggregate by a half sphere layer. A sphere claimed by two aggregates goes to the one it lies
 deepest in, so no sphere is in two bodies and none is both mortar and aggregate. An aggregate
-whose solid holds no site gets the free site nearest its centre of mass, so every aggregate
+whose solid holds no site gets the free site nearest its centre of mass (and any aggregate left
+with fewer than two spheres the free sites nearest it up to two: LAMMPS refuses one-particle
+rigid bodies), so every aggregate
 stays one body.
 
 Void content (stated): every site stands for one lattice cell of the same volume, so the void
@@ -55,6 +57,9 @@ LATTICES = ("sc", "bcc", "fcc")
 RULES = ("centre", "overlap")
 MORTAR, AGGREGATE = 1, 2
 
+
+#: Fewest fill spheres of an aggregate body (LAMMPS refuses one-particle rigid bodies).
+MIN_BODY_SPHERES = 2
 
 def cell_volume(kind: str, d: float) -> float:
     """Volume per site of a lattice with nearest-neighbour distance ``d``.
@@ -203,6 +208,15 @@ def fill(
             lost += 1
     counts = np.bincount(owner[owner >= 0], minlength=len(placed))
     empty = int((counts == 0).sum())  # taken over by a deeper neighbour
+    # a rigid body in LAMMPS needs two particles: an aggregate left with fewer gets the free
+    # sites nearest its centre of mass (thin 4.75 mm aggregates at the shape resolution)
+    topped = 0
+    for k in np.nonzero(counts < MIN_BODY_SPHERES)[0]:
+        _, near = tree.query(placed[k].com_m, k=32)
+        free = [int(j) for j in near if owner[j] == -1][: MIN_BODY_SPHERES - int(counts[k])]
+        owner[free], depth[free] = k, -np.inf
+        topped += 1
+    counts = np.bincount(owner[owner >= 0], minlength=len(placed))
     mortar = np.nonzero(owner < 0)[0]
     n_remove = int(round(vf * n))
     if n_remove > len(mortar):
@@ -233,6 +247,7 @@ def fill(
         "aggregate_fraction_sites": n_agg / n, "aggregate_fraction_solids": solids / vol,
         "aggregates": len(placed), "aggregates_given_nearest_site": lost,
         "aggregates_without_spheres": empty,
+        "aggregates_topped_up_to_two_spheres": topped,
         "spheres_per_aggregate": [int(counts.min()), float(counts.mean()), int(counts.max())],
         "bonds": int(len(pairs)), "bonds_mortar_mortar": int((btype == 1).sum()),
         "bonds_aggregate_mortar": int((btype == 2).sum()),
