@@ -90,7 +90,7 @@ def assess_uniaxial(run_dir: Path) -> dict[str, Any]:
     curve = read_curve(run_dir / "stress_strain.txt")
     eps, sig = curve[:, 1], curve[:, 2]
     work = float(area * h * np.sum(0.5 * (sig[1:] + sig[:-1]) * np.diff(eps))) if len(eps) > 1 else 0.0
-    ke = np.concatenate([t["KinEng"] for t in res.thermo() if "KinEng" in t])
+    ke = np.concatenate([t["c_kinetic"] for t in res.thermo() if "c_kinetic" in t])
     finite = bool(np.all(np.isfinite(ke)) and np.all(np.isfinite(sig)))
     ke_max = float(np.max(ke)) if ke.size else 0.0
     out = {"finite": finite, "ke_max_J": ke_max, "platen_work_J": work,

@@ -34,6 +34,10 @@ class Scene:
     #: thermo column shown beside the progress bar
     progress_key: ClassVar[str | None] = None
 
+    def params(self, params: Params) -> Any:
+        """``params`` as this scene's own parameter class (validated again if it was another)."""
+        return params if isinstance(params, self.Params) else self.Params(**params.to_dict())
+
     def prepare(self, params: Params) -> Prepared:  # pragma: no cover - abstract
         raise NotImplementedError
 

@@ -64,7 +64,7 @@ class BiaxialScene(Scene):
     progress_key = "v_sigma_x"
 
     def prepare(self, params: Params) -> Prepared:
-        p = params if isinstance(params, BiaxialParams) else BiaxialParams(**params.to_dict())
+        p = self.params(params)
         classes = pk.size_classes(p.gradation, p.diameter_m)
         tpl = pk.templates_2d(p.particle, p.pgf, classes, p.density_kg_m3)
         d_max = max(t.d_eq_m for t in tpl)

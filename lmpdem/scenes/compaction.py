@@ -183,7 +183,7 @@ class CompactionScene(Scene):
 
     # ---------------------------------------------------------------- prepare
     def prepare(self, params: Params) -> SkeletonPrepared:
-        p = params if isinstance(params, CompactionParams) else CompactionParams(**params.to_dict())
+        p = self.params(params)
         stages: dict[str, float] = {}
         t0 = time.perf_counter()
         g, targets = self._targets(p)

@@ -79,7 +79,7 @@ class PourScene(Scene):
     progress_key = "v_ke_ratio"
 
     def prepare(self, params: Params) -> Prepared:
-        p = params if isinstance(params, PourParams) else PourParams(**params.to_dict())
+        p = self.params(params)
         d, rc = p.diameter_m, p.cylinder_diameter_m / 2.0
         if d > p.cylinder_diameter_m / 4.0:
             raise InputError(f"diameter_m = {d} m is too large for cylinder_diameter_m = "

@@ -76,7 +76,7 @@ class SpecimenScene(CompactionScene):
     Params = SpecimenParams
 
     def prepare(self, params: Params) -> SkeletonPrepared:
-        p = params if isinstance(params, SpecimenParams) else SpecimenParams(**params.to_dict())
+        p = self.params(params)
         rc, h, d = p.specimen_diameter_m / 2, p.specimen_height_m, p.fill_diameter_m
         if 4 * d > min(2 * rc, h):
             raise InputError(f"fill_diameter_m = {d:g} m is too large for the {2 * rc:g} x "

@@ -139,7 +139,7 @@ class TriaxialScene(Scene):
     progress_key = "v_sigma_r"
 
     def prepare(self, params: Params) -> Prepared:
-        p = params if isinstance(params, TriaxialParams) else TriaxialParams(**params.to_dict())
+        p = self.params(params)
         classes = pk.size_classes(p.gradation, p.diameter_m)
         tpl = pk.templates_3d(p.particle, p.sar, classes, p.density_kg_m3)
         d_max = max(t.d_eq_m for t in tpl)

@@ -116,7 +116,7 @@ class UniaxialScene(Scene):
     progress_key = "v_stress"
 
     def prepare(self, params: Params, resume: dict[str, Any] | None = None) -> Prepared:
-        p = params if isinstance(params, UniaxialParams) else UniaxialParams(**params.to_dict())
+        p = self.params(params)
         spec = _specimen(p)
         meta = spec.meta
         mats = load_materials(p.materials or None)
