@@ -58,15 +58,18 @@ def plain_lmp(folder: Path, np: int = 1) -> float:
 
 
 def packing_rate(root: Path, steps: int) -> dict:
-    """The project's triaxial packing scene with about as many spheres as the chute, for a
-    fixed number of steps: atom-steps/s inside LAMMPS's run loop."""
+    """The project's triaxial packing scene (monodisperse 4.2 mm spheres: ~8,100 of them; the
+    scene's Python placement of 32,000 takes minutes) for about ``steps`` steps: atom-steps/s
+    inside LAMMPS's run loop, to set beside the chute's per-atom rate."""
     from lmpdem import runner
-    from lmpdem.scenes import get_scene
+    from lmpdem.materials import load_materials
+    from lmpdem.timestep import rayleigh_limit
 
-    sc = get_scene("triaxial")
-    base = {"diameter_m": 0.00265}
-    dt = sc.prepare(sc.Params.from_mapping(base)).timestep.dt_s
-    res = runner.run("triaxial", {**base, "max_time_s": steps * dt}, out=root / "packing")
+    d = 0.0042
+    lime = load_materials().limestone
+    dt = rayleigh_limit(d / 2, 2700.0, lime.E, lime.nu).dt_s  # the scene's binding limit
+    res = runner.run("triaxial", {"diameter_m": d, "max_time_s": steps * dt},
+                     out=root / "packing")
     t = res.manifest["timings_s"]
     atoms = int(res.values.get("n_bodies", res.values.get("n_particles", 0)) or 0)
     log = (res.run_dir / "log.lammps").read_text()
