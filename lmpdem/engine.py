@@ -255,7 +255,8 @@ def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
     """Run through the Python module; returns (error text or None, version).
 
     The deck runs in a worker thread so that Ctrl-C reaches Python: it asks LAMMPS to time
-    out (the run stops at its next timeout check, later runs are skipped), then re-raises.
+    out, again for every later run of the deck (each stops at its first timeout check), then
+    re-raises.
     """
     here = os.getcwd()
     os.chdir(workdir)
@@ -277,6 +278,8 @@ def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
                 done.wait(0.2)
             except KeyboardInterrupt:
                 interrupted = True
+            if interrupted:
+                # each `run` restarts LAMMPS's timeout clock: keep asking until the deck ends
                 lmp.force_timeout()
         lmp.close()
         # no reference to the closed instance may outlive this frame (a traceback would keep

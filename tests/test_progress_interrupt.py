@@ -82,8 +82,11 @@ def test_ctrl_c_stops_an_inprocess_run_and_marks_it_interrupted(tmp_path):
         time.sleep(0.2)
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
+    t0 = time.time()
     text, _ = proc.communicate(timeout=120)
     assert proc.returncode == 130, text
+    # every later `run` of the deck is stopped too, not only the one that was running
+    assert time.time() - t0 < 30.0
     assert "interrupted" in text
     man = json.loads((out / "manifest.json").read_text())
     assert man["status"] == "interrupted" and "ended" in man
