@@ -74,9 +74,12 @@ def test_killed_run_never_looks_finished(tmp_path):
 @pytest.mark.engine
 def test_ctrl_c_stops_an_inprocess_run_and_marks_it_interrupted(tmp_path):
     out = tmp_path / "int"
+    # a background shell (nohup, CI runners) starts children with SIGINT ignored; a user at a
+    # terminal has it at its default, which is what this test is about
     proc = subprocess.Popen([sys.executable, "-m", "lmpdem.cli", "run", "pour", "--out", str(out),
                              "--set", "n_spheres=3000"], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                            stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 60
     while not (out / "log.lammps").exists() and time.time() < deadline:
         time.sleep(0.2)
