@@ -67,3 +67,20 @@ def test_shape_synth_writes_photos_per_sieve_and_refuses_a_full_folder(tmp_path)
     assert (out / "9.5" / "photo1.png").stat().st_size > 0
     again = subprocess.run([*LMPDEM, "shape", "synth", str(out)], capture_output=True, text=True)
     assert again.returncode == 2 and "not empty" in again.stdout + again.stderr
+
+
+def test_specimen_statistics_from_a_file_and_shape_study_overrides(tmp_path):
+    from lmpdem.scenes.compaction import CompactionParams, shape_statistics
+
+    pub = published_statistics()
+    assert shape_statistics(CompactionParams()) == pub
+    moved = shape_statistics(CompactionParams(pgf_xc=7.0, sar_xc=1.75))
+    for k, st in moved.items():
+        assert st.pgf.xc == 7.0 and st.pgf.w == pub[k].pgf.w
+        assert st.sar.xc == 1.75 and st.sar.w == pub[k].sar.w
+        assert "PGF centre set to 7" in st.source
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps([pub[9.5].to_dict()]))
+    assert shape_statistics(CompactionParams(shape_statistics=str(f)))[9.5] == pub[9.5]
+    with pytest.raises(InputError, match="pgf_xc = 11"):
+        CompactionParams(pgf_xc=11.0)

@@ -75,6 +75,12 @@ HERTZ_STEPS = 15.0
 @dataclass(frozen=True)
 class CompactionParams(Params):
     gradation: str = param("AC-20", doc="AC-16, AC-20, AC-25 or a gradation file (.toml/.csv)")
+    shape_statistics: str = param("", doc="PGF/SAR statistics JSON (`lmpdem shape analyze` "
+                                  "output); empty: the method's published fits")
+    pgf_xc: float | None = param(None, doc="shape study: PGF fit centre for every sieve group "
+                                 "(widths kept); none: as the statistics say", lo=3.0, hi=10.0)
+    sar_xc: float | None = param(None, doc="shape study: SAR fit centre for every sieve group "
+                                 "(widths kept); none: as the statistics say", lo=1.0, hi=3.5)
     asphalt_content_pct: float | None = param(
         None, unit="%", doc="asphalt content by mass of mixture (default: the gradation's "
         "optimum, 5.1/4.6/4.0 % for AC-16/20/25)", lo=0.0, hi=20.0, lo_open=True)
@@ -175,6 +181,26 @@ def clump_hertz_limit(contact_mass_kg: float, radius_m: float, youngs_Pa: float,
                  f"2.87 ((m_c/2)^2/(r/2 E*^2 v))^(1/5) / {steps:g}, smallest contact mass m_c")
 
 
+def shape_statistics(p: CompactionParams) -> dict:
+    """The PGF/SAR statistics the clumps are drawn from: a file or the published fits, with the
+    shape-study overrides of the fit centres applied (widths and baselines kept)."""
+    import dataclasses
+
+    from ..shape.stats import load_statistics, published_statistics
+
+    table = load_statistics(p.shape_statistics) if p.shape_statistics else published_statistics()
+    if p.pgf_xc is None and p.sar_xc is None:
+        return table
+    out = {}
+    for k, st in table.items():
+        pgf = st.pgf if p.pgf_xc is None else dataclasses.replace(st.pgf, xc=float(p.pgf_xc))
+        sar = st.sar if p.sar_xc is None else dataclasses.replace(st.sar, xc=float(p.sar_xc))
+        note = "".join(f"; {n} centre set to {v:g}" for n, v in (("PGF", p.pgf_xc), ("SAR", p.sar_xc))
+                       if v is not None)
+        out[k] = dataclasses.replace(st, pgf=pgf, sar=sar, source=st.source + note)
+    return out
+
+
 class CompactionScene(Scene):
     name = "compaction"
     summary = "graded clump skeleton delivered, compacted by the top wall, held to equilibrium"
@@ -199,7 +225,8 @@ class CompactionScene(Scene):
         d = deliver(targets, column_diameter_m=p.specimen_diameter_m,
                     column_height_m=p.column_height_m, seed=p.seed, sphere_ratio=p.sphere_ratio,
                     size_over_r_e=p.size_over_r_e, dem_size_over_r=p.dem_size_over_r,
-                    shell_only=p.shell_only)
+                    shell_only=p.shell_only,
+                    generator_options={"stats": shape_statistics(p)})
         stages["delivery_s"] = time.perf_counter() - t0
         stages.update({f"delivery_{k}_s": v for k, v in d.seconds.items()})
         t0 = time.perf_counter()
