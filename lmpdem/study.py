@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 from .errors import ConfigError, EngineError, InputError, LmpdemError
-from .runfolder import COMPLETE, MANIFEST, RunFolder, write_atomic
+from .runfolder import COMPLETE, MANIFEST, RunFolder, save_figure_atomic, write_atomic
 
 log = logging.getLogger(__name__)
 
@@ -638,11 +638,7 @@ def plot_errortime(st: ErrorTimeStudy, path: Path) -> None:
     fig.suptitle(f"{st.scene}: error against run time (band: +/-{100 * st.tolerance:g} %, "
                  "* recommended)", fontsize=10)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)
+    save_figure_atomic(fig, path)
 
 
 def errortime_table(st: ErrorTimeStudy) -> str:
@@ -885,11 +881,7 @@ def plot_sweep(st: SweepStudy, path: Path, metric: str) -> None:
     ax.set_title(f"{st.scene}: {', '.join(v.key for v in st.vary) or 'replicates'} "
                  f"({len(st.seeds)} seeds)", fontsize=10)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)
+    save_figure_atomic(fig, path)
 
 
 def point_record(p: Point) -> dict[str, Any]:

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import logging
 import math
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -278,6 +277,8 @@ def write_curve_csv(path: Path, curve: np.ndarray) -> None:
 def plot_curve(path: Path, curve: np.ndarray, res: dict[str, Any]) -> None:
     import matplotlib
 
+    from ..runfolder import save_figure_atomic
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -292,7 +293,4 @@ def plot_curve(path: Path, curve: np.ndarray, res: dict[str, Any]) -> None:
     ax2.set_ylabel("broken bonds", color="b")
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    shutil.move(tmp, path)
+    save_figure_atomic(fig, path)
