@@ -36,22 +36,10 @@ def test_every_clump_passes_its_sieve(sieve):
     assert 0.0 <= g.report.rejection_rate < 0.5
 
 
-@pytest.mark.parametrize("sieve", [9.5, 13.2, 16.0])
+@pytest.mark.parametrize("sieve", [4.75, 9.5, 13.2, 16.0, 19.0, 26.5])
 def test_round_trip_pgf_sar(sieve):
-    """200 clumps at the default r_e: measured means against the target distributions."""
-    cs = CuboidCutGenerator(sieve, seed=11).generate(200)
-    rng = np.random.default_rng(0)
-    pgf_target = sample_pgf(STATS[sieve].pgf, 100_000, rng).mean()
-    sar_target = sample_sar(STATS[sieve].sar, 100_000, rng).mean()
-    pgf = np.mean([measure_pgf(c) for c in cs])
-    sar = np.mean([measure_sar(c) for c in cs])
-    assert abs(pgf - pgf_target) <= 0.3, (pgf, pgf_target)
-    assert abs(sar / sar_target - 1) <= 0.05, (sar, sar_target)
-
-
-@pytest.mark.parametrize("sieve", [4.75, 19.0, 26.5])
-def test_round_trip_pgf_sar_other_sieves(sieve):
-    """The same targets for the other groups, at the default r_e rule (mean opening / 10)."""
+    """200 clumps at the default r_e rule (mean opening / 10): measured means against the
+    target distributions, every sieve group."""
     cs = CuboidCutGenerator(sieve, seed=11).generate(200)
     rng = np.random.default_rng(0)
     pgf_target = sample_pgf(STATS[sieve].pgf, 100_000, rng).mean()

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
 import re
-from pathlib import Path
 
 import pytest
 
@@ -14,7 +12,6 @@ from lmpdem.errors import InputError
 from lmpdem.scenes import get_scene
 from lmpdem.scenes.compaction import CompactionParams
 
-GOLDEN = Path(__file__).parent / "golden"
 SMALL = {"gradation": "AC-16", "specimen_diameter_m": 0.05, "specimen_height_m": 0.05,
          "column_height_m": 0.1, "hold_max_time_s": 0.02, "seed": 2}
 
@@ -28,17 +25,10 @@ def _rounded(text: str) -> str:
     return _FLOAT.sub(lambda m: f"{float(m.group()):.10g}", text)
 
 
-def _golden(name: str, text: str) -> None:
-    text = _rounded(text)
-    path = GOLDEN / name
-    if os.environ.get("LMPDEM_REGEN_GOLDEN") or not path.exists():
-        path.write_text(text)
-    assert text == path.read_text(), f"deck differs from {path}; LMPDEM_REGEN_GOLDEN=1 rewrites it"
 
-
-def test_golden_small_deck():
+def test_golden_small_deck(golden):
     deck = get_scene("compaction").prepare(CompactionParams(**SMALL)).deck
-    _golden("compaction_small.lmp", deck)
+    golden("compaction_small.lmp", _rounded(deck))  # rounded: decks differ in the last digits across builds
     for absent in ("bond_style", "fix pour", "plugin", "{{", "{%"):
         assert absent not in deck
     assert "rigid/small molecule infile bodies.rigid" in deck and "halt_settled all halt" in deck

@@ -4,8 +4,6 @@ real LAMMPS runs (servo, equilibrium, packing fraction between RLP and RCP, stif
 from __future__ import annotations
 
 import math
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,20 +15,13 @@ from lmpdem.scenes import packing as pk
 from lmpdem.scenes.biaxial import BiaxialParams
 from lmpdem.scenes.triaxial import TriaxialParams
 
-GOLDEN = Path(__file__).parent / "golden"
 SMALL_3D = {"cylinder_diameter_m": 0.06, "height_m": 0.12, "diameter_m": 0.008,
             "wall_margin": 1.0}
 SMALL_2D = {"width_m": 0.06, "height_m": 0.12, "diameter_m": 0.006, "wall_margin": 1.0}
 
 
-def _golden(name: str, text: str) -> None:
-    path = GOLDEN / name
-    if os.environ.get("LMPDEM_REGEN_GOLDEN"):
-        path.write_text(text)
-    assert text == path.read_text(), f"deck differs from {path}; LMPDEM_REGEN_GOLDEN=1 rewrites it"
 
-
-@pytest.mark.parametrize("scene,params,golden", [
+@pytest.mark.parametrize("scene,params,golden_name", [
     ("triaxial", TriaxialParams(), "triaxial_default.lmp"),
     ("triaxial", TriaxialParams(particle="ellipsoid", sar=3.5, cylinder_diameter_m=0.08,
                                 height_m=0.16, diameter_m=0.008, initial_solid_fraction=0.1),
@@ -38,9 +29,9 @@ def _golden(name: str, text: str) -> None:
     ("biaxial", BiaxialParams(), "biaxial_default.lmp"),
     ("biaxial", BiaxialParams(particle="polygon", pgf=5), "biaxial_polygon.lmp"),
 ])
-def test_golden_decks(scene, params, golden):
+def test_golden_decks(scene, params, golden_name, golden):
     prep = get_scene(scene).prepare(params)
-    _golden(golden, prep.deck)
+    golden(golden_name, prep.deck)
     assert "{" not in prep.deck and "}" not in prep.deck
     # packing decks: no bonds, no plugin, no gravity; rigid only for clumps
     for absent in ("bond_style", "plugin", "gravity", "burgers"):
