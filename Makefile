@@ -15,14 +15,12 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -e .
 	touch $(STAMP)
 
-# the main job: a small graded specimen (AC-16, 50 mm) built from the published shape
-# statistics, then compressed to 80 % post-peak; prints the result (a few minutes)
-DEMO_SPECIMEN := --set gradation=AC-16 --set specimen_diameter_m=0.05 \
-                 --set specimen_height_m=0.05 --set column_height_m=0.125
+# the main job (lmpdem/demo.py): published shape statistics -> clumps -> graded specimen ->
+# uniaxial test to 80 % post-peak -> the same test at cheaper rate speed-ups (error against
+# run time); prints the result. DEMO_SIZE=full: the method's AC-20 100 mm specimen (hours).
+DEMO_SIZE ?= small
 demo: install
-	$(VENV)/bin/lmpdem run specimen --out runs/demo/specimen --overwrite $(DEMO_SPECIMEN)
-	$(VENV)/bin/lmpdem run uniaxial --out runs/demo/uniaxial --overwrite \
-	    --set specimen=runs/demo/specimen
+	$(VENV)/bin/lmpdem demo --out runs/demo --size $(DEMO_SIZE)
 
 # pytest exits 5 when it collects no test: that is a failure here, like any non-zero code.
 test: install

@@ -114,6 +114,14 @@ def build_parser() -> argparse.ArgumentParser:
     p_rep.add_argument("--csv", metavar="FILE", help="write the table as CSV")
     p_stat = sub.add_parser("status", help="status of run folders (or of the folders below a folder)")
     p_stat.add_argument("paths", nargs="+")
+    p_demo = sub.add_parser("demo", help="the whole pipeline on built-in data (`make demo`): "
+                            "statistics, specimen, uniaxial test, error against run time")
+    p_demo.add_argument("--out", default="runs/demo", help="demo folder (replaced each time)")
+    p_demo.add_argument("--size", choices=("small", "full"), default="small",
+                        help="small: AC-16 50 mm (minutes); full: the method's AC-20 100 mm (hours)")
+    p_demo.add_argument("--stats", metavar="JSON",
+                        help="shape statistics from `lmpdem shape analyze` (default: published)")
+    p_demo.add_argument("--np", type=int, default=1, help="MPI ranks per run")
     return ap
 
 
@@ -126,6 +134,11 @@ def _dispatch(args: argparse.Namespace) -> int:
         from .shape import cli as shape_cli
 
         return {"shape": shape_cli, "clumps": clumps_cli, "study": study_cli}[args.command].run(args)
+    if args.command == "demo":
+        from .demo import run_demo, summary_text
+
+        print(summary_text(run_demo(args.out, size=args.size, stats=args.stats, np=args.np)))
+        return 0
     if args.command == "scenes":
         print(_scene_list())
         return 0

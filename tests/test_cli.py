@@ -97,3 +97,24 @@ def test_report_tables_complete_runs_and_names_bad_keys(tmp_path):
     assert (tmp_path / "t.csv").read_text().splitlines()[0] == "run,seed,peak_stress_Pa"
     bad = _run("report", str(tmp_path), "--keys", "nope")
     assert bad.returncode == 2 and "'nope'" not in bad.stderr and "nope" in bad.stderr
+
+
+def test_demo_refuses_a_corrupt_statistics_file_before_writing_anything(tmp_path):
+    bad = tmp_path / "stats.json"
+    bad.write_text("{not json")
+    out = tmp_path / "demo"
+    r = _run("demo", "--out", str(out), "--stats", str(bad))
+    assert r.returncode == 2
+    assert str(bad) in r.stderr and "not JSON" in r.stderr
+    assert not out.exists()
+
+
+def test_demo_sizes_name_their_specimen():
+    from lmpdem.demo import SIZES, check
+
+    assert check("small", None).specimen["specimen_diameter_m"] == 0.05
+    assert SIZES["full"].specimen == {"gradation": "AC-20"}  # the scene defaults: 100 mm
+    from lmpdem.errors import InputError
+
+    with pytest.raises(InputError, match="demo size 'huge'"):
+        check("huge", None)
