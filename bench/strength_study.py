@@ -86,17 +86,20 @@ def main() -> int:
     ap.add_argument("--size-m", type=float, default=0.05)
     ap.add_argument("--fill-m", type=float, default=0.0025)
     ap.add_argument("--set", action="append", default=[], help="uniaxial setting KEY=V")
+    ap.add_argument("--gradations", nargs="+", default=list(GRADATIONS), choices=GRADATIONS)
     ap.add_argument("--check-only", action="store_true")
+    ap.add_argument("--work", help="folder of the run folders (default runs/strength_study_<size>mm)")
     ap.add_argument("--out", default=str(HERE / "strength_study.json"))
     args = ap.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     uniaxial = study.parse_overrides(args.set)
-    work = ROOT / "runs" / "strength_study"
+    work = Path(args.work) if args.work else (
+        ROOT / "runs" / f"strength_study_{round(args.size_m * 1e3)}mm")
     t0 = time.perf_counter()
     rows = [one(g, s, args.size_m, uniaxial, args.check_only, work, args.fill_m)
-            for g in GRADATIONS for s in args.seeds]
+            for g in args.gradations for s in args.seeds]
     groups = {}
-    for g in GRADATIONS:
+    for g in args.gradations:
         done = [r for r in rows if r["gradation"] == g and r["status"] == "complete"]
         groups[g] = {k: study.replicate_stats([r[k] for r in done])
                      for k in ("peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa")}
