@@ -146,6 +146,10 @@ def summary_text(s: dict[str, Any]) -> str:
         return "-" if x is None else f"{x / 1e6:.3f} MPa"
 
     ts = v.get("time_scaling") or {}
+
+    def g(x: Any) -> str:
+        return "-" if x is None else (f"{x:.3g}" if isinstance(x, float) else str(x))
+
     lines = [
         f"lmpdem demo ({s['size']}): {s['why']}",
         f"shape statistics: {s['statistics']} -> {s['statistics_file']}",
@@ -157,10 +161,10 @@ def summary_text(s: dict[str, Any]) -> str:
         f"{(v.get('strain_at_peak') or 0) * 100:.3f} %, initial modulus "
         f"{mpa(v.get('initial_modulus_Pa'))}, broken bonds at peak {v.get('broken_bonds_at_peak')}",
         f"  80 % post-peak reached: {v.get('post_peak_reached')}; inertial number "
-        f"{v.get('inertial_number')} (quasi-static: {v.get('quasi_static')})",
-        f"  time scaling: rate speed-up {ts.get('rate_speedup')}, mass scale "
-        f"{ts.get('mass_scale')}, Burger's viscosities x {ts.get('viscosity_scale')}, "
-        f"strain rate {ts.get('strain_rate_1_s')} 1/s",
+        f"{g(v.get('inertial_number'))} (quasi-static: {v.get('quasi_static')})",
+        f"  time scaling: rate speed-up {g(ts.get('rate_speedup'))}, mass scale "
+        f"{g(ts.get('mass_scale'))}, Burger's viscosities x {g(ts.get('viscosity_scale'))}, "
+        f"strain rate {g(ts.get('strain_rate_1_s'))} 1/s",
         f"  stress-strain: {s['main_test']}/stress_strain.csv and .png",
         "error against run time of the loading-rate speed-up (reference: the most expensive):",
         s["errortime_table"],

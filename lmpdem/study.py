@@ -614,7 +614,9 @@ def plot_errortime(st: ErrorTimeStudy, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     n = max(1, len(st.ladders))
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), squeeze=False)
+    from matplotlib.ticker import NullFormatter
+
+    fig, axes = plt.subplots(1, n, figsize=(max(6.0, 4.2 * n), 4.0), squeeze=False)
     for ax, lad in zip(axes[0], st.ladders):
         xs, ys, labels = [], [], []
         for name, v in zip(st._ladder_names[lad.key], lad.values):
@@ -632,10 +634,12 @@ def plot_errortime(st: ErrorTimeStudy, path: Path) -> None:
             ax.annotate(lab + mark, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
         if xs and min(xs) > 0:
             ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(NullFormatter())  # minor labels overlap on short spans
+            ax.set_xticks(xs, [f"{x:.3g}" for x in xs])  # ticks at the measured run times
         ax.set_title(lad.key, fontsize=10)
         ax.set_xlabel("LAMMPS wall time (s)")
         ax.set_ylabel(f"deviation of {st.metrics[0]} (%)")
-    fig.suptitle(f"{st.scene}: error against run time (band: +/-{100 * st.tolerance:g} %, "
+    fig.suptitle(f"{st.scene}: error against run time\n(grey band: +/-{100 * st.tolerance:g} %, "
                  "* recommended)", fontsize=10)
     fig.tight_layout()
     save_figure_atomic(fig, path)
