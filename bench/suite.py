@@ -30,6 +30,7 @@ SUITE: dict[str, tuple[str, list[str], str]] = {
     "shape": ("bench_shape.py", [], "shape.json"),
     "specimen": ("bench_specimen.py", [], "specimen.json"),
     "uniaxial": ("bench_uniaxial.py", [], "uniaxial.json"),
+    "scenes": ("bench_scenes.py", [], "scenes.json"),
 }
 
 
@@ -52,6 +53,9 @@ def headline(name: str, rec: dict) -> str:
         return (f"AC-20 {one['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s, outside loop "
                 f"{one['share_outside_run_loop']:.1%}, 2-rank speed-up "
                 f"{rec['mpi_speedup_2_ranks']:.2f}, time/step ~ N^{rec['wall_per_step_vs_atoms_exponent']:.2f}")
+    if name == "scenes":
+        return "; ".join(f"{k} {r['wall_s']:.0f} s, {r['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s"
+                         for k, r in rec["scenes"].items())
     keys = [k for k, v in rec.items() if isinstance(v, (int, float)) and k != "machine"]
     return ", ".join(f"{k}={rec[k]:.3g}" for k in keys[:4])
 
