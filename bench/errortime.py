@@ -5,6 +5,7 @@ Not part of the test suite. Run (each case is a study folder under runs/, reusab
 
     .venv/bin/python bench/errortime.py --case mortar20     # built-in 20 mm mortar cylinder, ~3 min
     .venv/bin/python bench/errortime.py --case ac16_50      # 50 mm AC-16 specimen, ~8 min on a free core
+    .venv/bin/python bench/errortime.py --case ac20_100     # the default AC-20 100 mm test, ~2 h
     .venv/bin/python bench/errortime.py --merge             # -> bench/errortime.json
 
 Each case writes ``runs/errortime_<case>/errortime.{json,csv,png}``; ``--merge`` collects them
@@ -39,7 +40,8 @@ SPEC50 = {"gradation": "AC-16", "specimen_diameter_m": 0.05, "specimen_height_m"
 CASES = {
     "mortar20": {
         "what": "built-in mortar cylinder 20 x 20 mm, fcc 2.5 mm spheres, 4 % voids (331 atoms)",
-        "base": {"diameter_m": 0.02, "height_m": 0.02},
+        # run when the scene's rate default was 1000; kept so the folders are read back
+        "base": {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 1000},
         "ladders": ["rate_speedup=100,300,1000,3000,10000", "mass_scale=1,10,100",
                     "timestep_factor=0.5,1,1.5", "fill_diameter_m=0.0015,0.002,0.0025"],
     },
@@ -50,18 +52,26 @@ CASES = {
         # the shared machine was loaded ~4x (load average ~9 on 2 cores) during the study
         "ladders": ["rate_speedup=300,1000,3000,10000"],
     },
+    "ac20_100": {
+        "what": "the default AC-20 specimen 100 x 100 mm (seed 1, 646 clumps, 46,118 spheres)",
+        "base": {"specimen": "runs/errortime_spec100"},
+        "ladders": ["rate_speedup=300,1000,3000,10000"],
+        "verify": False,  # one ladder: its recommended point is already one of the runs
+    },
 }
+SPECIMENS = {"ac16_50": ("runs/errortime_spec50", SPEC50), "ac20_100": ("runs/errortime_spec100", {})}
 
 
 def run_case(name: str, verify: bool = True, summarize_only: bool = False) -> dict:
     case = CASES[name]
     out = ROOT / "runs" / f"errortime_{name}"
     t0 = time.perf_counter()
-    if name == "ac16_50" and not (ROOT / "runs/errortime_spec50/result.json").is_file():
-        runner.run("specimen", SPEC50, out=ROOT / "runs/errortime_spec50", overwrite=True)
+    if name in SPECIMENS and not (ROOT / SPECIMENS[name][0] / "result.json").is_file():
+        runner.run("specimen", SPECIMENS[name][1], out=ROOT / SPECIMENS[name][0], overwrite=True)
     st = study.errortime("uniaxial", [study.parse_ladder(t) for t in case["ladders"]],
-                         case["base"], out=out, verify=verify and "fill_diameter_m" not in
-                         " ".join(case["ladders"]), summarize_only=summarize_only)
+                         case["base"], out=out, verify=verify and case.get("verify", True) and
+                         "fill_diameter_m" not in " ".join(case["ladders"]),
+                         summarize_only=summarize_only)
     study.write_errortime(st, out)
     table = study.errortime_table(st)
     print(table)
@@ -79,8 +89,9 @@ def merge() -> None:
             cases[name] = json.loads(f.read_text())
             shutil.copy(f.parent / "errortime.png", HERE / f"errortime_{name}.png")
     rec = {"machine": machine(), "command": "bench/errortime.py", "cases": cases,
-           "note": "each ladder varies one setting with the others at the scene defaults "
-                   "(rate_speedup 1000, mass_scale 1, timestep_factor 1); deviation of the peak "
+           "note": "each ladder varies one setting with the others at the case's base "
+                   "(mortar20: rate_speedup 1000; the others: the scene defaults, rate_speedup 300, "
+                   "mass_scale 1, timestep_factor 1); deviation of the peak "
                    "stress from the ladder's most expensive point; recommended = cheapest point "
                    "for which it and every costlier point stay within 5 % and are quasi-static; "
                    "the combination is verified against the most expensive run of the case. "

@@ -37,7 +37,7 @@ D_MAX_MM = {"AC-16": 19.0, "AC-20": 26.5, "AC-25": 31.5}
 
 
 def one(gradation: str, seed: int, size_m: float, uniaxial: dict[str, Any], check_only: bool,
-        work: Path, fill_m: float) -> dict[str, Any]:
+        work: Path, fill_m: float, reuse: bool = True) -> dict[str, Any]:
     spec = {"gradation": gradation, "specimen_diameter_m": size_m, "specimen_height_m": size_m,
             "column_height_m": 2.5 * size_m, "seed": seed, "fill_diameter_m": fill_m}
     row: dict[str, Any] = {"gradation": gradation, "seed": seed, "specimen": spec}
@@ -53,9 +53,14 @@ def one(gradation: str, seed: int, size_m: float, uniaxial: dict[str, Any], chec
             return row
         if not (sdir / "result.json").is_file():
             runner.run("specimen", spec, out=sdir, overwrite=True, progress=False)
-        res = runner.run("uniaxial", {**uniaxial, "specimen": str(sdir)},
-                         out=work / f"uniaxial_{gradation}_seed-{seed}", overwrite=True,
-                         progress=False)
+        udir = work / f"uniaxial_{gradation}_seed-{seed}"
+        res = runner.Result.load(udir) if reuse and (udir / "result.json").is_file() else None
+        if res is not None and any(res.manifest["parameters"].get(k) != v
+                                   for k, v in uniaxial.items()):
+            res = None  # finished with other settings: rerun
+        if res is None:
+            res = runner.run("uniaxial", {**uniaxial, "specimen": str(sdir)}, out=udir,
+                             overwrite=True, progress=False)
     except (InputError, EngineError) as exc:
         row.update(status="refused" if isinstance(exc, InputError) else "failed",
                    message=str(exc))
@@ -88,6 +93,8 @@ def main() -> int:
     ap.add_argument("--set", action="append", default=[], help="uniaxial setting KEY=V")
     ap.add_argument("--gradations", nargs="+", default=list(GRADATIONS), choices=GRADATIONS)
     ap.add_argument("--check-only", action="store_true")
+    ap.add_argument("--no-reuse", action="store_true", help="rerun finished uniaxial tests "
+                    "(default: a folder with result.json is read back)")
     ap.add_argument("--work", help="folder of the run folders (default runs/strength_study_<size>mm)")
     ap.add_argument("--out", default=str(HERE / "strength_study.json"))
     args = ap.parse_args()
@@ -96,7 +103,8 @@ def main() -> int:
     work = Path(args.work) if args.work else (
         ROOT / "runs" / f"strength_study_{round(args.size_m * 1e3)}mm")
     t0 = time.perf_counter()
-    rows = [one(g, s, args.size_m, uniaxial, args.check_only, work, args.fill_m)
+    rows = [one(g, s, args.size_m, uniaxial, args.check_only, work, args.fill_m,
+                not args.no_reuse)
             for g in args.gradations for s in args.seeds]
     groups = {}
     for g in args.gradations:
