@@ -4,7 +4,7 @@ scaling, time-step factor (and fill-sphere size on the built-in specimen).
 Not part of the test suite. Run (each case is a study folder under runs/, reusable):
 
     .venv/bin/python bench/errortime.py --case mortar20     # built-in 20 mm mortar cylinder, ~3 min
-    .venv/bin/python bench/errortime.py --case ac16_50      # 50 mm AC-16 specimen, ~8 min on a free core
+    .venv/bin/python bench/errortime.py --case ac16_50      # 50 mm AC-16 specimen, ~8 min, free core
     .venv/bin/python bench/errortime.py --case ac20_100     # the default AC-20 100 mm test, ~2 h
     .venv/bin/python bench/errortime.py --merge             # -> bench/errortime.json
 
@@ -59,7 +59,8 @@ CASES = {
         "verify": False,  # one ladder: its recommended point is already one of the runs
     },
 }
-SPECIMENS = {"ac16_50": ("runs/errortime_spec50", SPEC50), "ac20_100": ("runs/errortime_spec100", {})}
+SPECIMENS = {"ac16_50": ("runs/errortime_spec50", SPEC50),
+             "ac20_100": ("runs/errortime_spec100", {})}
 
 
 def run_case(name: str, verify: bool = True, summarize_only: bool = False) -> dict:
@@ -90,8 +91,8 @@ def merge() -> None:
             shutil.copy(f.parent / "errortime.png", HERE / f"errortime_{name}.png")
     rec = {"machine": machine(), "command": "bench/errortime.py", "cases": cases,
            "note": "each ladder varies one setting with the others at the case's base "
-                   "(mortar20: rate_speedup 1000; the others: the scene defaults, rate_speedup 300, "
-                   "mass_scale 1, timestep_factor 1); deviation of the peak "
+                   "(mortar20: rate_speedup 1000; the others: the scene defaults, "
+                   "rate_speedup 300, mass_scale 1, timestep_factor 1); deviation of the peak "
                    "stress from the ladder's most expensive point; recommended = cheapest point "
                    "for which it and every costlier point stay within 5 % and are quasi-static; "
                    "the combination is verified against the most expensive run of the case. "

@@ -6,6 +6,10 @@ are drawn with the PGF (or SAR) fit centred at the given value (widths kept: the
 ``pgf_xc`` / ``sar_xc`` parameters of the specimen scene) and compresses it to 80 % post-peak.
 
     .venv/bin/python bench/shape_strength_study.py --seeds 1 2 [--set rate_speedup=3000]
+    .venv/bin/python bench/shape_strength_study.py --gradation AC-20 --size-m 0.1 \
+        --settings pgf_xc=5 pgf_xc=7 --record shape_strength_study_100mm    # the method's size
+
+A finished (setting, seed) folder is read back, not rerun (``--no-reuse`` reruns it).
 """
 
 from __future__ import annotations
@@ -34,18 +38,33 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--set", action="append", default=[], help="uniaxial setting KEY=V")
+    ap.add_argument("--gradation", default="AC-16", choices=("AC-16", "AC-20", "AC-25"))
+    ap.add_argument("--size-m", type=float, default=0.05, help="specimen diameter = height")
+    ap.add_argument("--settings", nargs="+", metavar="KEY=V",
+                    help="a subset of " + " ".join(f"{k}={v:g}" for k, v in SETTINGS))
+    ap.add_argument("--record", default="shape_strength_study", help="bench/<record>.json")
+    ap.add_argument("--no-reuse", action="store_true")
     a = ap.parse_args()
     uni = {k: float(v) for k, v in (s.split("=", 1) for s in a.set)}
+    settings = SETTINGS if not a.settings else [
+        (k, float(v)) for k, v in (t.split("=", 1) for t in a.settings)]
+    spec_base = {**SPEC, "gradation": a.gradation, "specimen_diameter_m": a.size_m,
+                 "specimen_height_m": a.size_m, "column_height_m": 2.5 * a.size_m}
+    work = ROOT / "runs" / ("shape_strength" if a.gradation == "AC-16" and a.size_m == 0.05
+                            else f"shape_strength_{a.gradation}_{round(a.size_m * 1e3)}mm")
     rows, t0 = [], time.perf_counter()
-    for key, value in SETTINGS:
+    for key, value in settings:
         for seed in a.seeds:
             tag = f"{key}-{value:g}_seed-{seed}"
-            out = ROOT / "runs" / "shape_strength" / tag
+            out = work / tag
             try:
-                spec = runner.run("specimen", {**SPEC, key: value, "seed": seed},
-                                  out=out / "specimen", overwrite=True)
-                res = runner.run("uniaxial", {**uni, "specimen": str(spec.run_dir)},
-                                 out=out / "uniaxial", overwrite=True)
+                if not a.no_reuse and (out / "uniaxial" / "result.json").is_file():
+                    res = runner.Result.load(out / "uniaxial")
+                else:
+                    spec = runner.run("specimen", {**spec_base, key: value, "seed": seed},
+                                      out=out / "specimen", overwrite=True)
+                    res = runner.run("uniaxial", {**uni, "specimen": str(spec.run_dir)},
+                                     out=out / "uniaxial", overwrite=True)
                 rows.append({"key": key, "value": value, "seed": seed, "status": "complete",
                              **{k: res[k] for k in ("peak_stress_Pa", "strain_at_peak",
                                                      "post_peak_reached", "initial_modulus_Pa")}})
@@ -54,12 +73,12 @@ def main() -> None:
                              "message": str(exc)[:300]})
             print(json.dumps(rows[-1]), flush=True)
     groups = {}
-    for key, value in SETTINGS:
+    for key, value in settings:
         peaks = [r["peak_stress_Pa"] for r in rows if r["key"] == key and r["value"] == value
                  and r["status"] == "complete" and r["post_peak_reached"]]
         groups[f"{key}={value:g}"] = {"n": len(peaks), "peaks_Pa": peaks,
                                       **(study.replicate_stats(peaks) if peaks else {})}
-    write_record("shape_strength_study", {"specimen": SPEC, "uniaxial": uni, "seeds": a.seeds,
+    write_record(a.record, {"specimen": spec_base, "uniaxial": uni, "seeds": a.seeds,
                                           "rows": rows, "groups": groups,
                                           "total_wall_s": time.perf_counter() - t0})
     for g, v in groups.items():

@@ -80,7 +80,7 @@ def trend(groups: dict[str, dict[str, Any]]) -> str:
         return ("not testable: fewer than two gradations produced a result ("
                 + ", ".join(f"{g} {m / 1e6:.3g} MPa" for g, m in means.items()) + ")")
     order = [g for g in GRADATIONS if g in means]
-    holds = all(means[a] > means[b] for a, b in zip(order, order[1:]))
+    holds = all(means[a] > means[b] for a, b in zip(order, order[1:], strict=False))
     txt = " > ".join(f"{g} {means[g] / 1e6:.3g} MPa" for g in order)
     return ("method's trend holds: " if holds else "method's trend does NOT hold: ") + txt
 
@@ -95,7 +95,8 @@ def main() -> int:
     ap.add_argument("--check-only", action="store_true")
     ap.add_argument("--no-reuse", action="store_true", help="rerun finished uniaxial tests "
                     "(default: a folder with result.json is read back)")
-    ap.add_argument("--work", help="folder of the run folders (default runs/strength_study_<size>mm)")
+    ap.add_argument("--work", help="folder of the run folders "
+                    "(default runs/strength_study_<size>mm)")
     ap.add_argument("--out", default=str(HERE / "strength_study.json"))
     args = ap.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")

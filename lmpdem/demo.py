@@ -77,7 +77,7 @@ def check(size: str, stats: str | Path | None) -> DemoSize:
 
 
 def _statistics(out: Path, stats: str | Path | None) -> tuple[Path, str]:
-    """Write the statistics the specimen uses to ``out/statistics.json``; return it and its source."""
+    """Write the statistics the specimen uses to ``out/statistics.json``; return path, source."""
     from .shape.stats import load_statistics, published_statistics
 
     table = published_statistics() if stats is None else load_statistics(stats)
