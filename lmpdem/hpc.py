@@ -21,6 +21,7 @@ import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from . import __version__
 from .deck import render
@@ -68,8 +69,19 @@ def _hours(walltime: str) -> str:
     return f"{int(days or 0) * 24 + int(h):02d}:{m}:{sec}"
 
 
+@dataclass(frozen=True)
+class FollowUp:
+    """A test run in the same job on the specimen the job's run folder built: its deck is
+    written (``lmpdem deck SCENE --set specimen=RUN_DIR``) into ``RUN_DIR/../FOLDER``, then
+    run with the job's ranks and launcher."""
+
+    scene: str
+    folder: str
+    sets: tuple[str, ...] = ()
+
+
 def render_job(spec: JobSpec, run_dirs: list[str | Path], *, lmpdem: str | None = None,
-               log_pattern: str | None = None) -> str:
+               log_pattern: str | None = None, followup: FollowUp | None = None) -> str:
     """The batch script for ``run_dirs`` (one folder: a job; several: a job array). Pure."""
     if not run_dirs:
         raise InputError("a job needs at least one run folder.")
@@ -79,12 +91,13 @@ def render_job(spec: JobSpec, run_dirs: list[str | Path], *, lmpdem: str | None 
         "srun" if spec.scheduler == "slurm" else "mpiexec")
     ctx = {**spec.to_dict(), "launcher": launcher, "runs": runs, "walltime_hours": _hours(spec.walltime), "lmpdem_version": __version__,
            "lmpdem": lmpdem or str(Path(sys.executable).parent / "lmpdem"),
-           "log_pattern": log_pattern or str(Path(runs[0]).parent / default_log)}
+           "log_pattern": log_pattern or str(Path(runs[0]).parent / default_log),
+           "followup": followup}
     return render(f"batch/{spec.scheduler}.sh.j2", ctx)
 
 
 def write_job(spec: JobSpec, run_dirs: list[str | Path], script_dir: str | Path,
-              **kw: str) -> Path:
+              **kw: Any) -> Path:
     """Write the script into ``script_dir`` (atomically) and return its path."""
     path = Path(script_dir) / SCRIPT_NAME[spec.scheduler]
     write_atomic(path, render_job(spec, run_dirs, **kw))

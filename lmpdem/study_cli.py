@@ -61,14 +61,71 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     s.add_argument("--seeds", type=int, default=5, help="replicate seeds 1..N (default 5)")
     s.add_argument("--seed-key", help="seed parameter (default: seed or specimen_seed)")
     s.add_argument("--metric", action="append", default=[], help="result key(s) to tabulate")
+    c = sub.add_parser("specimens", help="build a specimen per setting and seed, test each "
+                       "(strength against gradation, PGF, SAR); mean, std, 95 %% CI")
+    c.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="a specimen parameter and its values, e.g. gradation=AC-16,AC-20,AC-25 "
+                   "or pgf_xc=5,7 (repeatable: all combinations)")
+    c.add_argument("--seeds", type=int, default=5, help="replicate specimen seeds 1..N (default 5)")
+    c.add_argument("--set-specimen", action="append", default=[], metavar="KEY=VALUE",
+                   help="a specimen parameter for every point (repeatable)")
+    c.add_argument("--test", default="uniaxial", choices=("uniaxial",), help="test on each specimen")
+    c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a test parameter for every point, e.g. rate_speedup=3000 (repeatable)")
+    c.add_argument("--out", required=True, metavar="DIR", help="study folder")
+    c.add_argument("--np", type=int, default=1, help="MPI ranks per run (default 1)")
+    c.add_argument("--no-reuse", action="store_true", help="rebuild and retest finished points")
+    g = c.add_mutually_exclusive_group()
+    g.add_argument("--write-only", action="store_true", help="write the specimen folders and a "
+                   "batch job array (see --job), run nothing")
+    g.add_argument("--summarize-only", action="store_true", help="only read finished folders")
+    c.add_argument("--job", metavar="TOML", help="batch job settings for --write-only "
+                   "(scheduler, ntasks, walltime, ...; see `lmpdem submit --help`)")
+    c.add_argument("--metric", action="append", default=[], help="result key(s) to tabulate")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p
+
+
+def _specimens(args: argparse.Namespace) -> int:
+    from . import hpc, study
+    from . import specimen_study as ss
+    from .params import load_toml
+
+    vary = [study.parse_ladder(t, "--vary", min_values=1) for t in args.vary]
+    spec_base = study.parse_overrides(args.set_specimen, "--set-specimen")
+    test_base = study.parse_overrides(args.set)
+    if args.write_only:
+        job = load_toml(args.job) if args.job else {}
+        if "modules" in job:
+            job["modules"] = tuple(job["modules"])
+        spec = hpc.JobSpec.from_mapping(job, source=args.job)
+        script = ss.write_jobs(vary, args.seeds, spec_base, args.test, test_base, spec,
+                               out=args.out)
+        print(f"specimen folders and batch script written: {script}\nsubmit it with: "
+              f"{hpc.SUBMIT_COMMAND[spec.scheduler]} {script}; then summarise with "
+              f"`lmpdem study specimens ... --summarize-only`")
+        return 0
+    st = ss.run(vary, args.seeds, spec_base, args.test, test_base, out=args.out, np=args.np,
+                reuse=not args.no_reuse, summarize_only=args.summarize_only,
+                progress=False if args.no_progress else None)
+    mets = args.metric or ["peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa"]
+    paths = study.write_sweep(st, args.out, metrics=mets)
+    print(study.sweep_table(st, mets))
+    failed = [f"{p.name}: {p.status} {p.error.splitlines()[0] if p.error else ''}"
+              for p in st.points if p.status != "complete"]
+    for f in failed:
+        print("not complete: " + f)
+    print("summary: " + ", ".join(str(p) for p in paths.values()))
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the parsed ``study`` command; prints the table and where the summary went."""
     from . import study
 
+    if args.study_command == "specimens":
+        return _specimens(args)
     base = study.parse_overrides(args.set)
     progress = False if args.no_progress else None
     common = dict(out=args.out, np=args.np, reuse=not args.no_reuse, write_only=args.write_only,

@@ -1,0 +1,127 @@
+"""Studies over specimens: build one specimen per (setting, seed), run a test on each.
+
+The parameter studies of the method (strength against gradation, PGF and SAR) vary what the
+``specimen`` scene builds, then compress every specimen with ``uniaxial``. One call runs the
+whole study locally, or writes it as batch jobs (one array task per point: build the
+specimen, then write and run the test on it), and summarises the finished runs: per setting
+the mean, standard deviation and 95 % confidence interval over seeds (Student t), a table, a
+CSV and a plot with error bars.
+
+Layout: ``OUT/<point>/specimen`` and ``OUT/<point>/<test>`` with ``<point>`` named like a
+sweep's folders (``gradation-AC-20_seed-3``). Pure Python over :func:`lmpdem.runner.run`.
+
+    >>> pts, seeds = plan([study.parse_ladder("gradation=AC-16,AC-25")], 2, prepare=False)
+    >>> [p.name for p in pts]
+    ['gradation-AC-16_seed-1', 'gradation-AC-16_seed-2', 'gradation-AC-25_seed-1', 'gradation-AC-25_seed-2']
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any, Sequence
+
+from . import study
+from .errors import ConfigError, EngineError, InputError
+from .runfolder import COMPLETE, MANIFEST, RunFolder
+
+log = logging.getLogger(__name__)
+
+SPECIMEN = "specimen"
+TESTS = ("uniaxial",)
+
+
+def plan(vary: Sequence[study.Ladder], seeds: int | Sequence[int],
+         specimen_base: dict[str, Any] | None = None, test: str = "uniaxial",
+         test_base: dict[str, Any] | None = None, *, prepare: bool = True
+         ) -> tuple[list[study.Point], list[int]]:
+    """The points (specimen parameters per setting and seed), checked before any run.
+
+    Unknown keys, out-of-range values and a ``specimen`` key in the test's settings are
+    errors here; with ``prepare`` the first seed of every setting is also built as far as the
+    specimen scene's own checks go (capacity, fill size) without running LAMMPS.
+    """
+    from .scenes import get_scene
+
+    if test not in TESTS:
+        raise ConfigError(f"test {test!r} is not one of: {', '.join(TESTS)}.")
+    test_base = dict(test_base or {})
+    if "specimen" in test_base:
+        raise ConfigError("the test's `specimen` is set by the study (each point's own "
+                          "specimen); remove it from the test settings.")
+    sc = get_scene(test)
+    study._check_keys(sc, test_base, "--set")
+    study._resolved(sc, test_base, f"{test} settings")  # ranges of the test's settings
+    points, seed_list, _ = study.plan_sweep(SPECIMEN, vary, seeds, specimen_base,
+                                            seed_key="seed", prepare=prepare)
+    return points, seed_list
+
+
+def _complete(run_dir: Path) -> bool:
+    return (run_dir / MANIFEST).is_file() and \
+        RunFolder.open(run_dir).manifest.get("status") == COMPLETE
+
+
+def run(vary: Sequence[study.Ladder], seeds: int | Sequence[int] = 5,
+        specimen_base: dict[str, Any] | None = None, test: str = "uniaxial",
+        test_base: dict[str, Any] | None = None, *, out: str | Path, np: int = 1,
+        reuse: bool = True, summarize_only: bool = False,
+        progress: bool | None = None) -> study.SweepStudy:
+    """Build, test and summarise every point; a finished folder is read back when ``reuse``.
+
+    A point whose specimen or test fails (refused input, LAMMPS error) is recorded with its
+    message and the study goes on; it is left out of the statistics, never replaced.
+    """
+    from . import runner
+
+    points, seed_list = plan(vary, seeds, specimen_base, test, test_base,
+                             prepare=not summarize_only)
+    out = Path(out)
+    if summarize_only and not out.is_dir():
+        raise InputError(f"study folder {out} does not exist; run the study (without "
+                         "--summarize-only) or give the folder it was written to.")
+    out.mkdir(parents=True, exist_ok=True)
+    test_base = dict(test_base or {})
+    for pt in points:
+        sdir, tdir = out / pt.name / SPECIMEN, out / pt.name / test
+        if (reuse or summarize_only) and _complete(tdir):
+            study._collect(pt, tdir)
+            continue
+        if summarize_only:
+            pt.status = RunFolder.open(tdir).manifest.get("status", "?") \
+                if (tdir / MANIFEST).is_file() else "missing"
+            continue
+        try:
+            if not (reuse and _complete(sdir)):
+                runner.run(SPECIMEN, pt.params, out=sdir, np=np, overwrite=True,
+                           progress=progress)
+            runner.run(test, {**test_base, "specimen": str(sdir)}, out=tdir, np=np,
+                       overwrite=True, progress=progress)
+        except (InputError, EngineError) as exc:
+            pt.status, pt.error = "failed", str(exc)
+            log.warning("%s failed: %s", pt.name, str(exc).splitlines()[0])
+            continue
+        study._collect(pt, tdir)
+    st = study.SweepStudy(test, {"specimen": dict(specimen_base or {}), test: test_base},
+                          list(vary), seed_list, "seed", points)
+    st.groups = study.summarize_groups(points, [v.key for v in vary])
+    return st
+
+
+def write_jobs(vary: Sequence[study.Ladder], seeds: int | Sequence[int],
+               specimen_base: dict[str, Any] | None, test: str,
+               test_base: dict[str, Any] | None, job: Any, *, out: str | Path) -> Path:
+    """Write every point's specimen folder and one batch script (a job array) into ``out``.
+
+    Each array task runs ``lmpdem execute`` on its specimen folder, then writes the test's
+    deck on that specimen (``lmpdem deck``) and runs it; summarise afterwards with
+    :func:`run` ``(summarize_only=True)``. Returns the script's path.
+    """
+    from . import hpc, runner
+
+    points, _ = plan(vary, seeds, specimen_base, test, test_base)
+    out = Path(out)
+    dirs = [runner.write_deck(SPECIMEN, p.params, out=out / p.name / SPECIMEN,
+                              overwrite=True).path for p in points]
+    sets = [f"{k}={study._fmt(v)}" for k, v in (test_base or {}).items()]
+    return hpc.write_job(job, dirs, out, followup=hpc.FollowUp(test, test, tuple(sets)))
