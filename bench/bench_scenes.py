@@ -49,20 +49,25 @@ def _packing(name: str, out: Path) -> dict:
     return rec
 
 
+def _date(d: dict) -> str | None:
+    m = d.get("machine")
+    return m.get("date") if isinstance(m, dict) else None
+
+
 def _from_records() -> dict:
     out: dict[str, dict] = {}
     spec = BENCH / "specimen.json"
     if spec.is_file():
         d = json.loads(spec.read_text())
         out["specimen (AC-20 100 mm, incl. compaction)"] = {
-            "source": "bench/specimen.json", "measured": d.get("machine", {}).get("date"),
+            "source": "bench/specimen.json", "measured": _date(d),
             **{k: d[k] for k in d if k != "machine" and not isinstance(d[k], (dict, list))}}
     uni = BENCH / "uniaxial.json"
     if uni.is_file():
         d = json.loads(uni.read_text())
         r = d.get("ac20_np1", {})
         out["uniaxial (AC-20 100 mm, first steps)"] = {
-            "source": "bench/uniaxial.json", "measured": d.get("machine", {}).get("date"),
+            "source": "bench/uniaxial.json", "measured": _date(d),
             "atoms": r.get("atoms"), "steps": r.get("steps"), "wall_s": r.get("wall_s"),
             "atom_steps_per_s": r.get("atom_steps_per_s"),
             "whole_test_steps_estimate": d.get("full_test_steps_estimate"),
