@@ -361,6 +361,10 @@ def _hint(msg: str) -> str:
     if "lost atoms" in low or "out of range atoms" in low or "non-numeric" in low:
         return ("particles moved too far in one step: lower the time step (see the manifest's "
                 "time-step record) or soften the loading.")
+    if "fix-id blowup" in low or "fix blowup" in low:
+        return ("the kinetic energy exceeded the work the platen has done (an energy balance a "
+                "stable run keeps): the integration blew up. Lower the time step (timestep_factor, or a "
+                "smaller timestep_s), or lower rate_speedup / mass_scale, and rerun.")
     if "unrecognized bond style" in low and "burgers" in low:
         return "the Burger's bond plugin is missing: run `make install` (or `python -m lmpdem.plugin build`)."
     if "unrecognized" in low:

@@ -143,3 +143,21 @@ def test_resume_of_a_complete_run_changes_nothing(compressed):
     again = runner.resume(compressed.run_dir)
     assert again.values == compressed.values
     assert (compressed.run_dir / "manifest.json").read_text() == before
+
+
+@pytest.mark.engine
+def test_a_run_that_blows_up_is_stopped_by_the_energy_guard(tmp_path):
+    """10x the stable step: the kinetic energy outgrows the platen's work within the first
+    check, LAMMPS stops (fix halt), the error says what to change, the folder is failed."""
+    from lmpdem.errors import EngineError
+
+    tiny = {"diameter_m": 0.01, "height_m": 0.01, "fill_diameter_m": 0.002,
+            "strain_max": 0.004}
+    stable = runner.run("uniaxial", tiny, out=tmp_path / "ok", progress=False)
+    assert stable.values["post_peak_reached"] in (True, False)  # ran to its own stop
+    with pytest.raises(EngineError, match="blew up") as err:
+        runner.run("uniaxial", {**tiny, "timestep_s": 10 * stable.values["timestep_s"]},
+                   out=tmp_path / "bad", progress=False)
+    assert "blowup" in str(err.value) and "time step" in str(err.value)
+    man = json.loads((tmp_path / "bad" / "manifest.json").read_text())
+    assert man["status"] == "failed"
