@@ -73,8 +73,9 @@ class UniaxialParams(Params):
     platen_speed_lab_m_s: float = param(LAB_RATE_M_S, unit="m/s", doc="laboratory loading "
                                         "rate (the method's 2 mm/min)", lo=0.0, lo_open=True, hi=1.0)
     rate_speedup: float = param(300.0, doc="factor on the loading rate (viscosities divided "
-                                "by it); 300 keeps the peak within 5 % on the 50 mm AC-16 "
-                                "specimen (bench/errortime.json)", lo=1.0, hi=1e7)
+                                "by it); 300 keeps the peak within 5 % on 50 mm specimens; on "
+                                "the 100 mm AC-20 specimen 1000 is within 0.1 % of 300 and 3x "
+                                "cheaper (bench/errortime.json)", lo=1.0, hi=1e7)
     mass_scale: float = param(1.0, doc="factor on all densities", lo=1.0, hi=1e6)
     post_peak_fraction: float = param(0.8, doc="stop when stress < this x peak, after the peak",
                                       lo=0.0, lo_open=True, hi=1.0, hi_open=True)
