@@ -26,7 +26,7 @@ demo: install
 test: install
 	$(PY) -m pytest -q
 
-# benchmarks (not tests): about 20 minutes; writes bench/results.json and prints a table
+# benchmarks (not tests): about 30 minutes; writes bench/results.json and prints a table
 bench: install
 	$(PY) bench/suite.py
 

@@ -72,6 +72,17 @@ def _from_records() -> dict:
             "atom_steps_per_s": r.get("atom_steps_per_s"),
             "whole_test_steps_estimate": d.get("full_test_steps_estimate"),
             "whole_test_wall_s_estimate": d.get("full_test_wall_s_estimate_np1")}
+    et = BENCH / "errortime.json"
+    if et.is_file():
+        d = json.loads(et.read_text())
+        case = d.get("cases", {}).get("ac20_100", {})
+        ref = next((r for r in case.get("rows", []) if r.get("reference")), None)
+        if ref:
+            out["uniaxial (AC-20 100 mm, whole test at the defaults)"] = {
+                "source": "bench/errortime.json (case ac20_100, rate_speedup 300)",
+                "measured": _date(d), "atoms": ref.get("n_atoms"), "steps": ref.get("steps"),
+                "wall_s": ref.get("wall_s"), "atom_steps_per_s": ref.get("atom_steps_per_s"),
+                "peak_stress_Pa": ref.get("peak_stress_Pa")}
     return out
 
 
