@@ -870,7 +870,7 @@ def plot_sweep(st: SweepStudy, path: Path, metric: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    labels, means, cis = [], [], []
+    labels, means, cis, ns = [], [], [], []
     for g in st.groups:
         s = g["stats"].get(metric, {})
         if s.get("mean") is None:
@@ -878,12 +878,16 @@ def plot_sweep(st: SweepStudy, path: Path, metric: str) -> None:
         labels.append(", ".join(_fmt(v) for v in g["setting"].values()) or "base")
         means.append(s["mean"])
         cis.append(s["ci95"] or 0.0)
+        ns.append(s["n"])
     fig, ax = plt.subplots(figsize=(max(4.0, 0.9 * len(labels) + 2), 3.6))
     ax.errorbar(range(len(means)), means, yerr=cis, fmt="o", color="k", capsize=4)
+    for i, (m, n) in enumerate(zip(means, ns, strict=True)):  # runs behind each point
+        ax.annotate(f"n={n}" + ("" if n > 1 else " (no CI)"), (i, m), textcoords="offset points",
+                    xytext=(6, -3), fontsize=8)
     ax.set_xticks(range(len(labels)), labels, rotation=20, fontsize=8)
     ax.set_ylabel(f"{metric} (mean, 95 % CI)")
     ax.set_title(f"{st.scene}: {', '.join(v.key for v in st.vary) or 'replicates'} "
-                 f"({len(st.seeds)} seeds)", fontsize=10)
+                 f"(seeds {', '.join(map(str, st.seeds))})", fontsize=10)
     fig.tight_layout()
     save_figure_atomic(fig, path)
 
