@@ -197,8 +197,6 @@ def _submit(args: argparse.Namespace, overrides: dict[str, Any]) -> int:
             job[key] = getattr(args, key)
     if args.modules:
         job["modules"] = args.modules
-    if "modules" in job:
-        job["modules"] = tuple(job["modules"])
     spec = hpc.JobSpec.from_mapping(job, source=args.job)
     out = Path(args.out)
     if args.sweep:

@@ -49,6 +49,15 @@ class JobSpec(Params):
     launcher: str = param("auto", doc="MPI launcher inside the job (auto: srun on SLURM, "
                           "mpiexec on PBS)", choices=("auto", "srun", "mpiexec"))
 
+    @classmethod
+    def from_mapping(cls, data: dict[str, Any], source: str | None = None) -> JobSpec:
+        """As :meth:`Params.from_mapping`; a list of modules (a TOML array, repeated
+        ``--module``) becomes the tuple the field holds."""
+        data = dict(data)
+        if isinstance(data.get("modules"), list):
+            data["modules"] = tuple(data["modules"])
+        return super().from_mapping(data, source)
+
     def __post_init__(self) -> None:
         super().__post_init__()
         if not _WALLTIME.match(self.walltime):

@@ -69,7 +69,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     c.add_argument("--seeds", type=int, default=5, help="replicate specimen seeds 1..N (default 5)")
     c.add_argument("--set-specimen", action="append", default=[], metavar="KEY=VALUE",
                    help="a specimen parameter for every point (repeatable)")
-    c.add_argument("--test", default="uniaxial", choices=("uniaxial",), help="test on each specimen")
+    c.add_argument("--test", default="uniaxial", choices=("uniaxial",),
+                   help="test on each specimen")
     c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a test parameter for every point, e.g. rate_speedup=3000 (repeatable)")
     c.add_argument("--out", required=True, metavar="DIR", help="study folder")
@@ -96,10 +97,8 @@ def _specimens(args: argparse.Namespace) -> int:
     spec_base = study.parse_overrides(args.set_specimen, "--set-specimen")
     test_base = study.parse_overrides(args.set)
     if args.write_only:
-        job = load_toml(args.job) if args.job else {}
-        if "modules" in job:
-            job["modules"] = tuple(job["modules"])
-        spec = hpc.JobSpec.from_mapping(job, source=args.job)
+        spec = hpc.JobSpec.from_mapping(load_toml(args.job) if args.job else {},
+                                        source=args.job)
         script = ss.write_jobs(vary, args.seeds, spec_base, args.test, test_base, spec,
                                out=args.out)
         print(f"specimen folders and batch script written: {script}\nsubmit it with: "
