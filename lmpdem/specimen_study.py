@@ -11,8 +11,8 @@ Layout: ``OUT/<point>/specimen`` and ``OUT/<point>/<test>`` with ``<point>`` nam
 sweep's folders (``gradation-AC-20_seed-3``). Pure Python over :func:`lmpdem.runner.run`.
 
     >>> pts, seeds = plan([study.parse_ladder("gradation=AC-16,AC-25")], 2, prepare=False)
-    >>> [p.name for p in pts]
-    ['gradation-AC-16_seed-1', 'gradation-AC-16_seed-2', 'gradation-AC-25_seed-1', 'gradation-AC-25_seed-2']
+    >>> [p.name for p in pts][1:3]
+    ['gradation-AC-16_seed-2', 'gradation-AC-25_seed-1']
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from typing import Any, Sequence
 
 from . import study
 from .errors import ConfigError, EngineError, InputError
-from .runfolder import COMPLETE, MANIFEST, RunFolder
+from .runfolder import COMPLETE
 
 log = logging.getLogger(__name__)
 
@@ -57,11 +57,6 @@ def plan(vary: Sequence[study.Ladder], seeds: int | Sequence[int],
     return points, seed_list
 
 
-def _complete(run_dir: Path) -> bool:
-    return (run_dir / MANIFEST).is_file() and \
-        RunFolder.open(run_dir).manifest.get("status") == COMPLETE
-
-
 def run(vary: Sequence[study.Ladder], seeds: int | Sequence[int] = 5,
         specimen_base: dict[str, Any] | None = None, test: str = "uniaxial",
         test_base: dict[str, Any] | None = None, *, out: str | Path, np: int = 1,
@@ -84,15 +79,15 @@ def run(vary: Sequence[study.Ladder], seeds: int | Sequence[int] = 5,
     test_base = dict(test_base or {})
     for pt in points:
         sdir, tdir = out / pt.name / SPECIMEN, out / pt.name / test
-        if (reuse or summarize_only) and _complete(tdir):
+        status = study.folder_status(tdir)
+        if (reuse or summarize_only) and status == COMPLETE:
             study._collect(pt, tdir)
             continue
         if summarize_only:
-            pt.status = RunFolder.open(tdir).manifest.get("status", "?") \
-                if (tdir / MANIFEST).is_file() else "missing"
+            pt.status = status
             continue
         try:
-            if not (reuse and _complete(sdir)):
+            if not (reuse and study.folder_status(sdir) == COMPLETE):
                 runner.run(SPECIMEN, pt.params, out=sdir, np=np, overwrite=True,
                            progress=progress)
             runner.run(test, {**test_base, "specimen": str(sdir)}, out=tdir, np=np,

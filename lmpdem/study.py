@@ -240,6 +240,13 @@ def _collect(point: Point, run_dir: Path) -> None:
     point.status = COMPLETE
 
 
+def folder_status(run_dir: Path) -> str:
+    """The status in ``run_dir``'s manifest (``"?"`` if it has none), ``"missing"`` without one."""
+    if not (run_dir / MANIFEST).is_file():
+        return "missing"
+    return str(RunFolder.open(run_dir).manifest.get("status", "?"))
+
+
 def run_points(scene: str, points: list[Point], out: str | Path, *, np: int = 1,
                reuse: bool = True, write_only: bool = False, summarize_only: bool = False,
                progress: bool | None = None, config: str | Path | None = None) -> list[Point]:
@@ -259,15 +266,12 @@ def run_points(scene: str, points: list[Point], out: str | Path, *, np: int = 1,
     for pt in bar:
         bar.set_postfix_str(pt.name)
         run_dir = out / pt.name
-        done = (run_dir / MANIFEST).is_file() and \
-            RunFolder.open(run_dir).manifest.get("status") == COMPLETE
-        if done and (reuse or summarize_only):
+        status = folder_status(run_dir)
+        if status == COMPLETE and (reuse or summarize_only):
             _collect(pt, run_dir)
             log.info("%s: complete, read back", run_dir)
             continue
         if summarize_only:
-            status = RunFolder.open(run_dir).manifest.get("status", "?") \
-                if (run_dir / MANIFEST).is_file() else "missing"
             pt.status = status
             continue
         if write_only:
