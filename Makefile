@@ -7,11 +7,11 @@ STAMP  := $(VENV)/.lmpdem-installed
 .PHONY: install demo test bench validate clean
 
 install: $(STAMP)
-	$(PY) -m lmpdem.plugin build
+	$(VENV)/bin/lmpdem plugin build
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --upgrade pip
+	$(PY) -m pip install --upgrade pip "setuptools>=77"
 	$(PY) -m pip install -e .
 	touch $(STAMP)
 
@@ -30,5 +30,6 @@ test: install
 bench: install
 	$(PY) bench/suite.py
 
+# the built plugin stays in the user cache (`lmpdem plugin path`), keyed by LAMMPS version and sources
 clean:
-	rm -rf $(VENV) lmpdem/_plugins build *.egg-info
+	rm -rf $(VENV) build *.egg-info

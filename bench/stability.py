@@ -51,10 +51,11 @@ def write_materials(path: Path, scale: dict[str, float]) -> Path:
     """
     from fnmatch import fnmatch
 
-    from lmpdem.materials import DEFAULT_FILE
+    from lmpdem.materials import materials_path
 
-    data = tomllib.loads(DEFAULT_FILE.read_text())
-    lines = [f"# variant of {DEFAULT_FILE.name}: " + ", ".join(f"{k} x{v:g}" for k, v in scale.items())]
+    default = materials_path()
+    data = tomllib.loads(default.read_text())
+    lines = [f"# variant of {default.name}: " + ", ".join(f"{k} x{v:g}" for k, v in scale.items())]
 
     def walk(node: dict, prefix: str) -> None:
         scalars = {k: v for k, v in node.items() if not isinstance(v, dict)}

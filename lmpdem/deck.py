@@ -1,4 +1,4 @@
-"""Render scene decks from the Jinja2 templates in ``templates/``. Pure: nothing is written.
+"""Render scene decks from the Jinja2 templates in ``templates/`` (shipped in the package). Pure: nothing is written.
 
 Templates use ``StrictUndefined``, so a value the scene forgot fails here, at render time,
 not in LAMMPS. Every scene template extends ``base.lmp.j2`` and fills only the blocks it uses.
@@ -20,16 +20,17 @@ from typing import Any
 import jinja2
 
 from .errors import RenderError
-
-_REPO_TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
-
+from .resources import package_dir
 
 def templates_dir() -> Path:
-    """The folder of deck templates (``LMPDEM_TEMPLATES`` overrides the repository's)."""
-    p = Path(os.environ.get("LMPDEM_TEMPLATES", _REPO_TEMPLATES))
+    """The folder of deck templates: the package's own (``lmpdem.templates``), or the folder
+    ``LMPDEM_TEMPLATES`` names."""
+    if "LMPDEM_TEMPLATES" not in os.environ:
+        return package_dir("templates")
+    p = Path(os.environ["LMPDEM_TEMPLATES"])
     if not p.is_dir():
-        raise RenderError(f"template folder {p} does not exist; install lmpdem from its "
-                          "repository (`make install`) or set LMPDEM_TEMPLATES.")
+        raise RenderError(f"LMPDEM_TEMPLATES = {p} is not a folder; unset it to use the "
+                          "templates that ship with lmpdem.")
     return p
 
 

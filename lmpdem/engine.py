@@ -35,9 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import EngineError, InputError
+from .errors import EngineError, InputError, PluginError
 from .logparse import LogSummary, parse_log
-from .plugin import plugin_dir
+from .plugin import ensure_built, plugin_dir
 from .progress import LogProgress
 
 log = logging.getLogger(__name__)
@@ -106,7 +106,23 @@ def launcher_command(name: str, np: int) -> list[str]:
     return [exe, "-n", str(np)]
 
 
+_PLUGIN_PROBLEM: list[str] = []
+
+
+def _ensure_plugin() -> None:
+    """Build the Burger's bond plugin on first use; a failed build is remembered for the error a
+    deck that needs the plugin then gets (decks without it run on)."""
+    if _PLUGIN_PROBLEM:
+        return
+    try:
+        ensure_built()
+    except PluginError as exc:
+        _PLUGIN_PROBLEM.append(str(exc))
+        log.warning("the Burger's bond plugin is not available: %s", exc)
+
+
 def _environment() -> dict[str, str]:
+    _ensure_plugin()
     env = dict(os.environ)
     paths = [plugin_dir()] + [p for p in env.get("LAMMPS_PLUGIN_PATH", "").split(":") if p]
     env["LAMMPS_PLUGIN_PATH"] = ":".join(dict.fromkeys(paths))
@@ -366,7 +382,8 @@ def _hint(msg: str) -> str:
                 "stable run keeps): the integration blew up. Lower the time step (timestep_factor, or a "
                 "smaller timestep_s), or lower rate_speedup / mass_scale, and rerun.")
     if "unrecognized bond style" in low and "burgers" in low:
-        return "the Burger's bond plugin is missing: run `make install` (or `python -m lmpdem.plugin build`)."
+        why = f" (building it failed: {_PLUGIN_PROBLEM[0].splitlines()[0]})" if _PLUGIN_PROBLEM else ""
+        return f"the Burger's bond plugin is missing{why}: run `lmpdem plugin build` (or `python -m lmpdem.plugin build`)."
     if "unrecognized" in low:
         return "this LAMMPS build lacks the style; check `lmpdem.engine.lammps_info()`."
     return ""

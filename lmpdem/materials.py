@@ -24,11 +24,36 @@ from pathlib import Path
 
 from .checks import check_number, check_positive
 from .errors import ConfigError
+from .resources import package_dir
 
 log = logging.getLogger(__name__)
 
-POTENTIALS_DIR = Path(__file__).resolve().parent.parent / "potentials"
-DEFAULT_FILE = POTENTIALS_DIR / "mortar_20C.toml"
+DEFAULT_NAME = "mortar_20C.toml"
+
+
+def shipped_sets() -> list[str]:
+    """Names of the parameter sets that ship with lmpdem (``potentials/*.toml``)."""
+    return sorted(f.name for f in package_dir("potentials").glob("*.toml"))
+
+
+def materials_path(name: str | Path | None = None) -> Path:
+    """The file of a parameter set: ``None`` is the default set, a bare name such as
+    ``mortar_20C`` or ``mortar_20C.toml`` that is not a file here is a shipped set, anything else
+    a path.
+
+    >>> materials_path().name
+    'mortar_20C.toml'
+    """
+    if name is None or str(name) == "":
+        return package_dir("potentials") / DEFAULT_NAME
+    p = Path(name)
+    if p.exists() or len(p.parts) > 1:
+        return p
+    shipped = package_dir("potentials") / (p.name if p.suffix == ".toml" else f"{p.name}.toml")
+    if shipped.is_file():
+        return shipped
+    raise ConfigError(f"parameter set {str(name)!r} is neither a file nor one of the shipped sets "
+                      f"({', '.join(shipped_sets())}); give a path to a TOML file or one of those.")
 
 
 @dataclass(frozen=True)
@@ -103,12 +128,12 @@ def _section(data: dict, dotted: str, source: str) -> dict[str, float]:
 
 
 def load_materials(path: str | Path | None = None) -> Materials:
-    """Read a parameter set (default ``potentials/mortar_20C.toml``).
+    """Read a parameter set (default ``potentials/mortar_20C.toml``; see :func:`materials_path`).
 
     Raises:
         ConfigError: unreadable file, missing or unknown keys, wrong units or bad values.
     """
-    p = Path(path) if path is not None else DEFAULT_FILE
+    p = materials_path(path)
     try:
         data = tomllib.loads(p.read_text())
     except (OSError, tomllib.TOMLDecodeError) as exc:

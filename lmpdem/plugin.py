@@ -1,20 +1,26 @@
 """Build and locate lmpdem's LAMMPS plugin (bond style ``burgers``).
 
-The plugin is C++ in ``plugin/burgers/`` of the source checkout (builds run from there; an
-installed wheel without the sources keeps the .so it was installed with). :func:`build` compiles it with ``g++`` against the headers the ``lammps`` wheel
-ships (``site-packages/lammps/include/lammps``) and ``mpi.h`` from the ``mpich`` wheel
-(``$VENV/include``) into ``lmpdem/_plugins/lmpdemplugin.so``. LAMMPS autoloads every
-``*plugin.so`` on ``LAMMPS_PLUGIN_PATH``; the wheel's ``lmp`` launcher and ``import lammps`` add
-:func:`plugin_dir` to that path through the ``lammps.plugins`` entry point, and
-:mod:`lmpdem.engine` sets it for every run.
+The plugin's C++ sources ship inside the package (``lmpdem.plugin_sources``, the repository's
+``plugin/burgers/``). :func:`build` compiles them with ``g++`` against the headers the ``lammps``
+wheel ships (``site-packages/lammps/include/lammps``) and ``mpi.h`` from the ``mpich`` wheel
+into a user cache folder, one per LAMMPS version and source hash:
+``$XDG_CACHE_HOME/lmpdem/plugin/lammps-<version>-<hash>/lmpdemplugin.so`` (``~/.cache`` when
+``XDG_CACHE_HOME`` is unset; ``LMPDEM_PLUGIN_DIR`` names another folder). So an install from a
+wheel works from any folder, several environments share nothing by accident, and a changed
+source or a new LAMMPS never loads a stale build. :func:`ensure_built` builds it on first use
+(the engine calls it before every run, with a message saying so); ``lmpdem plugin build`` does
+it by hand (``make install`` calls it).
 
-``import lammps`` calls every ``lammps.plugins`` entry point at import time, so
-:func:`plugin_dir` must stay cheap and must never raise. This module never imports ``lammps``.
+LAMMPS autoloads every ``*plugin.so`` on ``LAMMPS_PLUGIN_PATH``; the wheel's ``lmp`` launcher and
+``import lammps`` add :func:`plugin_dir` to that path through the ``lammps.plugins`` entry point,
+and :mod:`lmpdem.engine` sets it for every run. ``import lammps`` calls every ``lammps.plugins``
+entry point at import time, so :func:`plugin_dir` must stay cheap and must never raise. This
+module never imports ``lammps``.
 
-Command line (the Makefile's install step calls exactly this)::
+Command line::
 
-    python -m lmpdem.plugin build [--force]
-    python -m lmpdem.plugin path
+    lmpdem plugin build [--force]      # or: python -m lmpdem.plugin build
+    lmpdem plugin path
 
 Example:
     >>> from lmpdem.plugin import plugin_path, is_built
@@ -24,6 +30,7 @@ Example:
 
 from __future__ import annotations
 
+import hashlib
 import importlib.metadata as metadata
 import importlib.util
 import logging
@@ -32,16 +39,17 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
-from .errors import PluginError
+from .errors import ConfigError, PluginError
+from .resources import package_dir
 
 log = logging.getLogger(__name__)
 
-PLUGIN_DIR = Path(__file__).resolve().parent / "_plugins"
 PLUGIN_NAME = "lmpdemplugin.so"
-SOURCE_DIR = Path(__file__).resolve().parent.parent / "plugin" / "burgers"
+STAMP_NAME = "sources.sha256"
 
 #: compiler flags checked against the lammps 2025.7.22 wheel (see ENGINE.md, "Plugins")
 CXXFLAGS = ("-std=c++17", "-O2", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG")
@@ -57,33 +65,86 @@ BOND_LOCAL_EXTRAS = (
     "ukn", "uks", "Mb", "Mt", "sigma", "tau", "broken")
 
 
+def source_dir() -> Path:
+    """The folder of the plugin's C++ sources inside the installed package."""
+    return package_dir("plugin_sources")
+
+
+def sources() -> list[Path]:
+    """The C++ sources and headers the plugin is built from (empty if the install has none)."""
+    try:
+        folder = source_dir()
+    except ConfigError:
+        return []
+    return sorted(p for p in folder.iterdir() if p.suffix in (".cpp", ".h"))
+
+
+def source_hash() -> str:
+    """SHA-256 over the sources' names and contents (what a build is keyed by)."""
+    h = hashlib.sha256()
+    for p in sources():
+        h.update(p.name.encode() + b"\0" + p.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def _lammps_version() -> str:
+    try:
+        return metadata.version("lammps")
+    except metadata.PackageNotFoundError:
+        return "none"
+
+
+def cache_root() -> Path:
+    """``$XDG_CACHE_HOME/lmpdem/plugin`` (``~/.cache/lmpdem/plugin`` by default)."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "lmpdem" / "plugin"
+
+
+def build_dir() -> Path:
+    """Where the plugin of this LAMMPS and these sources is built: ``LMPDEM_PLUGIN_DIR`` if set,
+    else a folder of :func:`cache_root` named by the LAMMPS version and the source hash."""
+    if os.environ.get("LMPDEM_PLUGIN_DIR"):
+        return Path(os.environ["LMPDEM_PLUGIN_DIR"])
+    return cache_root() / f"lammps-{_lammps_version()}-{source_hash()[:12]}"
+
+
 def plugin_dir() -> str:
     """Folder that holds the built plugin; the wheel's launcher adds it to LAMMPS_PLUGIN_PATH.
 
     Never raises (it runs inside ``import lammps``).
     """
-    return str(PLUGIN_DIR)
+    try:
+        return str(build_dir())
+    except Exception:  # noqa: BLE001 - an entry point must not break `import lammps`
+        return str(cache_root())
 
 
 def plugin_path() -> Path:
     """Path of the built shared object (it may not exist yet: see :func:`is_built`)."""
-    return PLUGIN_DIR / PLUGIN_NAME
-
-
-def sources() -> list[Path]:
-    """The C++ sources and headers the plugin is built from."""
-    if not SOURCE_DIR.is_dir():
-        return []
-    return sorted(p for p in SOURCE_DIR.iterdir() if p.suffix in (".cpp", ".h"))
+    return build_dir() / PLUGIN_NAME
 
 
 def is_built() -> bool:
-    """True when the .so exists and is newer than every source file."""
+    """True when the .so exists and was built from the sources installed now."""
     so = plugin_path()
-    if not so.is_file():
+    stamp = so.parent / STAMP_NAME
+    if not so.is_file() or not stamp.is_file():
         return False
-    t = so.stat().st_mtime
-    return all(p.stat().st_mtime <= t for p in sources())
+    return stamp.read_text().strip() == source_hash()
+
+
+def ensure_built() -> Path:
+    """The plugin's path, building it first (with a message) when this install has none yet.
+
+    Raises:
+        PluginError: as :func:`build`.
+    """
+    if is_built():
+        return plugin_path()
+    log.warning("lmpdem: building the Burger's bond plugin for this LAMMPS into %s "
+                "(once per LAMMPS version, about a minute; `lmpdem plugin build` does it ahead)",
+                build_dir())
+    return build(force=True)
 
 
 def lammps_include_dir() -> Path:
@@ -129,8 +190,11 @@ def compile_command(output: Path | None = None) -> list[str]:
 def build(force: bool = False) -> Path:
     """Compile the plugin unless it is up to date; return the .so path.
 
+    The compiler writes a temporary file in the build folder, renamed into place together
+    with the source stamp, so a killed or concurrent build never leaves a half-written .so.
+
     Args:
-        force: rebuild even when the .so is newer than the sources.
+        force: rebuild even when the .so was built from the current sources.
 
     Raises:
         PluginError: sources missing, no compiler, or the compiler failed (its output quoted).
@@ -140,28 +204,37 @@ def build(force: bool = False) -> Path:
     """
     so = plugin_path()
     if not sources():
-        if so.is_file():
-            return so
-        raise PluginError(f"plugin sources not found in {SOURCE_DIR}; build from a source checkout.")
+        raise PluginError("this lmpdem install holds no plugin sources (lmpdem.plugin_sources); "
+                          "reinstall lmpdem from a wheel, an sdist or the repository.")
     if not force and is_built():
         log.debug("plugin %s is up to date", so)
         return so
-    PLUGIN_DIR.mkdir(parents=True, exist_ok=True)
-    tmp = so.with_suffix(".so.tmp")
+    so.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(dir=so.parent, prefix=".lmpdemplugin.", suffix=".so")
+    os.close(fd)
+    tmp = Path(tmp_name)
+    digest = source_hash()
     cmd = compile_command(tmp)
     if shutil.which(cmd[0]) is None:
-        raise PluginError(f"C++ compiler {cmd[0]!r} not found; install g++ (e.g. apt-get install g++).")
+        tmp.unlink(missing_ok=True)
+        raise PluginError(f"C++ compiler {cmd[0]!r} not found; install g++ (e.g. apt-get install "
+                          "g++) or set CXX, then run `lmpdem plugin build`.")
     log.info("building %s", so)
     try:
         res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     except (OSError, subprocess.TimeoutExpired) as exc:
+        tmp.unlink(missing_ok=True)
         raise PluginError(f"could not run the compiler: {exc}") from exc
     if res.returncode != 0:
         tmp.unlink(missing_ok=True)
         raise PluginError(
             f"building the Burger's bond plugin failed (exit {res.returncode}).\n"
             f"command: {' '.join(cmd)}\n{res.stdout}{res.stderr}")
+    tmp.chmod(0o755)
     os.replace(tmp, so)
+    stamp_tmp = so.parent / f".{STAMP_NAME}.{os.getpid()}"
+    stamp_tmp.write_text(digest + "\n")
+    os.replace(stamp_tmp, so.parent / STAMP_NAME)
     return so
 
 
@@ -269,7 +342,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m lmpdem.plugin",
                                      description="Build or locate lmpdem's LAMMPS plugin.")
     sub = parser.add_subparsers(dest="cmd", required=True)
-    b = sub.add_parser("build", help="compile plugin/burgers into lmpdem/_plugins")
+    b = sub.add_parser("build", help="compile the plugin into the user cache (lmpdem plugin path)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
     sub.add_parser("path", help="print the plugin's path")
     args = parser.parse_args(argv)

@@ -1,0 +1,1 @@
+"""Package data of lmpdem (read through importlib.resources; see lmpdem/resources.py)."""
