@@ -1,4 +1,4 @@
-"""Packing study (METHOD.md s. 7): porosity against SAR (triaxial: spheres vs ellipsoid
+"""Packing study (docs/method.md s. 7): porosity against SAR (triaxial: spheres vs ellipsoid
 clumps 1.5-3.5) and against PGF (biaxial: disks vs polygon clumps 4-8), replicates over seeds.
 
 Not part of the test suite. Run:

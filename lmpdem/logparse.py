@@ -115,7 +115,7 @@ def read_dump_frames(path: str | Path) -> list[tuple[int, list[str], np.ndarray]
     """Read a text ``dump custom`` file: a list of (timestep, column names, float64 array).
 
     Unlike MDAnalysis's reader it keeps float64, the box as LAMMPS wrote it and a changing
-    atom count (see ENGINE.md).
+    atom count (see docs/engine.md).
     """
     frames: list[tuple[int, list[str], np.ndarray]] = []
     with open(path) as fh:

@@ -51,7 +51,7 @@ log = logging.getLogger(__name__)
 PLUGIN_NAME = "lmpdemplugin.so"
 STAMP_NAME = "sources.sha256"
 
-#: compiler flags checked against the lammps 2025.7.22 wheel (see ENGINE.md, "Plugins")
+#: compiler flags checked against the lammps 2025.7.22 wheel (see docs/engine.md, "Plugins")
 CXXFLAGS = ("-std=c++17", "-O2", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG")
 
 #: order of the ``bond_coeff`` values after the bond type (units in :data:`COEFF_UNITS`)

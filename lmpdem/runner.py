@@ -114,7 +114,7 @@ def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
 
     The scene prepares a resume deck (``in.resume.lmp``: ``read_restart`` then the same
     settings and the remaining steps); the first log and deck stay as they were. Granular
-    runs do not restart bit for bit (ENGINE.md), so a resumed result matches an uninterrupted
+    runs do not restart bit for bit (docs/engine.md), so a resumed result matches an uninterrupted
     one within a tolerance, not exactly.
     """
     from .engine import restart_step

@@ -1,4 +1,4 @@
-"""Cuboid-cut aggregate clumps drawn from a sieve group's shape statistics (METHOD.md s. 4).
+"""Cuboid-cut aggregate clumps drawn from a sieve group's shape statistics (docs/method.md s. 4).
 
 Published recipe (rule ``"published"``)
 ---------------------------------------

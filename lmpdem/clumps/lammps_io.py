@@ -1,6 +1,6 @@
 """LAMMPS files for clumps: molecule templates, template libraries, ``fix rigid/small`` infiles.
 
-Where LAMMPS takes a rigid body's mass and inertia from (ENGINE.md, checked):
+Where LAMMPS takes a rigid body's mass and inertia from (docs/engine.md, checked):
 
 * bodies inserted by ``fix pour`` / ``fix deposit ... mol T rigid FIX``: the molecule file's
   header (``mass``, ``com``, ``inertia``), written by :func:`write_molecule`;

@@ -1,4 +1,4 @@
-"""Template families of the packing study (METHOD.md s. 5) and a general sphere filler.
+"""Template families of the packing study (docs/method.md s. 5) and a general sphere filler.
 
 * :func:`ellipsoid_clump`: a prolate spheroid of aspect ``SAR = a / b`` filled with spheres
   centred on its long axis, each the largest sphere inside the spheroid at its centre

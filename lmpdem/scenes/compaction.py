@@ -1,5 +1,5 @@
 """``compaction``: the graded coarse skeleton delivered into the tall column, compacted by the
-top wall to the specimen height and held to equilibrium (METHOD.md sections 6 and 8).
+top wall to the specimen height and held to equilibrium (docs/method.md sections 6 and 8).
 
 Python (``prepare``): gradation -> mass per coarse group -> capacity check -> clumps placed
 at random without overlap (:mod:`lmpdem.specimen.delivery`) -> a ``bpm/sphere`` data file and

@@ -128,7 +128,7 @@ class UniaxialScene(Scene):
         files = spec.files()
         cutoff = 2.5 * d
         if has_bodies:
-            # ghost atoms must reach across the largest rigid body (ENGINE.md)
+            # ghost atoms must reach across the largest rigid body (docs/engine.md)
             cutoff = max(cutoff, largest_body_extent_m(spec.data) + 2.0 * d)
             if p.mass_scale != 1.0:
                 files[INFILE] = scale_infile_masses(spec.infile, p.mass_scale)

@@ -1,6 +1,6 @@
 """Shape statistics: the method's Gauss peak fits, the published Tables 1 and 2, sampling.
 
-The fitted form (METHOD.md section 3) is the "Gauss" peak form
+The fitted form (docs/method.md section 3) is the "Gauss" peak form
 
     y = y0 + A / (w * sqrt(pi/2)) * exp(-2 (x - xc)^2 / w^2)
 
@@ -74,7 +74,8 @@ __all__ = [
 #: The method's stability threshold: statistics settle within 10 % above about 100 particles.
 MIN_STABLE_SAMPLE = 100
 
-PUBLISHED_SOURCE = "published Table 1 (PGF) and Table 2 (SAR) of the method (METHOD.md section 3)"
+PUBLISHED_SOURCE = ("published Table 1 (PGF) and Table 2 (SAR) of the method "
+                    "(docs/method.md section 3)")
 
 _SQRT_HALF_PI = math.sqrt(math.pi / 2.0)
 

@@ -1,4 +1,4 @@
-"""Grading delivery (METHOD.md section 6): clumps of each coarse sieve group placed at random,
+"""Grading delivery (docs/method.md section 6): clumps of each coarse sieve group placed at random,
 non-overlapping positions in the tall column until each group's mass target is reached.
 
 Placement, in Python and seeded:

@@ -1,4 +1,4 @@
-"""Mortar fill (METHOD.md section 8): the whole cylinder filled with equal spheres on a regular
+"""Mortar fill (docs/method.md section 8): the whole cylinder filled with equal spheres on a regular
 lattice; spheres standing in an aggregate join it, the rest are mortar, and mortar spheres are
 removed at random to the target void content; bonds between touching neighbours.
 

@@ -3,7 +3,7 @@ group of a specimen.
 
 A gradation is a list of sieves (mm, descending) with the design % passing by mass and,
 optionally, the specification band (lower/upper % passing) it is checked against. AC-16,
-AC-20 and AC-25 are built in (METHOD.md section 1); their design curve is the middle of the
+AC-20 and AC-25 are built in (docs/method.md section 1); their design curve is the middle of the
 band. User curves come from TOML or CSV (:func:`load_gradation`).
 
 Coarse sieve groups are the intervals between consecutive coarse sieves (4.75 mm and above),
@@ -57,7 +57,7 @@ __all__ = [
     "get_gradation", "coarse_groups", "mass_targets",
 ]
 
-#: Coarse means larger than 4.75 mm (METHOD.md section 1).
+#: Coarse means larger than 4.75 mm (docs/method.md section 1).
 COARSE_LIMIT_MM = 4.75
 #: The sieves bounding the coarse groups of the shape statistics (lower sieves + 31.5).
 COARSE_SIEVES_MM = (31.5, 26.5, 19.0, 16.0, 13.2, 9.5, 4.75)
@@ -76,7 +76,7 @@ _BANDS: dict[str, list[tuple[float, float] | None]] = {
     "AC-16": [None, None, (100, 100), (90, 100), (76, 92), (60, 80), (34, 62), (20, 48),
               (13, 36), (9, 26), (7, 18), (5, 14), (4, 8)],
 }
-#: Optimum asphalt content by mass of mixture, % (Marshall, METHOD.md section 1).
+#: Optimum asphalt content by mass of mixture, % (Marshall, docs/method.md section 1).
 OPTIMUM_ASPHALT_PCT = {"AC-16": 5.1, "AC-20": 4.6, "AC-25": 4.0}
 
 
@@ -242,7 +242,7 @@ def builtin(name: str) -> Gradation:
         passing_pct=tuple(0.5 * (b[0] + b[1]) for _, b in rows),
         band_lo_pct=tuple(float(b[0]) for _, b in rows),
         band_hi_pct=tuple(float(b[1]) for _, b in rows),
-        source="JTG F40-2004 dense-graded band (METHOD.md section 1); design = band middle",
+        source="JTG F40-2004 dense-graded band (docs/method.md section 1); design = band middle",
         asphalt_content_pct=OPTIMUM_ASPHALT_PCT[key],
     )
 
