@@ -15,7 +15,6 @@ from pathlib import Path
 from lmpdem import runner
 
 OUT = Path(__file__).with_name("specimen.json")
-LAMMPS_STAGES = ("compaction_lammps_s", "fill_lammps_s")
 
 
 def main() -> None:
@@ -34,8 +33,9 @@ def main() -> None:
                      progress=False)
     total = time.perf_counter() - t0
     cpu = time.process_time() - c0
-    st = res.manifest["derived"]["stage_times_s"]
-    lammps = sum(st.get(k, 0.0) for k in LAMMPS_STAGES)
+    st = res.manifest["derived"]["stage_times_s"]  # prepare's parts
+    timings = res.manifest["timings_s"]  # the run's stages: compaction deck, fill, check deck
+    lammps = timings["lammps"] + timings["stages"]["check"]
     v = res.values
     out = {
         "gradation": args.gradation, "machine": platform.platform(), "total_s": total,

@@ -141,6 +141,13 @@ class RunFolder:
             target.parent.mkdir(parents=True, exist_ok=True)
             write_atomic(target, data)
 
+    def write_figure(self, name: str, fig: Any) -> Path:
+        """Save a matplotlib figure as ``name`` in the folder (atomically), then close it."""
+        target = (self.path / name).resolve()
+        if self.path not in target.parents:
+            raise RunFolderError(f"figure {name!r} would land outside {self.path}.")
+        return save_figure_atomic(fig, target)
+
     def mark(self, status: str, **fields: Any) -> None:
         """Set the status (and the end time for a final one)."""
         self.manifest["status"] = status

@@ -23,6 +23,7 @@ from .logparse import parse_log
 from .params import Params, load_toml
 from .runfolder import COMPLETE, DECK, FAILED, INTERRUPTED, RUNNING, RunFolder
 from .scenes import Prepared, Scene, get_scene
+from .scenes.base import MAIN, Outcome, Results, Stage, Step
 
 log = logging.getLogger(__name__)
 
@@ -137,9 +138,9 @@ def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
             f"{rf.path} has no readable restart file ({RESTART_GLOB}); the run wrote none "
             "before it stopped (set restart_every) — rerun it into a new folder.")
     restart_file, step = usable[0]
-    point = sc.resume_point(rf.path, restart_file.name, step)  # type: ignore[attr-defined]
+    point, cut = sc.resume_point(rf.path, restart_file.name, step)  # type: ignore[attr-defined]
     prepared = sc.prepare(p, resume=point)  # type: ignore[call-arg]
-    rf.write_inputs({RESUME_DECK: prepared.deck})
+    rf.write_inputs({RESUME_DECK: prepared.deck, **cut})
     history = list(rf.manifest.get("resumed", []))
     history.append({"restart_file": restart_file.name, "step": step,
                     "previous_status": rf.manifest.get("status")})
@@ -157,13 +158,27 @@ def _mode(np: int, mode: str | None) -> str:
 def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int, mode: str,
              progress: bool | None, launcher: list[str] | None = None, deck: str = DECK,
              log_name: str = "log.lammps") -> Result:
+    """The one executor: run the main deck, then every later stage in order (writing each
+    deck's or step's files first and after), then ``analyze``; write what it returns and
+    ``result.json``. Each stage's wall time goes into the manifest's ``timings_s``."""
     rf.mark(RUNNING, run={"mode": mode, "np": np, "launcher": launcher, "deck": deck})
-    t0 = time.perf_counter()
+    timings = dict(rf.manifest.get("timings_s", {}))
+    stage_times: dict[str, float] = {}
     try:
+        t0 = time.perf_counter()
         output = run_deck(deck, rf.path, mode=mode, np=np, progress=progress,
                           progress_key=sc.progress_key, launcher=launcher, log_name=log_name)
+        timings.update(lammps=time.perf_counter() - t0, lammps_loop=output.loop_time_s)
+        results: Results = {MAIN: output}
+        for stage in prepared.after:
+            t1 = time.perf_counter()
+            results[stage.name] = _run_stage(stage, rf, results, np=np, mode=mode,
+                                             launcher=launcher)
+            stage_times[stage.name] = time.perf_counter() - t1
         t1 = time.perf_counter()
-        values = sc.analyze(rf.path, output, prepared, p)
+        outcome = sc.analyze(rf.path, results, prepared, p)
+        _save(rf, outcome)
+        timings["analyze"] = time.perf_counter() - t1
     except EngineError as exc:
         rf.mark(FAILED, error=str(exc))
         raise
@@ -173,13 +188,34 @@ def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int
     except Exception as exc:
         rf.mark(FAILED, error=f"{type(exc).__name__}: {exc}")
         raise
-    timings = dict(rf.manifest.get("timings_s", {}))
-    timings.update(lammps=t1 - t0, lammps_loop=output.loop_time_s, analyze=time.perf_counter() - t1)
+    if stage_times:
+        timings["stages"] = stage_times
     rf.manifest["versions"]["lammps"] = output.lammps_version
     rf.update(timings_s=timings)
-    rf.write_result({"scene": sc.name, "values": values})
-    log.info("%s finished in %.1f s: %s", sc.name, t1 - t0, rf.path)
-    return Result(rf.path, sc.name, values, rf.manifest)
+    rf.write_result({"scene": sc.name, "values": outcome.values})
+    log.info("%s finished in %.1f s: %s", sc.name, time.perf_counter() - t0, rf.path)
+    return Result(rf.path, sc.name, outcome.values, rf.manifest)
+
+
+def _run_stage(stage: Stage, rf: RunFolder, results: Results, *, np: int, mode: str,
+               launcher: list[str] | None) -> Any:
+    """One stage after the main deck: a deck in its own subfolder (same launcher and ranks as
+    the main deck), or a Python step whose files and figures are written when it returns."""
+    if isinstance(stage, Step):
+        outcome = stage.run(rf.path, results)
+        _save(rf, outcome)
+        return outcome
+    folder = rf.path / stage.folder
+    files = {stage.deck_name: stage.render(results), **stage.files}
+    rf.write_inputs({str(Path(stage.folder) / k): v for k, v in files.items()})
+    log.info("stage %s: %s", stage.name, folder / stage.deck_name)
+    return run_deck(stage.deck_name, folder, mode=mode, np=np, progress=False, launcher=launcher)
+
+
+def _save(rf: RunFolder, outcome: Outcome) -> None:
+    rf.write_inputs(outcome.files)
+    for name, fig in outcome.figures.items():
+        rf.write_figure(name, fig)
 
 
 @dataclass

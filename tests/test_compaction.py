@@ -72,9 +72,11 @@ def test_specimen_small_end_to_end(built):
     assert chk["atoms_in_lammps"] == f["spheres"]
     d = built.run_dir
     man = json.loads((d / "manifest.json").read_text())
-    st = man["derived"]["stage_times_s"]
-    for k in ("delivery_s", "compaction_lammps_s", "fill_s", "fill_lammps_s"):
-        assert k in st, st
+    assert "delivery_s" in man["derived"]["stage_times_s"]  # of prepare
+    t = man["timings_s"]  # of the run: the compaction deck, the fill step, the check deck
+    assert {"prepare", "lammps", "analyze"} <= set(t) and set(t["stages"]) == {"fill", "check"}
+    assert all(v > 0 for v in t["stages"].values())
+    assert (d / "fill" / "in.lmp").is_file() and (d / "fill" / "log.lammps").is_file()
     assert "M g d_min" in man["derived"]["equilibrium_criterion"]
     for name in ("specimen.data", "bodies.infile", "specimen.json", "fill/specimen.restart",
                  "gradation_check.png", "specimen_cut.png"):

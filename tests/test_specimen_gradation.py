@@ -7,7 +7,8 @@ import math
 import pytest
 
 from lmpdem.errors import InputError
-from lmpdem.specimen.check import check_table, gradation_check, plot_check, r_squared
+from lmpdem.runfolder import save_figure_atomic
+from lmpdem.specimen.check import check_figure, check_table, gradation_check, r_squared
 from lmpdem.specimen.gradation import (
     BUILTIN, Gradation, builtin, coarse_groups, get_gradation, load_gradation, mass_targets)
 
@@ -106,7 +107,7 @@ def test_check_exact_design_and_a_skewed_one(tmp_path):
     assert not bad["all_in_band"]
     assert not next(r for r in bad["sieves"] if r["sieve_mm"] == 13.2)["in_band"]
     assert "NO" in check_table(bad)
-    png = plot_check(bad, tmp_path / "check.png")
+    png = save_figure_atomic(check_figure(bad), tmp_path / "check.png")
     assert png.stat().st_size > 10_000
 
 

@@ -38,6 +38,7 @@ from .model import Clump
 log = logging.getLogger(__name__)
 
 __all__ = [
+    "scale_infile_masses",
     "molecule_text", "write_molecule", "write_library", "read_index", "rigid_infile_text",
     "write_rigid_infile", "INDEX_NAME",
 ]
@@ -205,3 +206,19 @@ def placed_com(clump: Clump, point: Sequence[float], rot: np.ndarray | None = No
     the geometric centre, not the header ``com``)."""
     r = np.eye(3) if rot is None else np.asarray(rot, float)
     return np.asarray(point, float) + r @ (clump.props.com - clump.centres.mean(axis=0))
+
+
+def scale_infile_masses(text: str, factor: float) -> str:
+    """A ``fix rigid/small`` infile with every body's mass and inertia times ``factor``
+    (mass scaling); centres, velocities and image flags unchanged."""
+    out = []
+    for line in text.splitlines():
+        toks = line.split()
+        if line.lstrip().startswith("#") or len(toks) < 11:
+            out.append(line)
+            continue
+        vals = [float(t) for t in toks[1:11]]
+        vals[0] *= factor
+        vals[4:10] = [v * factor for v in vals[4:10]]
+        out.append(" ".join([toks[0], *(repr(v) for v in vals), *toks[11:]]))
+    return "\n".join(out) + "\n"

@@ -56,13 +56,12 @@ from ..engine import RunOutput
 from ..errors import InputError
 from ..logparse import read_dump_frames
 from ..params import Params, param
-from ..runfolder import write_atomic
-from ..specimen.check import check_table, gradation_check, plot_check
+from ..specimen.check import check_figure, check_table, gradation_check
 from ..specimen.delivery import Delivery, check_capacity, deliver
 from ..specimen.gradation import Gradation, get_gradation, mass_targets
 from ..specimen.skeleton import read_poses, skeleton_files
 from ..timestep import Limit, propose
-from .base import Prepared, Scene
+from .base import Outcome, Prepared, Results, Scene, main_output
 
 log = logging.getLogger(__name__)
 
@@ -269,7 +268,7 @@ class CompactionScene(Scene):
         derived = {
             "gradation": g.to_dict(), "mass_calculation": targets, "capacity": capacity,
             "delivery": d.summary(), "atoms": sk.n_atoms,
-            "stage_times_s": stages,  # analyze adds the later stages (same dict)
+            "stage_times_s": stages,  # of prepare; the run's stages are in timings_s
             **{k: context[k] for k in ("compress_steps", "hold_max_steps", "ke_reference_J",
                                        "force_reference_N", "wall_modulus_Pa", "comm_cutoff_m",
                                        "halt_every")},
@@ -294,19 +293,16 @@ class CompactionScene(Scene):
         return g, t
 
     # ---------------------------------------------------------------- analyze
-    def analyze(self, run_dir: Path, output: RunOutput, prepared: Prepared,
-                params: Params) -> dict[str, Any]:
+    def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
+                params: Params) -> Outcome:
         p = params
         assert isinstance(p, CompactionParams) and isinstance(prepared, SkeletonPrepared)
-        t0 = time.perf_counter()
-        values = self.skeleton_values(run_dir, output, prepared, p)
-        prepared.derived["stage_times_s"]["compaction_lammps_s"] = output.wall_time_s
-        prepared.derived["stage_times_s"]["skeleton_analysis_s"] = time.perf_counter() - t0
-        return values
+        return self.skeleton_outcome(run_dir, main_output(results), prepared, p)
 
-    def skeleton_values(self, run_dir: Path, output: RunOutput, prepared: SkeletonPrepared,
-                        p: CompactionParams) -> dict[str, Any]:
-        """Poses, porosity, equilibrium record, overlaps and the gradation check."""
+    def skeleton_outcome(self, run_dir: Path, output: RunOutput, prepared: SkeletonPrepared,
+                         p: CompactionParams) -> Outcome:
+        """Poses, porosity, equilibrium record, overlaps and the gradation check (table and
+        figure); the delivery's poses are set to the compacted ones."""
         d, g = prepared.delivery, prepared.gradation
         assert d is not None and g is not None
         _, cols, data = read_dump_frames(run_dir / DUMP_FILE)[-1]
@@ -330,12 +326,10 @@ class CompactionScene(Scene):
         settled = bool(len(checks)) and bool(checks[-1, 3] > 0.5)
         rep = gradation_check(g, d.volume_by_group(),
                               sum(x["volume_m3"] for x in prepared.targets["groups"]))
-        write_atomic(run_dir / "gradation_check.txt", check_table(rep))
-        plot_check(rep, run_dir / "gradation_check.png")
         ov = _body_overlaps(xyz[np.argsort(col["id"])], col["radius"][np.argsort(col["id"])],
                             prepared.body_of_atom)
         r_min = float(col["radius"].min())
-        return {
+        values = {
             "clumps": len(d.placed),
             "atoms": int(len(xyz)),
             "skeleton_porosity": 1.0 - v_solid / (math.pi * rc * rc * h),
@@ -359,6 +353,8 @@ class CompactionScene(Scene):
             "gradation_check": rep,
             "simulated_time_s": float(output.thermo[-1]["Step"][-1]) * prepared.timestep.dt_s,
         }
+        return Outcome(values, files={"gradation_check.txt": check_table(rep)},
+                       figures={"gradation_check.png": check_figure(rep)})
 
 
 def _body_overlaps(xyz: np.ndarray, r: np.ndarray, body: np.ndarray | None) -> np.ndarray:

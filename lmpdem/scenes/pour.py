@@ -29,13 +29,12 @@ import numpy as np
 
 from .. import __version__
 from ..deck import render
-from ..engine import RunOutput
 from ..errors import InputError
 from ..logparse import read_dump_frames
 from ..measure import overlaps, slab_packing_fraction
 from ..params import Params, param
 from ..timestep import hertz_limit, propose, rayleigh_limit
-from .base import Prepared, Scene
+from .base import Outcome, Prepared, Results, Scene, main_output
 
 G = 9.81
 INSERT_MARGIN = 1.0  # diameters between the wall and the insertion region
@@ -127,10 +126,11 @@ class PourScene(Scene):
                                            "wall_modulus_Pa")}
         return Prepared(deck=deck, timestep=ts, derived=derived)
 
-    def analyze(self, run_dir: Path, output: RunOutput, prepared: Prepared,
-                params: Params) -> dict[str, Any]:
+    def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
+                params: Params) -> Outcome:
         p = params
         assert isinstance(p, PourParams)
+        output = main_output(results)
         step, cols, data = read_dump_frames(run_dir / "final.dump")[-1]
         col = {c: data[:, i] for i, c in enumerate(cols)}
         z, r = col["z"], col["radius"]
@@ -149,7 +149,7 @@ class PourScene(Scene):
         settle_steps = int(settle["Step"][-1] - settle["Step"][0]) if settle else 0
         settled = bool(settle) and settle_steps < prepared.derived["settle_max_steps"]
         ke_ratio_final = float(output.thermo[-1]["v_ke_ratio"][-1])
-        return {
+        return Outcome({
             "n_spheres": int(len(z)),
             "packing_fraction": phi,
             "porosity": 1.0 - phi,
@@ -162,4 +162,4 @@ class PourScene(Scene):
             "settle_criterion": f"mean KE per sphere < {p.settle_ke_ratio:g} m g d",
             "ke_ratio_final": ke_ratio_final,
             "simulated_time_s": float(output.thermo[-1]["Step"][-1]) * prepared.timestep.dt_s,
-        }
+        })

@@ -1,15 +1,16 @@
-"""``specimen``: the graded asphalt specimen of the method, end to end.
+"""``specimen``: the graded asphalt specimen of the method, end to end, as three stages.
 
-1. the ``compaction`` scene (delivery of the coarse skeleton, top wall to the specimen height,
-   held to its stated equilibrium);
-2. the mortar fill in Python (:mod:`lmpdem.specimen.fill`): lattice of fill spheres over the
-   cylinder, spheres in an aggregate join it, the rest mortar, mortar removed at random to the
-   target void content (``air_voids_pct``), bonds mortar-mortar and aggregate-mortar;
-3. a check deck in ``fill/`` that reads the specimen into LAMMPS (Burger's bonds when the
-   plugin is there), makes every aggregate one ``fix rigid/small`` body with its solid's mass,
-   centre and inertia, and writes a restart.
+1. deck (the ``compaction`` scene's): delivery of the coarse skeleton, top wall to the specimen
+   height, held to its stated equilibrium;
+2. step ``fill`` (Python, :mod:`lmpdem.specimen.fill`): the compacted poses read back, a lattice
+   of fill spheres over the cylinder, spheres in an aggregate join it, the rest mortar, mortar
+   removed at random to the target void content (``air_voids_pct``), bonds mortar-mortar and
+   aggregate-mortar; the specimen's data file and infile;
+3. deck ``check`` in ``fill/``: reads the specimen into LAMMPS (Burger's bonds when the plugin
+   is there), makes every aggregate one ``fix rigid/small`` body with its solid's mass, centre
+   and inertia, and writes a restart.
 
-The specimen folder is the run folder (the format of :mod:`lmpdem.labspecimen`):
+The specimen folder is the run folder (the format of :mod:`lmpdem.specimen.folder`):
 ``specimen.data``, ``bodies.infile``, ``specimen.json``, ``fill/specimen.restart``, and a
 picture ``specimen_cut.png`` (a cut through the middle: aggregate, mortar, void).
 
@@ -30,6 +31,7 @@ import math
 import re
 import time
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -37,20 +39,19 @@ import numpy as np
 
 from .. import __version__
 from ..deck import render
-from ..engine import RunOutput, has_style, run_deck
+from ..engine import RunOutput
 from ..errors import EngineError, InputError
 from ..params import Params, param
-from ..runfolder import write_atomic
+from ..plugin import is_built
 from ..specimen.datafile import data_text
 from ..specimen.fill import check_fill_size, fill
+from ..specimen.folder import DATA, DENSITY_KEY, FILL_DIR, INFILE, META, RESTART, SpecimenFiles
 from ..specimen.gradation import COARSE_LIMIT_MM
-from .base import Prepared
+from .base import Deck, Outcome, Prepared, Results, Step, main_output
 from .compaction import CompactionParams, CompactionScene, SkeletonPrepared
 
 log = logging.getLogger(__name__)
 
-DATA, INFILE, META = "specimen.data", "bodies.infile", "specimen.json"
-FILL_DIR, RESTART = "fill", "specimen.restart"
 
 
 @dataclass(frozen=True)
@@ -92,45 +93,74 @@ class SpecimenScene(CompactionScene):
                 f"coarse aggregate ({100 * coarse:.1f} %) and air voids ({p.air_voids_pct:g} %) "
                 "leave almost no mortar; lower air_voids_pct or the coarse content.")
         prepared.derived["stage_times_s"]["fill_checks_s"] = time.perf_counter() - t0
+        prepared.after = [Step("fill", partial(self._fill_step, prepared, p)),
+                          Deck("check", partial(self._check_deck, prepared, p), folder=FILL_DIR)]
         return prepared
 
-    def analyze(self, run_dir: Path, output: RunOutput, prepared: Prepared,
-                params: Params) -> dict[str, Any]:
+    def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
+                params: Params) -> Outcome:
         p = params
         assert isinstance(p, SpecimenParams) and isinstance(prepared, SkeletonPrepared)
-        stages = prepared.derived["stage_times_s"]
-        stages["compaction_lammps_s"] = output.wall_time_s
-        t0 = time.perf_counter()
-        values = self.skeleton_values(run_dir, output, prepared, p)
-        stages["skeleton_analysis_s"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        made = results["fill"]
+        fr, spec = made.values["fill_result"], made.values["specimen"]
+        check = _check_values(run_dir / FILL_DIR, results["check"], fr, prepared,
+                              burgers=made.values["burgers"])
+        meta = {**spec.meta, "lammps_check": check}
+        values = {**made.values["skeleton"], "fill": fr.stats, "lammps_check": check,
+                  "specimen_folder": str(run_dir)}
+        return Outcome(values, files={META: json.dumps(meta, indent=2, sort_keys=True) + "\n"})
+
+    # ------------------------------------------------------------------ stages
+    def _fill_step(self, prepared: SkeletonPrepared, p: SpecimenParams, run_dir: Path,
+                   results: Results) -> Outcome:
+        """The compacted skeleton (poses, its values and gradation check), then the fill."""
+        skeleton = self.skeleton_outcome(run_dir, main_output(results), prepared, p)
         d = prepared.delivery
         assert d is not None
         rc, h, dia = p.specimen_diameter_m / 2, p.specimen_height_m, p.fill_diameter_m
         fr = fill(d.placed, radius_m=rc, height_m=h, fill_diameter_m=dia, lattice=p.lattice,
                   rule=p.fill_rule, void_fraction=p.air_voids_pct / 100, seed=p.seed)
-        stages["fill_s"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        files, meta = self._specimen_files(fr, prepared, p)
-        for name, text in files.items():
-            write_atomic(run_dir / name, text)
-        stages["write_specimen_s"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        check = self._check_in_lammps(run_dir, fr, prepared, p)
-        stages["fill_lammps_s"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        _plot_cut(fr, d.placed, rc, h, dia, run_dir / "specimen_cut.png",
-                  title=f"{p.gradation}, seed {p.seed}")
-        stages["picture_s"] = time.perf_counter() - t0
-        meta["lammps_check"] = check
-        write_atomic(run_dir / META, json.dumps(meta, indent=2, sort_keys=True) + "\n")
-        values.update(fill=fr.stats, lammps_check=check, specimen_folder=str(run_dir))
-        return values
+        spec = self._specimen(fr, prepared, p)
+        files = {**skeleton.files, DATA: spec.data}
+        if spec.infile is not None:
+            files[INFILE] = spec.infile
+        figures = {**skeleton.figures,
+                   "specimen_cut.png": _cut_figure(fr, rc, h, dia,
+                                                   title=f"{p.gradation}, seed {p.seed}")}
+        # the check deck uses the Burger's bonds when the plugin is there
+        return Outcome({"skeleton": skeleton.values, "fill_result": fr, "specimen": spec,
+                        "burgers": is_built()}, files=files, figures=figures)
+
+    @staticmethod
+    def _check_deck(prepared: SkeletonPrepared, p: SpecimenParams, results: Results) -> str:
+        burgers = bool(results["fill"].values["burgers"])
+        lines: list[str] = []
+        mfile = ""
+        if burgers:
+            from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
+
+            mats = load_materials(p.materials_file or None)
+            mfile = mats.source
+            r = p.fill_diameter_m / 2
+            c = burgers_bond_coeffs(mats, r, r)
+            lines = [bond_coeff_line(1, c), bond_coeff_line(2, c)]
+        d = prepared.delivery
+        assert d is not None
+        bound = max(x.clump.bounding_radius for x in d.placed)
+        context = {
+            **p.to_dict(), "scene": "specimen fill check", "lmpdem_version": __version__,
+            "title": "the specimen read back: bodies, bonds, restart",
+            "comm_cutoff_m": 2 * bound + 4 * p.fill_diameter_m,
+            "data_file": f"../{DATA}", "rigid_file": f"../{INFILE}", "restart_file": RESTART,
+            "burgers": burgers, "bond_coeff_lines": lines, "materials_file": mfile,
+            "skin_m": 0.1 * p.fill_diameter_m, "timestep_s": prepared.timestep.dt_s,
+        }
+        return render("specimen_fill.lmp.j2", context)
 
     # ------------------------------------------------------------------ pieces
     @staticmethod
-    def _specimen_files(fr, prepared: SkeletonPrepared, p: SpecimenParams
-                        ) -> tuple[dict[str, str], dict[str, Any]]:
+    def _specimen(fr, prepared: SkeletonPrepared, p: SpecimenParams) -> SpecimenFiles:
+        """The specimen in memory: data file, infile, description (``specimen.json``)."""
         from ..clumps import rigid_infile_text
 
         d = prepared.delivery
@@ -175,61 +205,38 @@ class SpecimenScene(CompactionScene):
             "n_bodies": len(d.placed),
             "atom_types": {"1": "mortar", "2": "aggregate"},
             "bond_types": {"1": "mortar-mortar", "2": "aggregate-mortar"},
-            "mortar_density_kg_m3": rho_mortar,
+            DENSITY_KEY: rho_mortar,
             "mortar_density_rule": "(M_fines + M_binder) / (N_mortar v_sphere)",
             "files": {"data": DATA, "infile": INFILE, "restart": f"{FILL_DIR}/{RESTART}"},
             "fill": fr.stats, "aggregates": aggregates,
         }
-        return {DATA: data, INFILE: infile}, meta
-
-    @staticmethod
-    def _check_in_lammps(run_dir: Path, fr, prepared: SkeletonPrepared,
-                         p: SpecimenParams) -> dict[str, Any]:
-        burgers = has_style("bond", "burgers")
-        lines: list[str] = []
-        mfile = ""
-        if burgers:
-            from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
-
-            mats = load_materials(p.materials_file or None)
-            mfile = mats.source if hasattr(mats, "source") else str(p.materials_file)
-            r = p.fill_diameter_m / 2
-            c = burgers_bond_coeffs(mats, r, r)
-            lines = [bond_coeff_line(1, c), bond_coeff_line(2, c)]
-        d = prepared.delivery
-        assert d is not None
-        bound = max(x.clump.bounding_radius for x in d.placed)
-        context = {
-            **p.to_dict(), "scene": "specimen fill check", "lmpdem_version": __version__,
-            "title": "the specimen read back: bodies, bonds, restart",
-            "comm_cutoff_m": 2 * bound + 4 * p.fill_diameter_m,
-            "data_file": f"../{DATA}", "rigid_file": f"../{INFILE}", "restart_file": RESTART,
-            "burgers": burgers, "bond_coeff_lines": lines, "materials_file": mfile,
-            "skin_m": 0.1 * p.fill_diameter_m, "timestep_s": prepared.timestep.dt_s,
-        }
-        deck = render("specimen_fill.lmp.j2", context)
-        folder = run_dir / FILL_DIR
-        folder.mkdir(exist_ok=True)
-        write_atomic(folder / "in.lmp", deck)
-        out = run_deck("in.lmp", folder, progress=False)
-        text = (folder / "log.lammps").read_text()
-        m = re.search(r"(\d+) rigid bodies with (\d+) atoms", text)
-        if not m:
-            raise EngineError(f"the check deck in {folder} did not report its rigid bodies.",
-                              run_dir=str(folder))
-        bodies, atoms = int(m.group(1)), int(m.group(2))
-        n_agg = int((fr.body >= 0).sum())
-        bonds = int(out.thermo[-1]["Bonds"][-1]) if out.thermo and "Bonds" in out.thermo[-1] \
-            else None
-        return {"burgers_bonds": burgers, "rigid_bodies": bodies, "rigid_atoms": atoms,
-                "aggregates": len(d.placed), "aggregate_spheres": n_agg,
-                "every_aggregate_one_body": bodies == len(d.placed) and atoms == n_agg,
-                "bonds_in_lammps": bonds, "bonds_written": int(len(fr.bonds)),
-                "atoms_in_lammps": int(out.thermo[-1]["Atoms"][-1]) if out.thermo else None,
-                "wall_time_s": out.wall_time_s}
+        return SpecimenFiles(data, meta, infile)
 
 
-def _plot_cut(fr, placed, rc: float, h: float, d: float, path: Path, title: str) -> None:
+
+def _check_values(folder: Path, out: RunOutput, fr, prepared: SkeletonPrepared, *,
+                  burgers: bool) -> dict[str, Any]:
+    """What the check deck found: bodies, their atoms, bonds and atoms in LAMMPS."""
+    text = (folder / "log.lammps").read_text()
+    m = re.search(r"(\d+) rigid bodies with (\d+) atoms", text)
+    if not m:
+        raise EngineError(f"the check deck in {folder} did not report its rigid bodies.",
+                          run_dir=str(folder))
+    d = prepared.delivery
+    assert d is not None
+    bodies, atoms = int(m.group(1)), int(m.group(2))
+    n_agg = int((fr.body >= 0).sum())
+    last = out.thermo[-1] if out.thermo else {}
+    return {"burgers_bonds": burgers, "rigid_bodies": bodies, "rigid_atoms": atoms,
+            "aggregates": len(d.placed), "aggregate_spheres": n_agg,
+            "every_aggregate_one_body": bodies == len(d.placed) and atoms == n_agg,
+            "bonds_in_lammps": int(last["Bonds"][-1]) if "Bonds" in last else None,
+            "bonds_written": int(len(fr.bonds)),
+            "atoms_in_lammps": int(last["Atoms"][-1]) if "Atoms" in last else None,
+            "wall_time_s": out.wall_time_s}
+
+
+def _cut_figure(fr, rc: float, h: float, d: float, title: str) -> Any:
     """A vertical cut through the axis (|y| < d/2): aggregate spheres coloured by body,
     mortar grey, voids (removed sites) as open circles."""
     import matplotlib
@@ -261,5 +268,4 @@ def _plot_cut(fr, placed, rc: float, h: float, d: float, path: Path, title: str)
     ax.set_ylabel("z, m")
     ax.set_title(f"{title}: aggregate (colours), mortar (grey), void (red)", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return fig

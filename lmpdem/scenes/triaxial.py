@@ -41,14 +41,13 @@ import numpy as np
 
 from .. import __version__
 from ..deck import render
-from ..engine import RunOutput
 from ..errors import InputError
 from ..logparse import read_dump_frames
 from ..materials import load_materials
 from ..params import Params, param
 from ..timestep import hertz_limit, propose, rayleigh_limit
 from . import packing as pk
-from .base import Prepared, Scene
+from .base import Outcome, Prepared, Results, Scene, main_output
 
 log = logging.getLogger(__name__)
 
@@ -193,10 +192,11 @@ class TriaxialScene(Scene):
         }
         return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
-    def analyze(self, run_dir: Path, output: RunOutput, prepared: Prepared,
-                params: Params) -> dict[str, Any]:
+    def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
+                params: Params) -> Outcome:
         p = params
         assert isinstance(p, TriaxialParams)
+        output = main_output(results)
         _, cols, data = read_dump_frames(run_dir / "final.dump")[-1]
         col = {c: data[:, i] for i, c in enumerate(cols)}
         xyz = np.column_stack([col["x"], col["y"], col["z"]])
@@ -265,4 +265,4 @@ class TriaxialScene(Scene):
             log.warning("triaxial run in %s reached max_time_s = %g s before equilibrium "
                         "(pressure error %.3g, unbalanced force ratio %.3g)", run_dir,
                         p.max_time_s, result["pressure_error"], result["unbalanced_force_ratio"])
-        return result
+        return Outcome(result)

@@ -31,22 +31,16 @@ import numpy as np
 
 from .. import __version__
 from ..deck import render
-from ..engine import RunOutput
 from ..errors import InputError
-from ..labspecimen import (
-    INFILE,
-    SpecimenFiles,
-    largest_body_extent_m,
-    load_specimen,
-    mortar_cylinder,
-    mortar_density,
-    scale_infile_masses,
-)
+from ..clumps.lammps_io import scale_infile_masses
+from ..specimen.datafile import largest_body_extent_m
+from ..specimen.folder import INFILE, SpecimenFiles, load_specimen, mortar_density
+from ..specimen.mortar import mortar_cylinder
 from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
 from ..params import Params, param
 from ..plugin import burgers_timestep_limit
 from ..timestep import hertz_limit, propose, rayleigh_limit
-from .base import Prepared, Scene
+from .base import Outcome, Prepared, Results, Scene
 
 log = logging.getLogger(__name__)
 
@@ -122,7 +116,7 @@ class UniaxialScene(Scene):
         mats = load_materials(p.materials or None)
         d = float(meta["fill_diameter_m"])
         r = d / 2.0
-        rho = mortar_density(meta, p.mortar_density_kg_m3) * p.mass_scale
+        rho = mortar_density(meta) * p.mass_scale
         H, D = float(meta["height_m"]), float(meta["diameter_m"])
         has_bodies = spec.infile is not None
         files = spec.files()
@@ -191,30 +185,27 @@ class UniaxialScene(Scene):
                    "viscosity_scale": 1.0 / p.rate_speedup, "timestep_used_s": dt}
         return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
-    def resume_point(self, run_dir: Path, restart_file: str, step: int) -> dict[str, Any]:
-        """Where a resumed run starts: the restart file, and the running peak so far; the
-        stress-strain file is cut back to the restart's step (atomically)."""
-        from ..runfolder import write_atomic
-
+    def resume_point(self, run_dir: Path, restart_file: str, step: int
+                     ) -> tuple[dict[str, Any], dict[str, str]]:
+        """Where a resumed run starts (the restart file, and the running peak so far), and the
+        stress-strain file cut back to the restart's step, for the runner to write."""
         path = run_dir / CURVE
         lines = path.read_text().splitlines(keepends=True) if path.exists() else []
         kept = [ln for ln in lines if ln.startswith("#") or int(float(ln.split()[0])) <= step]
-        write_atomic(path, "".join(kept))
         stresses = [float(ln.split()[2]) for ln in kept if not ln.startswith("#")]
-        return {"restart_file": restart_file, "step": step,
-                "peak_Pa": max(stresses) if stresses else 0.0}
+        point = {"restart_file": restart_file, "step": step,
+                 "peak_Pa": max(stresses) if stresses else 0.0}
+        return point, {CURVE: "".join(kept)}
 
-    def analyze(self, run_dir: Path, output: RunOutput, prepared: Prepared,
-                params: Params) -> dict[str, Any]:
+    def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
+                params: Params) -> Outcome:
         p = params
         assert isinstance(p, UniaxialParams)
         curve = read_curve(run_dir / CURVE)
         res = summarize_curve(curve, p.post_peak_fraction)
-        write_curve_csv(run_dir / "stress_strain.csv", curve)
-        plot_curve(run_dir / "stress_strain.png", curve, res)
         meta = prepared.derived["specimen"]
         d = float(meta["fill_diameter_m"])
-        rho = mortar_density(meta, p.mortar_density_kg_m3) * p.mass_scale
+        rho = mortar_density(meta) * p.mass_scale
         rate = prepared.derived["strain_rate_1_s"]
         inertial = rate * d * math.sqrt(rho / res["peak_stress_Pa"]) if res["peak_stress_Pa"] > 0 else math.inf
         res.update({
@@ -232,7 +223,8 @@ class UniaxialScene(Scene):
             res["warning"] = (f"inertial number {inertial:.3g} exceeds {p.inertial_number_max:g}: "
                               "the test is not quasi-static; lower rate_speedup or mass_scale")
             log.warning(res["warning"])
-        return res
+        return Outcome(res, files={"stress_strain.csv": curve_csv_text(curve)},
+                       figures={"stress_strain.png": curve_figure(curve, res)})
 
 
 def read_curve(path: Path) -> np.ndarray:
@@ -267,18 +259,16 @@ def summarize_curve(curve: np.ndarray, post_peak_fraction: float) -> dict[str, A
             "points": int(len(curve))}
 
 
-def write_curve_csv(path: Path, curve: np.ndarray) -> None:
-    from ..runfolder import write_atomic
-
+def curve_csv_text(curve: np.ndarray) -> str:
+    """The curve as CSV: step, strain, stress_Pa, broken_bonds."""
     lines = ["step,strain,stress_Pa,broken_bonds"]
     lines += [f"{int(s)},{e:.10g},{sig:.10g},{int(b)}" for s, e, sig, b in curve]
-    write_atomic(path, "\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"
 
 
-def plot_curve(path: Path, curve: np.ndarray, res: dict[str, Any]) -> None:
+def curve_figure(curve: np.ndarray, res: dict[str, Any]) -> Any:
+    """Stress and broken bonds against strain, the peak marked (a matplotlib figure)."""
     import matplotlib
-
-    from ..runfolder import save_figure_atomic
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -294,4 +284,4 @@ def plot_curve(path: Path, curve: np.ndarray, res: dict[str, Any]) -> None:
     ax2.set_ylabel("broken bonds", color="b")
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
-    save_figure_atomic(fig, path)
+    return fig

@@ -25,7 +25,6 @@ coarse sieve passes when ``P(d)`` lies inside ``[lower, upper]`` of the band. Si
 from __future__ import annotations
 
 import logging
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,7 +34,7 @@ from .gradation import COARSE_LIMIT_MM, Gradation, coarse_groups
 
 log = logging.getLogger(__name__)
 
-__all__ = ["r_squared", "gradation_check", "check_table", "plot_check"]
+__all__ = ["r_squared", "gradation_check", "check_table", "check_figure"]
 
 
 def r_squared(design: np.ndarray, generated: np.ndarray) -> float:
@@ -136,15 +135,14 @@ def check_table(rep: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot_check(rep: dict[str, Any], path: str | Path) -> Path:
+def check_figure(rep: dict[str, Any]) -> Any:
     """Two panels: volume share per group (design vs generated) and the passing curve with
-    its band (semi-log). Written as PNG to ``path``."""
+    its band (semi-log); a matplotlib figure (the caller saves it)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    path = Path(path)
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     labels = [f"{r['lower_mm']:g}-{r['upper_mm']:g}" for r in rep["groups"]]
     x = np.arange(len(labels))
@@ -166,6 +164,4 @@ def plot_check(rep: dict[str, Any], path: str | Path) -> Path:
     b.set_ylabel("% passing")
     b.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig
