@@ -40,13 +40,12 @@ from ..logparse import read_dump_frames
 from ..params import Params, param
 from . import packing as pk
 from .base import Prepared, Scene
-from .triaxial import PackingParams, _check_sizes, packing_timestep
 
 log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
-class BiaxialParams(PackingParams):
+class BiaxialParams(pk.PackingParams):
     particle: str = param("disk", doc="body shape: disks or the method's PGF polygon clumps",
                           choices=("disk", "polygon"))
     pgf: int = param(6, doc="plane geometry factor (polygon edges) of the clumps (method: 4-8)",
@@ -69,7 +68,7 @@ class BiaxialScene(Scene):
         tpl = pk.templates_2d(p.particle, p.pgf, classes, p.density_kg_m3)
         d_max = max(t.d_eq_m for t in tpl)
         extent = max(2.0 * t.clump.bounding_radius for t in tpl)
-        _check_sizes(p, d_max, extent, min(p.width_m, p.height_m), "specimen width")
+        pk.check_sizes(p, d_max, extent, min(p.width_m, p.height_m), "specimen width")
         xw, yw = p.width_m / 2.0, p.height_m / 2.0
         counts = pk.body_counts(tpl, p.width_m * p.height_m, p.initial_solid_fraction)
         if sum(counts) > 200_000:
@@ -88,7 +87,7 @@ class BiaxialScene(Scene):
         files["bodies.lmp"] = include
         if rigid is not None:
             files["bodies_rigid.txt"] = rigid
-        ts = packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(xw, yw))
+        ts = pk.packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(xw, yw))
         r_max_sphere = max(float(t.clump.radii.max()) for t in tpl)
         margin = 2.0 * extent
         thickness = sum(d * s for d, s in classes)

@@ -1,6 +1,7 @@
-"""What the two packing scenes (``triaxial``, ``biaxial``) share: body templates, the loose
-initial assembly, the deck's body files, and the measurements (solid fraction in a region,
-body-to-body contacts).
+"""What the two packing scenes (``triaxial``, ``biaxial``) share: their common parameters
+(:class:`PackingParams`) and checks (body sizes, time step), body templates, the loose initial
+assembly, the deck's body files, and the measurements (solid fraction in a region, body-to-body
+contacts).
 
 Pure numpy/scipy; nothing here runs LAMMPS or writes files.
 
@@ -39,13 +40,61 @@ from ..clumps import Clump, ellipsoid_clump, polygon_clump
 from ..clumps.massprops import MassProperties, ellipsoid_mass_properties
 from ..clumps.lammps_io import molecule_text, rigid_infile_text
 from ..errors import InputError
+from ..materials import load_materials
+from ..params import Params, param
 from ..specimen.gradation import builtin, coarse_groups
+from ..timestep import TimestepChoice, hertz_limit, propose, rayleigh_limit
 
 log = logging.getLogger(__name__)
 
 GRADATIONS = ("mono", "AC-16", "AC-20", "AC-25")
 #: Gauss-Legendre nodes of the lens-area and chord quadratures (error < 1e-9 of a sphere).
 _GAUSS = np.polynomial.legendre.leggauss(48)
+_LIMESTONE = load_materials().limestone
+
+
+@dataclass(frozen=True)
+class PackingParams(Params):
+    """Parameters both packing scenes share (sizes, material, servo, equilibrium)."""
+
+    gradation: str = param("mono", doc="size classes: one size (diameter_m) or the coarse groups "
+                           "of a built-in gradation", choices=GRADATIONS)
+    diameter_m: float = param(0.01, unit="m", doc="volume-equivalent body diameter (mono)",
+                              lo=0.0, lo_open=True, hi=0.05)
+    initial_solid_fraction: float = param(0.2, doc="solid share of the initial loose assembly",
+                                          lo=0.05, hi=0.35)
+    confining_pressure_Pa: float = param(1e7, unit="Pa", doc="servo target on the side wall and "
+                                         "the top platen", lo=0.0, lo_open=True, hi=1e9)
+    youngs_modulus_Pa: float = param(_LIMESTONE.E, unit="Pa", lo=1e6, hi=1e12,
+                                     doc="particle Young's modulus (limestone, potentials/)")
+    poisson: float = param(_LIMESTONE.nu, doc="particle Poisson's ratio (limestone, potentials/)",
+                           lo=0.0, hi=0.5, hi_open=True)
+    density_kg_m3: float = param(2700.0, unit="kg/m^3", doc="solid density (limestone)",
+                                 lo=100.0, hi=20000.0)
+    friction: float = param(0.5, doc="Coulomb friction coefficient (bodies and walls)", lo=0.0,
+                            hi=10.0)
+    restitution: float = param(0.5, doc="normal restitution (Tsuji damping)", lo=0.0,
+                               lo_open=True, hi=1.0)
+    servo_strain_rate_per_s: float = param(10.0, unit="1/s", doc="largest strain rate of the "
+                                           "servo (wall speed over wall distance)", lo=0.0,
+                                           lo_open=True, hi=1000.0)
+    servo_band: float = param(0.5, doc="relative stress error at which the wall speed saturates",
+                              lo=0.0, lo_open=True, hi=10.0)
+    pressure_tolerance: float = param(0.02, doc="equilibrium: |stress/target - 1| below this",
+                                      lo=0.0, lo_open=True, hi=0.5)
+    unbalanced_force_ratio: float = param(0.01, doc="equilibrium: rms unbalanced body force over "
+                                          "mean contact force below this", lo=0.0, lo_open=True,
+                                          hi=1.0)
+    max_time_s: float = param(0.3, unit="s", doc="cap on the simulated time", lo=0.0,
+                              lo_open=True, hi=100.0)
+    check_every: int = param(200, doc="steps between equilibrium checks and thermo lines", lo=1, hi=1_000_000)
+    wall_margin: float = param(2.0, doc="measurement region inset from the walls, in largest "
+                               "body diameters", lo=0.0, hi=10.0)
+    blowup_speed_m_s: float = param(20.0, unit="m/s", doc="stop the run when a particle is "
+                                    "faster (blow-up guard)", lo=0.0, lo_open=True)
+    seed: int = param(12345, doc="seed of the initial assembly", lo=1, hi=900_000_000)
+    timestep_s: float | None = param(None, unit="s", doc="time step (default: proposed from "
+                                     "the Rayleigh and Hertz limits)", lo=0.0, lo_open=True)
 
 
 @dataclass
@@ -147,6 +196,31 @@ def body_counts(templates: list[BodyTemplate], container_solid_m: float,
     """Bodies per template so the solid is ``solid_fraction`` of the container (at least 1)."""
     return [max(1, int(round(solid_fraction * container_solid_m * t.share / t.solid_m)))
             for t in templates]
+
+
+def check_sizes(p: PackingParams, d_max: float, extent: float, span: float, what: str) -> None:
+    """Refuse bodies (largest size ``d_max``, longest ``extent``) that do not fit a container
+    span ``span`` (called ``what`` in the message): at most a quarter of it in size, half of it
+    in length."""
+    if d_max > span / 4.0:
+        raise InputError(
+            f"bodies of {d_max * 1e3:.1f} mm (gradation = {p.gradation!r}, diameter_m = "
+            f"{p.diameter_m}) are too large for the {what} of {span * 1e3:.0f} mm; allowed up to "
+            f"a quarter of it ({span / 4 * 1e3:.1f} mm).")
+    if extent > span / 2.0:
+        raise InputError(f"a body {extent * 1e3:.1f} mm long does not fit the {what} of "
+                         f"{span * 1e3:.0f} mm; use smaller bodies or a larger specimen.")
+
+
+def packing_timestep(templates: list[BodyTemplate], p: PackingParams,
+                     wall_speed_m_s: float) -> TimestepChoice:
+    """Rayleigh limit of the smallest sphere (material density: conservative for clumps,
+    whose spheres carry more mass) and the Hertz limit at the largest wall speed."""
+    r_min = min(float(t.clump.radii.min()) for t in templates)
+    limits = [rayleigh_limit(r_min, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson),
+              hertz_limit(r_min, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson,
+                          wall_speed_m_s)]
+    return propose(limits, p.timestep_s)
 
 
 @dataclass
