@@ -184,7 +184,7 @@ class UniaxialScene(Scene):
             "peak_stress_start": float((resume or {}).get("peak_Pa", 0.0)),
             "chunk_steps": chunk, "max_step": max_step,
         }
-        deck = render("uniaxial.lmp.j2", ctx)
+        deck = render("uniaxial_resume.lmp.j2" if resume is not None else "uniaxial.lmp.j2", ctx)
         derived = {"specimen": meta, "platen_speed_m_s": v, "strain_rate_1_s": v / H,
                    "bond_coeffs": coeffs, "chunk_steps": chunk, "max_step": max_step,
                    "mass_scale": p.mass_scale, "rate_speedup": p.rate_speedup,
