@@ -263,6 +263,7 @@ class CompactionScene(Scene):
             "ke_reference_J": mass * G * d_min,
             "force_reference_N": 0.01 * mass * G,
             "halt_every": halt_every, "sample_every": sample_every,
+            "samples_per_window": halt_every // sample_every, "long_window_steps": 2 * halt_every,
         }
         deck = render("compaction.lmp.j2", context)
         stages["files_s"] = time.perf_counter() - t0

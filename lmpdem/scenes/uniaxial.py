@@ -184,6 +184,8 @@ class UniaxialScene(Scene):
             "peak_stress_start": float((resume or {}).get("peak_Pa", 0.0)),
             "chunk_steps": chunk, "max_step": max_step,
         }
+        ctx["near_top_z_m"] = ctx["z_top_m"] - ctx["platen_band_m"]
+        ctx["near_bottom_z_m"] = ctx["z_bottom_m"] + ctx["platen_band_m"]
         deck = render("uniaxial_resume.lmp.j2" if resume is not None else "uniaxial.lmp.j2", ctx)
         derived = {"specimen": meta, "platen_speed_m_s": v, "strain_rate_1_s": v / H,
                    "bond_coeffs": coeffs, "chunk_steps": chunk, "max_step": max_step,
