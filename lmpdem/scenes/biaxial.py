@@ -39,13 +39,12 @@ from ..logparse import read_dump_frames
 from ..params import Params, param
 from . import packing as pk
 from .base import Outcome, Prepared, Results, Scene, main_output
-from .triaxial import PackingParams, _check_sizes, packing_timestep
 
 log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
-class BiaxialParams(PackingParams):
+class BiaxialParams(pk.PackingParams):
     particle: str = param("disk", doc="body shape: disks or the method's PGF polygon clumps",
                           choices=("disk", "polygon"))
     pgf: int = param(6, doc="plane geometry factor (polygon edges) of the clumps (method: 4-8)",
@@ -68,7 +67,7 @@ class BiaxialScene(Scene):
         tpl = pk.templates_2d(p.particle, p.pgf, classes, p.density_kg_m3)
         d_max = max(t.d_eq_m for t in tpl)
         extent = max(2.0 * t.clump.bounding_radius for t in tpl)
-        _check_sizes(p, d_max, extent, min(p.width_m, p.height_m), "specimen width")
+        pk.check_sizes(p, d_max, extent, min(p.width_m, p.height_m), "specimen width")
         xw, yw = p.width_m / 2.0, p.height_m / 2.0
         counts = pk.body_counts(tpl, p.width_m * p.height_m, p.initial_solid_fraction)
         if sum(counts) > 200_000:
@@ -87,7 +86,7 @@ class BiaxialScene(Scene):
         files["bodies.lmp"] = include
         if rigid is not None:
             files["bodies_rigid.txt"] = rigid
-        ts = packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(xw, yw))
+        ts = pk.packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(xw, yw))
         r_max_sphere = max(float(t.clump.radii.max()) for t in tpl)
         margin = 2.0 * extent
         thickness = sum(d * s for d, s in classes)
@@ -96,8 +95,15 @@ class BiaxialScene(Scene):
             "scene": self.name, "title": self.summary, "lmpdem_version": __version__,
             "timestep_s": ts.dt_s, "rigid": rigid is not None,
             "molecules": [t.clump.name for t in tpl], "n_bodies": len(placed),
+            "dimension": 2, "boundary": "f f p", "components": ["x", "y"],
             "half_width0_m": xw, "half_height0_m": yw, "thickness_m": thickness,
-            "box_x_m": xw + margin, "box_y_m": yw + margin, "box_z_m": extent,
+            "left_x0_m": -xw, "bottom_y0_m": -yw,
+            # servo axes: the half width and half height of the walls
+            "servo_axes": [{"axis": "x", "wall": "xw", "start_m": xw},
+                           {"axis": "y", "wall": "yw", "start_m": yw}],
+            "box_xlo_m": -(xw + margin), "box_xhi_m": xw + margin,
+            "box_ylo_m": -(yw + margin), "box_yhi_m": yw + margin,
+            "box_zlo_m": -extent, "box_zhi_m": extent,
             "comm_cutoff_m": extent + 0.4 * r_max_sphere,
             "skin_m": 0.2 * r_max_sphere,
             "wall_modulus_Pa": p.youngs_modulus_Pa / (2.0 * (1.0 - p.poisson**2)),
