@@ -101,9 +101,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_sub.add_argument("--module", action="append", dest="modules", help="module to load (repeatable)")
     p_sub.add_argument("--launcher", choices=("auto", "srun", "mpiexec"))
     p_sub.add_argument("--dry-run", action="store_true", help="write everything, submit nothing")
-    from . import study_cli
     from .clumps import cli as clumps_cli
     from .shape import cli as shape_cli
+    from .study import cli as study_cli
 
     shape_cli.add_parser(sub)
     clumps_cli.add_parser(sub)
@@ -129,9 +129,9 @@ def _dispatch(args: argparse.Namespace) -> int:
     from . import engine, runner
 
     if args.command in ("shape", "clumps", "study"):
-        from . import study_cli
         from .clumps import cli as clumps_cli
         from .shape import cli as shape_cli
+        from .study import cli as study_cli
 
         return {"shape": shape_cli, "clumps": clumps_cli, "study": study_cli}[args.command].run(args)
     if args.command == "demo":

@@ -112,7 +112,7 @@ def run_demo(out: str | Path = "runs/demo", *, size: str = "small",
                          {"specimen": str(sp.run_dir)}, out=udir, metrics=METRICS,
                          np=np, reuse=False, verify=False, progress=progress)
     files = study.write_errortime(st, udir)
-    main = st._by_name[st._ladder_names["rate_speedup"][0]]  # the scene default (first value)
+    main = st.ladder_points("rate_speedup")[0]  # the scene default (first value)
     summary = {
         "size": size, "why": spec.why, "statistics": stats_source,
         "statistics_file": str(stats_path), "specimen": str(sp.run_dir),

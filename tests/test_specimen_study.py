@@ -1,4 +1,4 @@
-"""Studies over specimens (lmpdem.specimen_study): a specimen per setting and seed, a test on
+"""Studies over specimens (lmpdem.study.specimens): a specimen per setting and seed, a test on
 each, statistics over seeds; the same study written as a batch job array."""
 
 from __future__ import annotations
@@ -8,9 +8,9 @@ import subprocess
 
 import pytest
 
-from lmpdem import specimen_study as ss
 from lmpdem import study
 from lmpdem.errors import ConfigError, InputError
+from lmpdem.study import specimens as ss
 
 # a 30 mm AC-16 specimen builds in a few seconds; the test is cut at 0.4 % strain
 SMALL = {"specimen_diameter_m": 0.03, "specimen_height_m": 0.03, "column_height_m": 0.075}

@@ -1,4 +1,4 @@
-"""Study machinery (lmpdem.study, lmpdem.study_cli) on the built-in 20 mm mortar cylinder."""
+"""Study machinery (lmpdem.study, lmpdem.study.cli) on the built-in 20 mm mortar cylinder."""
 
 from __future__ import annotations
 
@@ -108,7 +108,7 @@ def test_errortime_two_point_ladder(tmp_path):
 
 
 def test_sweep_seeds_and_cli(tmp_path, capsys):
-    from lmpdem import study_cli
+    from lmpdem.study import cli as study_cli
 
     out = tmp_path / "sw"
     rc = study_cli.main(["study", "sweep", "uniaxial", "--vary", "rate_speedup=10000",
@@ -127,7 +127,7 @@ def test_sweep_seeds_and_cli(tmp_path, capsys):
 
 
 def test_write_only_then_cli_errors(tmp_path, capsys):
-    from lmpdem import study_cli
+    from lmpdem.study import cli as study_cli
 
     out = tmp_path / "wo"
     st = study.errortime("uniaxial", [study.parse_ladder("rate_speedup=3000,10000")], SMALL,

@@ -10,7 +10,8 @@ CSV and a plot with error bars.
 Layout: ``OUT/<point>/specimen`` and ``OUT/<point>/<test>`` with ``<point>`` named like a
 sweep's folders (``gradation-AC-20_seed-3``). Pure Python over :func:`lmpdem.runner.run`.
 
-    >>> pts, seeds = plan([study.parse_ladder("gradation=AC-16,AC-25")], 2, prepare=False)
+    >>> from lmpdem.study import parse_ladder
+    >>> pts, seeds = plan([parse_ladder("gradation=AC-16,AC-25")], 2, prepare=False)
     >>> [p.name for p in pts][1:3]
     ['gradation-AC-16_seed-2', 'gradation-AC-25_seed-1']
 """
@@ -18,12 +19,22 @@ sweep's folders (``gradation-AC-20_seed-3``). Pure Python over :func:`lmpdem.run
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
-from . import study
-from .errors import ConfigError, EngineError, InputError
-from .runfolder import COMPLETE
+from ..errors import ConfigError, EngineError, InputError
+from ..runfolder import COMPLETE
+from .points import (
+    Ladder,
+    Point,
+    check_keys,
+    collect,
+    fmt_value,
+    folder_status,
+    resolved_params,
+)
+from .sweep import SweepStudy, plan_sweep, summarize_groups
 
 log = logging.getLogger(__name__)
 
@@ -31,17 +42,17 @@ SPECIMEN = "specimen"
 TESTS = ("uniaxial",)
 
 
-def plan(vary: Sequence[study.Ladder], seeds: int | Sequence[int],
+def plan(vary: Sequence[Ladder], seeds: int | Sequence[int],
          specimen_base: dict[str, Any] | None = None, test: str = "uniaxial",
          test_base: dict[str, Any] | None = None, *, prepare: bool = True
-         ) -> tuple[list[study.Point], list[int]]:
+         ) -> tuple[list[Point], list[int]]:
     """The points (specimen parameters per setting and seed), checked before any run.
 
     Unknown keys, out-of-range values and a ``specimen`` key in the test's settings are
     errors here; with ``prepare`` the first seed of every setting is also built as far as the
     specimen scene's own checks go (capacity, fill size) without running LAMMPS.
     """
-    from .scenes import get_scene
+    from ..scenes import get_scene
 
     if test not in TESTS:
         raise ConfigError(f"test {test!r} is not one of: {', '.join(TESTS)}.")
@@ -50,24 +61,24 @@ def plan(vary: Sequence[study.Ladder], seeds: int | Sequence[int],
         raise ConfigError("the test's `specimen` is set by the study (each point's own "
                           "specimen); remove it from the test settings.")
     sc = get_scene(test)
-    study._check_keys(sc, test_base, "--set")
-    study._resolved(sc, test_base, f"{test} settings")  # ranges of the test's settings
-    points, seed_list, _ = study.plan_sweep(SPECIMEN, vary, seeds, specimen_base,
-                                            seed_key="seed", prepare=prepare)
+    check_keys(sc, test_base, "--set")
+    resolved_params(sc, test_base, f"{test} settings")  # ranges of the test's settings
+    points, seed_list, _ = plan_sweep(SPECIMEN, vary, seeds, specimen_base,
+                                      seed_key="seed", prepare=prepare)
     return points, seed_list
 
 
-def run(vary: Sequence[study.Ladder], seeds: int | Sequence[int] = 5,
+def run(vary: Sequence[Ladder], seeds: int | Sequence[int] = 5,
         specimen_base: dict[str, Any] | None = None, test: str = "uniaxial",
         test_base: dict[str, Any] | None = None, *, out: str | Path, np: int = 1,
         reuse: bool = True, summarize_only: bool = False,
-        progress: bool | None = None) -> study.SweepStudy:
+        progress: bool | None = None) -> SweepStudy:
     """Build, test and summarise every point; a finished folder is read back when ``reuse``.
 
     A point whose specimen or test fails (refused input, LAMMPS error) is recorded with its
     message and the study goes on; it is left out of the statistics, never replaced.
     """
-    from . import runner
+    from .. import runner
 
     points, seed_list = plan(vary, seeds, specimen_base, test, test_base,
                              prepare=not summarize_only)
@@ -79,15 +90,15 @@ def run(vary: Sequence[study.Ladder], seeds: int | Sequence[int] = 5,
     test_base = dict(test_base or {})
     for pt in points:
         sdir, tdir = out / pt.name / SPECIMEN, out / pt.name / test
-        status = study.folder_status(tdir)
+        status = folder_status(tdir)
         if (reuse or summarize_only) and status == COMPLETE:
-            study._collect(pt, tdir)
+            collect(pt, tdir)
             continue
         if summarize_only:
             pt.status = status
             continue
         try:
-            if not (reuse and study.folder_status(sdir) == COMPLETE):
+            if not (reuse and folder_status(sdir) == COMPLETE):
                 runner.run(SPECIMEN, pt.params, out=sdir, np=np, overwrite=True,
                            progress=progress)
             runner.run(test, {**test_base, "specimen": str(sdir)}, out=tdir, np=np,
@@ -96,14 +107,14 @@ def run(vary: Sequence[study.Ladder], seeds: int | Sequence[int] = 5,
             pt.status, pt.error = "failed", str(exc)
             log.warning("%s failed: %s", pt.name, str(exc).splitlines()[0])
             continue
-        study._collect(pt, tdir)
-    st = study.SweepStudy(test, {"specimen": dict(specimen_base or {}), test: test_base},
-                          list(vary), seed_list, "seed", points)
-    st.groups = study.summarize_groups(points, [v.key for v in vary])
+        collect(pt, tdir)
+    st = SweepStudy(test, {"specimen": dict(specimen_base or {}), test: test_base},
+                    list(vary), seed_list, "seed", points)
+    st.groups = summarize_groups(points, [v.key for v in vary])
     return st
 
 
-def write_jobs(vary: Sequence[study.Ladder], seeds: int | Sequence[int],
+def write_jobs(vary: Sequence[Ladder], seeds: int | Sequence[int],
                specimen_base: dict[str, Any] | None, test: str,
                test_base: dict[str, Any] | None, job: Any, *, out: str | Path) -> Path:
     """Write every point's specimen folder and one batch script (a job array) into ``out``.
@@ -112,11 +123,11 @@ def write_jobs(vary: Sequence[study.Ladder], seeds: int | Sequence[int],
     deck on that specimen (``lmpdem deck``) and runs it; summarise afterwards with
     :func:`run` ``(summarize_only=True)``. Returns the script's path.
     """
-    from . import hpc, runner
+    from .. import hpc, runner
 
     points, _ = plan(vary, seeds, specimen_base, test, test_base)
     out = Path(out)
     dirs = [runner.write_deck(SPECIMEN, p.params, out=out / p.name / SPECIMEN,
                               overwrite=True).path for p in points]
-    sets = [f"{k}={study._fmt(v)}" for k, v in (test_base or {}).items()]
+    sets = [f"{k}={fmt_value(v)}" for k, v in (test_base or {}).items()]
     return hpc.write_job(job, dirs, out, followup=hpc.FollowUp(test, test, tuple(sets)))

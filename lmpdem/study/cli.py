@@ -9,13 +9,12 @@ Every point is a run folder under DIR (``lmpdem status DIR``); the summary goes 
 folders without running them (run them as a job array, e.g. ``lmpdem execute`` per folder),
 ``--summarize-only`` reads finished folders back.
 
-The lead wires :func:`add_parser` into ``lmpdem/cli.py``; :func:`run` returns an exit code.
+``lmpdem/cli.py`` adds :func:`add_parser` to its commands; :func:`run` returns an exit code.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 from typing import Any
 
@@ -89,9 +88,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def _specimens(args: argparse.Namespace) -> int:
-    from . import hpc, study
-    from . import specimen_study as ss
-    from .params import load_toml
+    from .. import hpc, study
+    from ..params import load_toml
 
     vary = [study.parse_ladder(t, "--vary", min_values=1) for t in args.vary]
     spec_base = study.parse_overrides(args.set_specimen, "--set-specimen")
@@ -99,15 +97,16 @@ def _specimens(args: argparse.Namespace) -> int:
     if args.write_only:
         spec = hpc.JobSpec.from_mapping(load_toml(args.job) if args.job else {},
                                         source=args.job)
-        script = ss.write_jobs(vary, args.seeds, spec_base, args.test, test_base, spec,
-                               out=args.out)
+        script = study.write_specimen_jobs(vary, args.seeds, spec_base, args.test, test_base,
+                                           spec, out=args.out)
         print(f"specimen folders and batch script written: {script}\nsubmit it with: "
               f"{hpc.SUBMIT_COMMAND[spec.scheduler]} {script}; then summarise with "
               f"`lmpdem study specimens ... --summarize-only`")
         return 0
-    st = ss.run(vary, args.seeds, spec_base, args.test, test_base, out=args.out, np=args.np,
-                reuse=not args.no_reuse, summarize_only=args.summarize_only,
-                progress=False if args.no_progress else None)
+    st = study.run_specimens(vary, args.seeds, spec_base, args.test, test_base, out=args.out,
+                             np=args.np, reuse=not args.no_reuse,
+                             summarize_only=args.summarize_only,
+                             progress=False if args.no_progress else None)
     mets = args.metric or ["peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa"]
     paths = study.write_sweep(st, args.out, metrics=mets)
     print(study.sweep_table(st, mets))
@@ -121,7 +120,7 @@ def _specimens(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Run the parsed ``study`` command; prints the table and where the summary went."""
-    from . import study
+    from .. import study
 
     if args.study_command == "specimens":
         return _specimens(args)
@@ -155,10 +154,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry (``python -m lmpdem.study_cli ...``) until ``lmpdem study`` is wired."""
+    """Stand-alone entry (``python -m lmpdem.study.cli ...``) of the ``lmpdem study`` commands."""
     import sys
 
-    from .errors import LmpdemError
+    from ..errors import LmpdemError
 
     ap = argparse.ArgumentParser(prog="lmpdem")
     sub = ap.add_subparsers(dest="command", required=True)
