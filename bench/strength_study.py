@@ -1,16 +1,18 @@
 """Strength against gradation (METHOD.md s. 8: AC-16 > AC-20 > AC-25), replicate seeds.
 
-Not part of the test suite. Each (gradation, seed) builds a specimen (``specimen`` scene) and
-compresses it (``uniaxial``) to 80 % post-peak; per gradation the mean, std and 95 % CI of
-the peak stress (``lmpdem.study.replicate_stats``), then the trend with its numbers.
+Not part of the test suite. A thin wrapper of ``lmpdem study specimens``
+(:func:`lmpdem.study.run_specimens`): each (gradation, seed) builds a specimen (``specimen``
+scene) and compresses it (``uniaxial``) to 80 % post-peak in
+``WORK/gradation-<G>_seed-<S>/{specimen,uniaxial}``; a finished point is read back, not rerun
+(``--no-reuse`` reruns it). Beside the study's ``WORK/sweep.{json,csv,png}`` it writes the
+bench record (``--out``, default ``bench/strength_study.json``): the machine, per gradation
+the mean, std and 95 % CI of the peak stress and D/d_max, then the trend with its numbers.
 
     .venv/bin/python bench/strength_study.py --seeds 1 2 3            # 50 mm, ~2.5 min per run
     .venv/bin/python bench/strength_study.py --check-only              # build checks only, ~1 min
 
-Shape control (PGF 5-7, SAR 1.75-3.0) is not a parameter of the ``specimen`` scene (its clumps
-draw PGF and SAR from the published distributions), so only gradation is varied here.
-A (gradation, seed) that the specimen scene refuses is recorded with its message, not
-replaced by another seed (no selection of specimens).
+A (gradation, seed) that the specimen scene refuses or whose run fails is recorded with its
+message, not replaced by another seed (no selection of specimens).
 """
 
 from __future__ import annotations
@@ -29,48 +31,29 @@ sys.path.insert(0, str(HERE))
 
 from common import machine  # noqa: E402
 
-from lmpdem import runner, study  # noqa: E402
-from lmpdem.errors import EngineError, InputError  # noqa: E402
+from lmpdem import study  # noqa: E402
+from lmpdem.errors import ConfigError, InputError  # noqa: E402
 
 GRADATIONS = ("AC-16", "AC-20", "AC-25")
 D_MAX_MM = {"AC-16": 19.0, "AC-20": 26.5, "AC-25": 31.5}
+METRICS = ("peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa")
 
 
-def one(gradation: str, seed: int, size_m: float, uniaxial: dict[str, Any], check_only: bool,
-        work: Path, fill_m: float, reuse: bool = True) -> dict[str, Any]:
-    spec = {"gradation": gradation, "specimen_diameter_m": size_m, "specimen_height_m": size_m,
-            "column_height_m": 2.5 * size_m, "seed": seed, "fill_diameter_m": fill_m}
-    row: dict[str, Any] = {"gradation": gradation, "seed": seed, "specimen": spec}
-    sdir = work / f"specimen_{gradation}_seed-{seed}"
-    try:
-        if check_only:
-            from lmpdem.runner import make_params
-            from lmpdem.scenes import get_scene
-
-            sc = get_scene("specimen")
-            sc.prepare(make_params(sc, spec))
-            row["status"] = "build check passed"
-            return row
-        if not (sdir / "result.json").is_file():
-            runner.run("specimen", spec, out=sdir, overwrite=True, progress=False)
-        udir = work / f"uniaxial_{gradation}_seed-{seed}"
-        res = runner.Result.load(udir) if reuse and (udir / "result.json").is_file() else None
-        if res is not None and any(res.manifest["parameters"].get(k) != v
-                                   for k, v in uniaxial.items()):
-            res = None  # finished with other settings: rerun
-        if res is None:
-            res = runner.run("uniaxial", {**uniaxial, "specimen": str(sdir)}, out=udir,
-                             overwrite=True, progress=False)
-    except (InputError, EngineError) as exc:
-        row.update(status="refused" if isinstance(exc, InputError) else "failed",
-                   message=str(exc))
-        return row
-    v = res.values
-    row.update(status="complete", peak_stress_Pa=v["peak_stress_Pa"],
-               strain_at_peak=v["strain_at_peak"], initial_modulus_Pa=v["initial_modulus_Pa"],
-               broken_bonds_at_peak=v["broken_bonds_at_peak"], quasi_static=v["quasi_static"],
-               wall_s=res.manifest["timings_s"].get("lammps"))
-    return row
+def check_only(gradations: list[str], seeds: list[int], spec_base: dict[str, Any],
+               uniaxial: dict[str, Any]) -> list[dict[str, Any]]:
+    """The study's checks before any run (:func:`lmpdem.study.plan_specimens`) per point."""
+    rows = []
+    for g in gradations:
+        for s in seeds:
+            row: dict[str, Any] = {"gradation": g, "seed": s}
+            try:
+                study.plan_specimens([study.Ladder("gradation", (g,))], [s], spec_base,
+                                     "uniaxial", uniaxial)
+                row["status"] = "build check passed"
+            except (InputError, ConfigError) as exc:
+                row.update(status="refused", message=str(exc))
+            rows.append(row)
+    return rows
 
 
 def trend(groups: dict[str, dict[str, Any]]) -> str:
@@ -93,37 +76,46 @@ def main() -> int:
     ap.add_argument("--set", action="append", default=[], help="uniaxial setting KEY=V")
     ap.add_argument("--gradations", nargs="+", default=list(GRADATIONS), choices=GRADATIONS)
     ap.add_argument("--check-only", action="store_true")
-    ap.add_argument("--no-reuse", action="store_true", help="rerun finished uniaxial tests "
-                    "(default: a folder with result.json is read back)")
-    ap.add_argument("--work", help="folder of the run folders "
-                    "(default runs/strength_study_<size>mm)")
+    ap.add_argument("--no-reuse", action="store_true", help="rerun finished points "
+                    "(default: a complete folder is read back)")
+    ap.add_argument("--work", help="study folder (default runs/strength_study_<size>mm)")
     ap.add_argument("--out", default=str(HERE / "strength_study.json"))
     args = ap.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     uniaxial = study.parse_overrides(args.set)
+    spec_base = {"specimen_diameter_m": args.size_m, "specimen_height_m": args.size_m,
+                 "column_height_m": 2.5 * args.size_m, "fill_diameter_m": args.fill_m}
     work = Path(args.work) if args.work else (
         ROOT / "runs" / f"strength_study_{round(args.size_m * 1e3)}mm")
     t0 = time.perf_counter()
-    rows = [one(g, s, args.size_m, uniaxial, args.check_only, work, args.fill_m,
-                not args.no_reuse)
-            for g in args.gradations for s in args.seeds]
+    rec: dict[str, Any] = {"machine": machine(), "size_m": args.size_m,
+                           "fill_diameter_m": args.fill_m,
+                           "uniaxial": uniaxial or "scene defaults", "seeds": args.seeds,
+                           "check_only": args.check_only, "study_folder": str(work)}
+    if args.check_only:
+        rows = check_only(args.gradations, args.seeds, spec_base, uniaxial)
+        rec.update(rows=rows, total_wall_s=time.perf_counter() - t0)
+        Path(args.out).write_text(json.dumps(rec, indent=2, default=str) + "\n")
+        for r in rows:
+            print(r["gradation"], r["seed"], r["status"], (r.get("message") or "")[:120])
+        return 0
+    vary = [study.Ladder("gradation", tuple(args.gradations))]
+    st = study.run_specimens(vary, args.seeds, spec_base, "uniaxial", uniaxial, out=work,
+                             reuse=not args.no_reuse, progress=False)
+    study.write_sweep(st, work, metrics=METRICS)
     groups = {}
-    for g in args.gradations:
-        done = [r for r in rows if r["gradation"] == g and r["status"] == "complete"]
-        groups[g] = {k: study.replicate_stats([r[k] for r in done])
-                     for k in ("peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa")}
-        groups[g]["D_over_dmax"] = args.size_m * 1e3 / D_MAX_MM[g]
-        groups[g]["runs"] = sum(r["gradation"] == g for r in rows)
-        groups[g]["complete"] = len(done)
-    rec = {"machine": machine(), "size_m": args.size_m, "fill_diameter_m": args.fill_m,
-           "uniaxial": uniaxial or "scene defaults", "seeds": args.seeds,
-           "check_only": args.check_only, "rows": rows, "groups": groups,
-           "trend": trend(groups), "total_wall_s": time.perf_counter() - t0,
-           "shape_study": "not run: the specimen scene exposes no PGF/SAR control"}
+    for g in st.groups:
+        grad = g["setting"]["gradation"]
+        groups[grad] = {m: g["stats"].get(m, study.replicate_stats([])) for m in METRICS}
+        groups[grad].update(D_over_dmax=args.size_m * 1e3 / D_MAX_MM[grad], runs=g["runs"],
+                            complete=g["complete"])
+    rec.update(rows=st.to_dict()["runs"], groups=groups, trend=trend(groups),
+               total_wall_s=time.perf_counter() - t0)
     Path(args.out).write_text(json.dumps(rec, indent=2, default=str) + "\n")
-    for r in rows:
-        print(r["gradation"], r["seed"], r["status"], r.get("peak_stress_Pa", ""),
-              (r.get("message") or "")[:120])
+    print(study.sweep_table(st, METRICS))
+    for p in st.points:
+        if p.status != "complete":
+            print(f"not complete: {p.name}: {p.status} {(p.error or '')[:120]}")
     print(rec["trend"])
     return 0
 
