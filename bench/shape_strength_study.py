@@ -1,4 +1,4 @@
-"""Strength against aggregate shape (METHOD.md s. 8: strength rises with PGF 5 -> 7 and falls
+"""Strength against aggregate shape (docs/method.md s. 9: strength rises with PGF 5 -> 7 and falls
 with SAR 1.75 -> 3.0), on small specimens, replicate seeds.
 
 Not part of the test suite. A thin wrapper of ``lmpdem study specimens``

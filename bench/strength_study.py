@@ -1,4 +1,4 @@
-"""Strength against gradation (METHOD.md s. 8: AC-16 > AC-20 > AC-25), replicate seeds.
+"""Strength against gradation (docs/method.md s. 9: AC-16 > AC-20 > AC-25), replicate seeds.
 
 Not part of the test suite. A thin wrapper of ``lmpdem study specimens``
 (:func:`lmpdem.study.run_specimens`): each (gradation, seed) builds a specimen (``specimen``

@@ -33,10 +33,13 @@ def slab_packing_fraction(z: np.ndarray, r: np.ndarray, area_m2: float, z_lo: fl
     return float(sphere_volume_in_slab(z, r, z_lo, z_hi).sum() / (area_m2 * (z_hi - z_lo)))
 
 
-def overlaps(xyz: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Overlap depth of every touching pair (m), found with a k-d tree."""
+def overlaps(xyz: np.ndarray, r: np.ndarray, body: np.ndarray | None = None) -> np.ndarray:
+    """Overlap depth of every touching pair (m), found with a k-d tree; with ``body`` (a body
+    index per sphere), pairs of spheres of one body are left out."""
     tree = cKDTree(xyz)
     pairs = tree.query_pairs(2.0 * float(r.max()), output_type="ndarray")
+    if body is not None and len(pairs):
+        pairs = pairs[body[pairs[:, 0]] != body[pairs[:, 1]]]
     if len(pairs) == 0:
         return np.zeros(0)
     d = np.linalg.norm(xyz[pairs[:, 0]] - xyz[pairs[:, 1]], axis=1)

@@ -33,11 +33,24 @@ INCOMPLETE, RUNNING, COMPLETE, FAILED, INTERRUPTED = (
 MANIFEST, RESULT, DECK = "manifest.json", "result.json", "in.lmp"
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_atomic(path: str | Path, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` so that readers see the old file or the new one, never half."""
+    """Write ``data`` to ``path`` so that readers see the old file or the new one, never half.
+
+    The one atomic writer of lmpdem: a temporary file in the same folder (made if missing),
+    flushed to disk, given the mode a plain ``open`` would (0666 less the user's umask, not the
+    temporary file's 0600), then renamed over ``path``.
+    """
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data.encode() if isinstance(data, str) else data)
             fh.flush()
@@ -58,13 +71,13 @@ def save_figure_atomic(fig: Any, path: str | Path, dpi: int = 120) -> Path:
     """Save a matplotlib figure to ``path`` via a temporary file and a rename, then close it."""
     import matplotlib.pyplot as plt
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp" + path.suffix)
-    fig.savefig(tmp, dpi=dpi)
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
     plt.close(fig)
-    os.replace(tmp, path)
-    return path
+    write_atomic(path, buf.getvalue())
+    return Path(path)
 
 
 def _json_default(o: Any) -> Any:

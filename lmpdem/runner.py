@@ -241,6 +241,17 @@ class Result:
         """Thermo tables of the run's log, one per ``run`` command."""
         return parse_log(self.run_dir / "log.lammps").thermo
 
+    def universe(self, dump: str | None = None) -> Any:
+        """The run's particle dump as an MDAnalysis ``Universe`` (:func:`lmpdem.analysis.universe`);
+        ``dump`` names the file when the folder holds more than one ``*.dump``."""
+        from .analysis import universe
+
+        dumps = sorted(p.name for p in self.run_dir.glob("*.dump"))
+        if dump is None and len(dumps) != 1:
+            raise RunFolderError(f"{self.run_dir} holds {len(dumps)} dump files "
+                                 f"({', '.join(dumps) or 'none'}); name one: universe(dump=...).")
+        return universe(self.run_dir / (dump or dumps[0]))
+
     def curve(self) -> dict[str, np.ndarray]:
         """The stress-strain curve of a compression test, as arrays (strain, stress_Pa,
         broken_bonds, step); an error for scenes that write none."""

@@ -88,3 +88,21 @@ def test_no_overwrite_of_a_finished_run(tmp_path):
 
     with pytest.raises(RunFolderError, match="--overwrite"):
         runner.write_deck("pour", SMALL, out=tmp_path / "d")
+
+
+@pytest.mark.engine
+def test_universe_opens_the_dump_in_box_coordinates(poured):
+    """MDAnalysis sees the same spheres as lmpdem's float64 reader: positions in the deck's
+    coordinates (the reader's shift by the box corner undone), radii as per-frame data."""
+    from lmpdem.logparse import read_dump_frames
+
+    u = poured.universe()
+    _, cols, data = read_dump_frames(poured.run_dir / "final.dump")[-1]
+    order = np.argsort(data[:, cols.index("id")])
+    xyz = data[order][:, [cols.index(c) for c in ("x", "y", "z")]]
+    assert len(u.atoms) == len(xyz) and (xyz[:, 0] < 0).any()
+    np.testing.assert_allclose(u.atoms.positions[np.argsort(u.atoms.ids)], xyz, atol=1e-7)
+    radius = u.trajectory.ts.data["radius"][np.argsort(u.atoms.ids)]
+    np.testing.assert_allclose(radius, data[order][:, cols.index("radius")], rtol=1e-6)
+    with pytest.raises(Exception, match="dump files"):
+        type(poured)(poured.run_dir.parent, "pour", {}, {}).universe()

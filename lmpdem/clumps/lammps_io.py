@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import shutil
 import tempfile
 from collections.abc import Iterable, Sequence
@@ -33,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import GeometryError, InputError, RunFolderError
+from ..runfolder import write_atomic
 from .model import Clump
 
 log = logging.getLogger(__name__)
@@ -89,22 +89,11 @@ def molecule_text(clump: Clump, atom_type: int = 1) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_molecule(clump: Clump, path: str | Path, atom_type: int = 1) -> Path:
     """Write one molecule template (atomically: a temp file renamed into place)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write(path, molecule_text(clump, atom_type))
+    write_atomic(path, molecule_text(clump, atom_type))
     return path
 
 
@@ -196,7 +185,7 @@ def write_rigid_infile(
     """Write :func:`rigid_infile_text` atomically."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write(path, rigid_infile_text(list(bodies)))
+    write_atomic(path, rigid_infile_text(list(bodies)))
     return path
 
 

@@ -1,5 +1,5 @@
 """``biaxial``: 2D packing of disks or PGF polygon clumps under a servo-controlled confining
-pressure on four walls (METHOD.md s. 7).
+pressure on four walls (docs/method.md s. 7).
 
 LAMMPS ``dimension 2`` with ``enforce2d``: bodies are disks (plain spheres in the plane) or
 the method's regular-polygon disk clumps (rigid bodies), sized by the area-equivalent

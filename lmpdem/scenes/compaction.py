@@ -55,6 +55,7 @@ from ..deck import render
 from ..engine import RunOutput
 from ..errors import InputError
 from ..logparse import read_dump_frames
+from ..measure import overlaps
 from ..params import Params, param
 from ..specimen.check import check_figure, check_table, gradation_check
 from ..specimen.delivery import Delivery, check_capacity, deliver
@@ -327,7 +328,7 @@ class CompactionScene(Scene):
         settled = bool(len(checks)) and bool(checks[-1, 3] > 0.5)
         rep = gradation_check(g, d.volume_by_group(),
                               sum(x["volume_m3"] for x in prepared.targets["groups"]))
-        ov = _body_overlaps(xyz[np.argsort(col["id"])], col["radius"][np.argsort(col["id"])],
+        ov = overlaps(xyz[np.argsort(col["id"])], col["radius"][np.argsort(col["id"])],
                             prepared.body_of_atom)
         r_min = float(col["radius"].min())
         values = {
@@ -356,17 +357,3 @@ class CompactionScene(Scene):
         }
         return Outcome(values, files={"gradation_check.txt": check_table(rep)},
                        figures={"gradation_check.png": check_figure(rep)})
-
-
-def _body_overlaps(xyz: np.ndarray, r: np.ndarray, body: np.ndarray | None) -> np.ndarray:
-    """Overlap depths (m) of touching spheres of different bodies."""
-    from scipy.spatial import cKDTree
-
-    pairs = cKDTree(xyz).query_pairs(2.0 * float(r.max()), output_type="ndarray")
-    if len(pairs) == 0:
-        return np.zeros(0)
-    if body is not None:
-        pairs = pairs[body[pairs[:, 0]] != body[pairs[:, 1]]]
-    dist = np.linalg.norm(xyz[pairs[:, 0]] - xyz[pairs[:, 1]], axis=1)
-    ov = r[pairs[:, 0]] + r[pairs[:, 1]] - dist
-    return ov[ov > 0]

@@ -1,4 +1,4 @@
-"""``triaxial``: 3D packing under a servo-controlled confining pressure (METHOD.md s. 7).
+"""``triaxial``: 3D packing under a servo-controlled confining pressure (docs/method.md s. 7).
 
 A loose random assembly of spheres or SAR ellipsoid clumps (rigid bodies) fills the initial
 specimen, a cylinder ``cylinder_diameter_m`` x ``height_m`` (100 mm x 200 mm); the lateral

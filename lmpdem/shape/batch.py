@@ -26,7 +26,6 @@ import csv
 import json
 import logging
 import math
-import os
 import re
 import sys
 from dataclasses import dataclass, field, fields
@@ -37,6 +36,7 @@ import numpy as np
 
 from ..checks import check_positive
 from ..errors import ImageError, InputError
+from ..runfolder import write_atomic
 from .image import list_images, read_image
 from .indices import ParticleShape, feret, max_axis, measure, thickness_indices
 from .polygon import DPParams, fit_polygon
@@ -377,17 +377,6 @@ def sieve_statistics(
 
 
 # ---------------------------------------------------------------- batch + safe writing
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("w", encoding="utf-8", newline="") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
 
 
 def _csv_text(rows: list[ParticleShape]) -> str:
