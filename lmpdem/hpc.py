@@ -98,7 +98,9 @@ def render_job(spec: JobSpec, run_dirs: list[str | Path], *, lmpdem: str | None 
     default_log = "lmpdem-%A_%a.out" if spec.scheduler == "slurm" else "lmpdem.out"
     launcher = spec.launcher if spec.launcher != "auto" else (
         "srun" if spec.scheduler == "slurm" else "mpiexec")
-    ctx = {**spec.to_dict(), "launcher": launcher, "runs": runs, "walltime_hours": _hours(spec.walltime), "lmpdem_version": __version__,
+    ctx = {**spec.to_dict(), "launcher": launcher, "runs": runs,
+           "walltime_hours": _hours(spec.walltime), "lmpdem_version": __version__,
+           "tasks_per_node": -(-spec.ntasks // spec.nodes), "last_index": len(runs) - 1,
            "lmpdem": lmpdem or str(Path(sys.executable).parent / "lmpdem"),
            "log_pattern": log_pattern or str(Path(runs[0]).parent / default_log),
            "followup": followup}

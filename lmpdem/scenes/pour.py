@@ -109,7 +109,7 @@ class PourScene(Scene):
             "scene": self.name, "title": self.summary, "lmpdem_version": __version__,
             "timestep_s": dt,
             "cylinder_radius_m": rc,
-            "box_half_m": rc + d,
+            "box_lo_m": -(rc + d), "box_hi_m": rc + d,
             "box_top_m": insert_hi + 2.0 * d,
             "insert_radius_m": r_ins,
             "insert_lo_m": insert_lo,
