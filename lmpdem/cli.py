@@ -83,6 +83,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_exe.add_argument("--np", type=int, default=1, help="MPI ranks")
     p_exe.add_argument("--launcher", choices=("mpiexec", "srun"),
                        help="MPI launcher (default: in-process for 1 rank, mpiexec above)")
+    p_exe.add_argument("--resume", action="store_true",
+                       help="a folder that already ran (killed, interrupted, requeued) is resumed "
+                            "from its last restart; a complete one is left as it is")
     p_sub = sub.add_parser(
         "submit", help="write run folder(s) and a SLURM/PBS batch script, and submit it",
         description="Write SCENE's run folder (or one per --sweep value, as a job array) and a "
@@ -168,7 +171,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         return 0
     if args.command == "execute":
         launcher = None if args.launcher is None else engine.launcher_command(args.launcher, args.np)
-        res = runner.execute(args.run_dir, np=args.np, launcher=launcher)
+        res = runner.execute(args.run_dir, np=args.np, launcher=launcher, resume_ok=args.resume)
         print(json.dumps({"run_dir": str(res.run_dir), **res.values}, indent=2, sort_keys=True))
         return 0
     if args.command == "report":
@@ -299,10 +302,28 @@ def status_lines(paths: list[str]) -> list[str]:
     folders = _folders(paths)
     rows = []
     for f in folders:
-        m = RunFolder.open(f).manifest
-        rows.append(f"{str(f):<40} {m.get('scene', '?'):<12} {m.get('status', '?'):<11} "
-                    f"{m.get('created', '')}  {m.get('ended', '')}")
+        rf = RunFolder.open(f)
+        m = rf.manifest
+        status = rf.live_status()
+        note = ""
+        if status != m.get("status"):
+            note = f"  (process gone{_last_step_note(rf)}; `lmpdem run ... --out {f} --resume`)"
+        rows.append(f"{str(f):<40} {m.get('scene', '?'):<12} {status:<11} "
+                    f"{m.get('created', '')}  {m.get('ended', '')}{note}")
     return rows or ["no run folders found"]
+
+
+def _last_step_note(rf: Any) -> str:
+    """``, last step N`` from the newest log of a run, or nothing."""
+    from .logparse import parse_log
+    from .runner import segment_files
+
+    path = rf.path / segment_files(len(rf.manifest.get("resumed", [])))[1]
+    try:
+        thermo = parse_log(path).thermo if path.exists() else []
+    except Exception:  # noqa: BLE001 - a log cut by a kill may end mid-line
+        return ""
+    return f", last step {int(thermo[-1]['Step'][-1])}" if thermo and len(thermo[-1].get("Step", [])) else ""
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,10 +25,13 @@ import importlib.metadata as metadata
 import logging
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -45,6 +48,11 @@ log = logging.getLogger(__name__)
 MODES = ("inprocess", "lmp", "mpiexec")
 LOG_NAME = "log.lammps"
 SCREEN_NAME = "screen.txt"
+#: written into the run's folder on SIGINT/SIGTERM: a deck that checks for it (``is_file``)
+#: ends its run at the next check and writes a restart; removed before every run
+STOP_NAME = "STOP"
+#: how long a subprocess run may take to stop after STOP is written before it is killed
+STOP_GRACE_S = 600.0
 
 
 @dataclass
@@ -229,14 +237,19 @@ def run_deck(
             "-log", log_name, "-nocite", *(extra_args or [])]
 
     bar = LogProgress(log_path, key=progress_key, enabled=progress)
+    stop = workdir / STOP_NAME
+    stop.unlink(missing_ok=True)
     t0 = time.perf_counter()
     lammps_error: str | None = None
     version = ""
-    with bar:
-        if mode == "inprocess":
-            lammps_error, version = _run_inprocess(args, workdir)
-        else:
-            lammps_error = _run_subprocess(args, workdir, mode, np, launcher)
+    try:
+        with bar, _term_as_interrupt():
+            if mode == "inprocess":
+                lammps_error, version = _run_inprocess(args, workdir, stop)
+            else:
+                lammps_error = _run_subprocess(args, workdir, mode, np, launcher, stop)
+    finally:
+        stop.unlink(missing_ok=True)  # the deck has read it (or ended) by now
     wall = time.perf_counter() - t0
 
     summary = parse_log(log_path) if log_path.exists() else LogSummary()
@@ -267,12 +280,38 @@ def _run_file(lmp, deck: str, failure: list[str], done: threading.Event) -> None
         done.set()
 
 
-def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
+@contextmanager
+def _term_as_interrupt() -> Iterator[None]:
+    """SIGTERM (what a scheduler or ``kill`` sends) ends a run the way Ctrl-C does."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def _ask_to_stop(stop: Path) -> None:
+    log.warning("interrupted: asking LAMMPS to stop at its next check (%s)", stop)
+    try:
+        stop.write_text("stop requested by lmpdem (SIGINT/SIGTERM)\n")
+    except OSError:
+        pass
+
+
+def _run_inprocess(args: list[str], workdir: Path, stop: Path) -> tuple[str | None, str]:
     """Run through the Python module; returns (error text or None, version).
 
-    The deck runs in a worker thread so that Ctrl-C reaches Python: it asks LAMMPS to time
+    The deck runs in a worker thread so that Ctrl-C or SIGTERM reaches Python: it writes the
+    stop file (a deck that checks it writes a restart after its run) and asks LAMMPS to time
     out, again for every later run of the deck (each stops at its first timeout check), then
-    re-raises.
+    re-raises ``KeyboardInterrupt``.
     """
     here = os.getcwd()
     os.chdir(workdir)
@@ -293,6 +332,8 @@ def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
             try:
                 done.wait(0.2)
             except KeyboardInterrupt:
+                if not interrupted:
+                    _ask_to_stop(stop)
                 interrupted = True
             if interrupted:
                 # each `run` restarts LAMMPS's timeout clock: keep asking until the deck ends
@@ -308,15 +349,32 @@ def _run_inprocess(args: list[str], workdir: Path) -> tuple[str | None, str]:
         os.chdir(here)
 
 
+def _ignore_sigint() -> None:  # pragma: no cover - runs in the child before exec
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _run_subprocess(args: list[str], workdir: Path, mode: str, np: int,
-                    launcher: list[str] | None) -> str | None:
+                    launcher: list[str] | None, stop: Path) -> str | None:
+    """Run ``lmp`` (or the MPI launcher) as a child. The child ignores SIGINT, so a Ctrl-C at
+    the terminal reaches only lmpdem, which (like on SIGTERM) writes the stop file and waits
+    up to :data:`STOP_GRACE_S` for the deck to stop and write its restart, then re-raises."""
     cmd = [_bin("lmp"), *args]
     if mode == "mpiexec":
         cmd = [*(launcher or [_bin("mpiexec"), "-n", str(np)]), *cmd]
     log.debug("running %s in %s", " ".join(cmd), workdir)
     with open(workdir / SCREEN_NAME, "wb") as screen:
-        proc = subprocess.run(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT,
-                              env=_environment(), check=False)
+        proc = subprocess.Popen(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT,
+                                env=_environment(), preexec_fn=_ignore_sigint)
+        try:
+            proc.wait()
+        except KeyboardInterrupt:
+            _ask_to_stop(stop)
+            try:
+                proc.wait(timeout=STOP_GRACE_S)
+            except (subprocess.TimeoutExpired, KeyboardInterrupt):
+                proc.kill()
+                proc.wait()
+            raise
     if proc.returncode == 0:
         return None
     text = (workdir / SCREEN_NAME).read_text(errors="replace")

@@ -19,9 +19,13 @@ import json
 import os
 import platform
 import shutil
+import socket
 import sys
 import tempfile
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +35,9 @@ from .errors import RunFolderError
 INCOMPLETE, RUNNING, COMPLETE, FAILED, INTERRUPTED = (
     "incomplete", "running", "complete", "failed", "interrupted")
 MANIFEST, RESULT, DECK = "manifest.json", "result.json", "in.lmp"
+HEARTBEAT = ".heartbeat"
+#: seconds between heartbeats of a running run, and the age at which a heartbeat is stale
+HEARTBEAT_S, STALE_S = 15.0, 120.0
 
 
 def _umask() -> int:
@@ -161,6 +168,44 @@ class RunFolder:
             raise RunFolderError(f"figure {name!r} would land outside {self.path}.")
         return save_figure_atomic(fig, target)
 
+    @contextmanager
+    def heartbeat(self, every_s: float = HEARTBEAT_S) -> Iterator[None]:
+        """While the block runs, touch ``.heartbeat`` every ``every_s`` seconds; the manifest's
+        ``process`` (host, pid, start) says who runs the folder, so :meth:`live_status` can tell
+        a live run from one whose process is gone."""
+        self.update(process={"host": socket.gethostname(), "pid": os.getpid(), "started": _now()})
+        beat = self.path / HEARTBEAT
+        stop = threading.Event()
+
+        def loop() -> None:
+            while True:
+                beat.touch()
+                if stop.wait(every_s):
+                    return
+
+        thread = threading.Thread(target=loop, name="heartbeat", daemon=True)
+        thread.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            thread.join(timeout=5)
+
+    def live_status(self) -> str:
+        """The status, with a ``running`` folder whose process is gone read as ``interrupted``:
+        on this host, its pid is no longer alive; elsewhere, its heartbeat is older than
+        :data:`STALE_S` (a killed run never marks itself)."""
+        status = str(self.manifest.get("status", "?"))
+        if status != RUNNING:
+            return status
+        proc = self.manifest.get("process") or {}
+        if proc.get("host") == socket.gethostname() and proc.get("pid"):
+            return RUNNING if _alive(int(proc["pid"])) else INTERRUPTED
+        beat = self.path / HEARTBEAT
+        if beat.exists() and time.time() - beat.stat().st_mtime < STALE_S:
+            return RUNNING
+        return INTERRUPTED
+
     def mark(self, status: str, **fields: Any) -> None:
         """Set the status (and the end time for a final one)."""
         self.manifest["status"] = status
@@ -180,6 +225,19 @@ class RunFolder:
                 f"run in {self.path} is {self.manifest.get('status')!r}, not complete; "
                 "rerun it (or resume it) before reading results.")
         return json.loads((self.path / RESULT).read_text())
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process of that number
+        return True
+    try:  # a zombie (killed, not yet reaped) is no live run
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except (OSError, IndexError):
+        return True
 
 
 def _status_of(p: Path) -> str:

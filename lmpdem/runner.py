@@ -21,7 +21,9 @@ from .engine import run_deck
 from .errors import EngineError, InputError, RunFolderError
 from .logparse import parse_log
 from .params import Params, load_toml
-from .runfolder import COMPLETE, DECK, FAILED, INTERRUPTED, RUNNING, RunFolder
+from .runfolder import COMPLETE, DECK, FAILED, HEARTBEAT, INTERRUPTED, RUNNING, RunFolder
+
+LOG = "log.lammps"
 from .scenes import Prepared, Scene, get_scene
 from .scenes.base import MAIN, Outcome, Results, Stage, Step
 
@@ -86,14 +88,23 @@ def run(scene: str, params: Params | dict[str, Any] | None = None, *, out: str |
 
 
 def execute(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
-            launcher: list[str] | None = None, progress: bool | None = None) -> Result:
+            launcher: list[str] | None = None, progress: bool | None = None,
+            resume_ok: bool = False) -> Result:
     """Run a folder written by :func:`write_deck` (e.g. inside a batch job) and analyse it.
 
     The scene is prepared again from the manifest's parameters and must give the deck that is
-    in the folder, so an edited or foreign deck is refused rather than misread.
+    in the folder, so an edited or foreign deck is refused rather than misread. With
+    ``resume_ok`` (``lmpdem execute --resume``, what batch scripts call, so a requeued task
+    carries on) a folder that already ran is resumed from its restart, and a complete one
+    returns its result.
     """
     mode = _mode(np, mode if launcher is None else "mpiexec")
     rf = RunFolder.open(run_dir)
+    if resume_ok and rf.manifest.get("status") == COMPLETE:
+        return Result.load(rf.path)
+    if resume_ok and rf.manifest.get("run") and \
+            hasattr(get_scene(str(rf.manifest.get("scene"))), "resume_point"):
+        return resume(rf.path, np=np, mode=mode, launcher=launcher, progress=progress)
     if rf.manifest.get("status") == COMPLETE:
         raise RunFolderError(f"run in {rf.path} is already complete; write a new folder to rerun.")
     sc = get_scene(str(rf.manifest.get("scene")))
@@ -106,17 +117,25 @@ def execute(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
 
 
 RESTART_GLOB = "restart.*.bin"
-RESUME_DECK, RESUME_LOG = "in.resume.lmp", "log.resume.lammps"
+
+
+def segment_files(k: int) -> tuple[str, str]:
+    """Deck and log of run segment ``k``: 0 is the first run, 1, 2, ... the resumed ones."""
+    return (DECK, LOG) if k == 0 else (f"in.resume.{k}.lmp", f"log.resume.{k}.lammps")
 
 
 def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
            launcher: list[str] | None = None, progress: bool | None = None) -> Result:
-    """Pick up a killed or interrupted run from its newest readable restart file.
+    """Pick up a killed or interrupted run from its newest usable restart file.
 
-    The scene prepares a resume deck (``in.resume.lmp``: ``read_restart`` then the same
-    settings and the remaining steps); the first log and deck stay as they were. Granular
-    runs do not restart bit for bit (docs/engine.md), so a resumed result matches an uninterrupted
-    one within a tolerance, not exactly.
+    Each resume is a new segment with its own deck and log (``in.resume.K.lmp``,
+    ``log.resume.K.lammps``); nothing of an earlier segment is changed. The scene prepares the
+    segment's deck from the restart (``read_restart``, the rigid bodies' state written with it,
+    the same styles, fixes, computes and time step as the first run, the remaining steps) and
+    the run's results are the join of all segments. A restart whose companion files are not of
+    its step (a kill between two writes) is passed over for an older one. Granular contacts do
+    not restart bit for bit (docs/engine.md), so a resumed result matches an uninterrupted one
+    within a tolerance, not exactly.
     """
     from .engine import restart_step
 
@@ -125,28 +144,42 @@ def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
     if rf.manifest.get("status") == COMPLETE:
         log.info("run in %s is already complete; nothing to resume", rf.path)
         return Result.load(rf.path)
+    if rf.live_status() == RUNNING:
+        proc = rf.manifest.get("process", {})
+        raise RunFolderError(f"run in {rf.path} is still running (pid {proc.get('pid')} on "
+                             f"{proc.get('host')}); stop it first, or wait.")
     sc = get_scene(str(rf.manifest.get("scene")))
     if not hasattr(sc, "resume_point"):
         raise RunFolderError(f"scene {sc.name!r} cannot resume; rerun it into a new folder.")
     p = sc.Params.from_mapping(rf.manifest.get("parameters", {}),
                                source=str(rf.path / "manifest.json"))
-    candidates = sorted(rf.path.glob(RESTART_GLOB), key=lambda f: f.stat().st_mtime, reverse=True)
-    found = [(f, restart_step(f)) for f in candidates]
-    usable = [(f, st) for f, st in found if st is not None]
-    if not usable:
-        raise RunFolderError(
-            f"{rf.path} has no readable restart file ({RESTART_GLOB}); the run wrote none "
-            "before it stopped (set restart_every) — rerun it into a new folder.")
-    restart_file, step = usable[0]
-    point, cut = sc.resume_point(rf.path, restart_file.name, step)  # type: ignore[attr-defined]
-    prepared = sc.prepare(p, resume=point)  # type: ignore[call-arg]
-    rf.write_inputs({RESUME_DECK: prepared.deck, **cut})
     history = list(rf.manifest.get("resumed", []))
-    history.append({"restart_file": restart_file.name, "step": step,
-                    "previous_status": rf.manifest.get("status")})
+    segment = len(history) + 1
+    found = [(f, restart_step(f)) for f in rf.path.glob(RESTART_GLOB)]
+    usable = sorted(((st, f.stat().st_mtime, f) for f, st in found if st is not None),
+                    reverse=True)
+    point, skipped = None, []
+    for step, _, f in usable:
+        try:
+            point = sc.resume_point(rf.path, f.name, step, segment)  # type: ignore[attr-defined]
+            break
+        except RunFolderError as exc:
+            skipped.append(str(exc))
+            log.warning("passing over %s: %s", f.name, exc)
+    if point is None:
+        raise RunFolderError(
+            f"{rf.path} has no readable restart file ({RESTART_GLOB}) it can resume from; the run wrote none "
+            "before it stopped (set restart_every) — rerun it into a new folder."
+            + (f" Passed over: {'; '.join(skipped)}" if skipped else ""))
+    prepared = sc.prepare(p, resume=point)  # type: ignore[call-arg]
+    deck, log_name = segment_files(segment)
+    rf.write_inputs({deck: prepared.deck})
+    history.append({"segment": segment, "restart_file": point["restart_file"],
+                    "step": point["step"], "deck": deck, "log": log_name,
+                    "previous_status": rf.live_status(), "passed_over": skipped})
     rf.update(resumed=history)
     return _execute(sc, p, prepared, rf, np=np, mode=mode, progress=progress, launcher=launcher,
-                    deck=RESUME_DECK, log_name=RESUME_LOG)
+                    deck=deck, log_name=log_name)
 
 
 def _mode(np: int, mode: str | None) -> str:
@@ -157,18 +190,25 @@ def _mode(np: int, mode: str | None) -> str:
 
 def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int, mode: str,
              progress: bool | None, launcher: list[str] | None = None, deck: str = DECK,
-             log_name: str = "log.lammps") -> Result:
+             log_name: str = LOG) -> Result:
     """The one executor: run the main deck, then every later stage in order (writing each
     deck's or step's files first and after), then ``analyze``; write what it returns and
     ``result.json``. Each stage's wall time goes into the manifest's ``timings_s``."""
+    segments = _segment_times(rf)  # before the manifest says who runs now
     rf.mark(RUNNING, run={"mode": mode, "np": np, "launcher": launcher, "deck": deck})
     timings = dict(rf.manifest.get("timings_s", {}))
     stage_times: dict[str, float] = {}
     try:
         t0 = time.perf_counter()
-        output = run_deck(deck, rf.path, mode=mode, np=np, progress=progress,
-                          progress_key=sc.progress_key, launcher=launcher, log_name=log_name)
-        timings.update(lammps=time.perf_counter() - t0, lammps_loop=output.loop_time_s)
+        with rf.heartbeat():
+            output = run_deck(deck, rf.path, mode=mode, np=np, progress=progress,
+                              progress_key=sc.progress_key, launcher=launcher, log_name=log_name)
+        segments.append({"deck": deck, "log": log_name, "lammps_s": time.perf_counter() - t0,
+                         "lammps_loop_s": output.loop_time_s})
+        # over all segments (a killed segment counts from its start to its last heartbeat)
+        timings.update(lammps=sum(s["lammps_s"] for s in segments),
+                       lammps_loop=sum(s.get("lammps_loop_s") or 0.0 for s in segments),
+                       segments=segments)
         results: Results = {MAIN: output}
         for stage in prepared.after:
             t1 = time.perf_counter()
@@ -183,7 +223,11 @@ def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int
         rf.mark(FAILED, error=str(exc))
         raise
     except KeyboardInterrupt:
-        rf.mark(INTERRUPTED, error="interrupted by the user")
+        segments.append({"deck": deck, "log": log_name, "lammps_s": time.perf_counter() - t0,
+                         "interrupted": True})
+        timings.update(lammps=sum(s["lammps_s"] for s in segments), segments=segments)
+        rf.mark(INTERRUPTED, error="interrupted (SIGINT/SIGTERM); resume with --resume",
+                timings_s=timings)
         raise
     except Exception as exc:
         rf.mark(FAILED, error=f"{type(exc).__name__}: {exc}")
@@ -195,6 +239,25 @@ def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int
     rf.write_result({"scene": sc.name, "values": outcome.values})
     log.info("%s finished in %.1f s: %s", sc.name, time.perf_counter() - t0, rf.path)
     return Result(rf.path, sc.name, outcome.values, rf.manifest)
+
+
+def _segment_times(rf: RunFolder) -> list[dict[str, Any]]:
+    """The wall times of the run's earlier segments: recorded ones as they are; a segment that
+    was killed (its process gone, nothing recorded) from its start to its last heartbeat."""
+    timings = rf.manifest.get("timings_s", {})
+    segments = list(timings.get("segments", []))
+    run = rf.manifest.get("run") or {}
+    recorded = {s["deck"] for s in segments}
+    if rf.manifest.get("status") in (RUNNING, INTERRUPTED) and run.get("deck") not in recorded \
+            and run.get("deck"):
+        beat = rf.path / HEARTBEAT
+        start = (rf.manifest.get("process") or {}).get("started")
+        seconds = None
+        if beat.exists() and start:
+            seconds = beat.stat().st_mtime - time.mktime(time.strptime(start, "%Y-%m-%dT%H:%M:%S%z"))
+        segments.append({"deck": run["deck"], "lammps_s": max(0.0, seconds or 0.0),
+                         "killed": True, "estimate": "process start to last heartbeat"})
+    return segments
 
 
 def _run_stage(stage: Stage, rf: RunFolder, results: Results, *, np: int, mode: str,
@@ -238,8 +301,23 @@ class Result:
         return self.values[key]
 
     def thermo(self) -> list[dict[str, np.ndarray]]:
-        """Thermo tables of the run's log, one per ``run`` command."""
-        return parse_log(self.run_dir / "log.lammps").thermo
+        """Thermo tables of the run, one per ``run`` command, over all its segments: a segment
+        that was resumed counts up to the restart step the later segments resumed from, so no
+        step is doubled."""
+        resumed = self.manifest.get("resumed", [])
+        logs = [LOG, *(r.get("log") or segment_files(r.get("segment", k + 1))[1]
+                       for k, r in enumerate(resumed))]
+        cuts = [r["step"] for r in resumed]
+        tables: list[dict[str, np.ndarray]] = []
+        for k, name in enumerate(logs):
+            limit = min(cuts[k:]) if cuts[k:] else None
+            for table in parse_log(self.run_dir / name).thermo if (self.run_dir / name).exists() \
+                    else []:
+                keep = np.ones(len(table["Step"]), bool) if limit is None \
+                    else table["Step"] <= limit
+                if keep.any():
+                    tables.append({c: v[keep] for c, v in table.items()})
+        return tables
 
     def universe(self, dump: str | None = None) -> Any:
         """The run's particle dump as an MDAnalysis ``Universe`` (:func:`lmpdem.analysis.universe`);

@@ -28,10 +28,50 @@ def test_golden_decks_fresh_and_resume(golden):
     p = UniaxialParams(**SMALL, restart_every=1000)
     golden("uniaxial_small.lmp", sc.prepare(p).deck)
     resume = sc.prepare(p, resume={"restart_file": "restart.a.bin", "step": 3000,
-                                   "peak_Pa": 1.5e5}).deck
+                                   "peak_Pa": 1.5e5, "segment": 1}).deck
     golden("uniaxial_small_resume.lmp", resume)
     assert "read_restart    restart.a.bin" in resume and "read_data" not in resume
-    assert "bond_style" not in resume  # styles and per-bond state come from the restart
+    assert "bond_style" not in resume  # bond style and per-bond state come from the restart
+
+
+def _commands(deck: str) -> list[str]:
+    return [" ".join(ln.split("#", 1)[0].split()) for ln in deck.splitlines()
+            if ln.split("#", 1)[0].strip()]
+
+
+@pytest.mark.parametrize("specimen", ["cylinder", "bodies"])
+def test_resume_deck_sets_up_what_the_first_segment_had(specimen, tmp_path):
+    """Command by command, a resumed segment's deck is the first one's except what the restart
+    itself restores (the atoms and bonds, the platen groups) and what names the segment: the
+    same units, communication and neighbour settings, pair style, time step, fixes, computes and
+    outputs; rigid bodies from the state file written beside the restart."""
+    sc = get_scene("uniaxial")
+    p = UniaxialParams(**SMALL, restart_every=1000)
+    if specimen == "bodies":
+        spec = runner.run("specimen", {"gradation": "AC-16", "specimen_diameter_m": 0.03,
+                                       "specimen_height_m": 0.03, "column_height_m": 0.06,
+                                       "hold_max_time_s": 0.01, "seed": 2},
+                          out=tmp_path / "spec", progress=False)
+        p = UniaxialParams(specimen=str(spec.run_dir), rate_speedup=1000.0, restart_every=1000)
+    point = {"restart_file": "restart.a.bin", "step": 3000, "peak_Pa": 1.5e5, "segment": 2,
+             "rigid_file": "restart.a.bin.rigid"}
+    fresh, resumed = _commands(sc.prepare(p).deck), _commands(sc.prepare(p, resume=point).deck)
+    restored = ("read_data", "set type", "region near_", "group near_", "group top_",
+                "group bottom_", "bond_style", "bond_coeff")
+    only_fresh = [c for c in fresh if c not in resumed]
+    only_resumed = [c for c in resumed if c not in fresh]
+    segment = ("fix curve", "variable peak ")  # its own curve file; the running peak so far
+    assert all(c.startswith(restored) for c in only_fresh if "rigid/small" not in c
+               and not c.startswith(segment)), only_fresh
+    assert only_resumed[0] == "read_restart restart.a.bin"
+    assert [c for c in only_resumed[1:] if not c.startswith(segment)] == (
+        ["fix bodies aggregate rigid/small molecule infile restart.a.bin.rigid"]
+        if specimen == "bodies" else [])
+    assert "stress_strain.2.txt" in next(c for c in only_resumed if c.startswith("fix curve"))
+    for must in ("pair_style granular", "comm_modify vel yes", "neighbor", "neigh_modify",
+                 "timestep", "special_bonds"):
+        assert [c for c in fresh if c.startswith(must)] == \
+            [c for c in resumed if c.startswith(must)], must
 
 
 def test_summary_of_a_known_curve():

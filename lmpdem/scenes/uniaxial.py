@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,8 @@ import numpy as np
 
 from .. import __version__
 from ..deck import render
-from ..errors import InputError
+from ..engine import STOP_NAME
+from ..errors import InputError, RunFolderError
 from ..clumps.lammps_io import scale_infile_masses
 from ..specimen.datafile import largest_body_extent_m
 from ..specimen.folder import INFILE, SpecimenFiles, load_specimen, mortar_density
@@ -45,6 +47,9 @@ from .base import Outcome, Prepared, Results, Scene
 log = logging.getLogger(__name__)
 
 CURVE = "stress_strain.txt"
+#: a run asked to stop (SIGINT/SIGTERM: :mod:`lmpdem.engine` writes ``STOP_NAME``) ends at its
+#: next check and writes this restart to resume from
+STOP_RESTART = "restart.stop.bin"
 LAB_RATE_M_S = 2e-3 / 60.0  # 2 mm/min
 
 
@@ -155,7 +160,9 @@ class UniaxialScene(Scene):
         intact = 2 * int(meta["n_bonds"])  # nbond/atom counts each bond on both atoms (newton off)
         ctx: dict[str, Any] = {
             "scene": self.name, "title": self.summary, "lmpdem_version": __version__,
-            "resume": resume is not None, "restart_file": (resume or {}).get("restart_file", ""),
+            "restart_file": (resume or {}).get("restart_file", ""),
+            "bodies_infile": (resume or {}).get("rigid_file", INFILE),
+            "stop_file": STOP_NAME, "stop_restart": STOP_RESTART,
             "has_bodies": has_bodies,
             "mortar_density_scaled_kg_m3": (rho if p.mass_scale != 1.0 else None),
             "mass_scale": p.mass_scale,
@@ -171,9 +178,10 @@ class UniaxialScene(Scene):
             # spheres farther from a platen than this cannot reach it before strain_max
             "platen_band_m": 3.0 * d + p.strain_max * H, "area_m2": math.pi * D**2 / 4.0, "height_m": H,
             "intact_bond_sum": intact, "thermo_every": p.thermo_every,
-            "print_every": chunk // p.curve_points_per_check, "curve_file": CURVE,
-            "curve_mode": "append" if resume else "file",
-            "curve_title": "" if resume else ' title "# step strain stress_Pa broken_bonds"',
+            "print_every": chunk // p.curve_points_per_check,
+            "curve_file": curve_file((resume or {}).get("segment", 0)), "curve_mode": "file",
+            "curve_title": ' title "# step strain stress_Pa broken_bonds' + (
+                f' (segment {resume["segment"]}, from step {resume["step"]})"' if resume else '"'),
             "restart_every": p.restart_every, "post_peak_fraction": p.post_peak_fraction,
             "peak_stress_start": float((resume or {}).get("peak_Pa", 0.0)),
             "chunk_steps": chunk, "max_step": max_step,
@@ -187,23 +195,36 @@ class UniaxialScene(Scene):
                    "viscosity_scale": 1.0 / p.rate_speedup, "timestep_used_s": dt}
         return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
-    def resume_point(self, run_dir: Path, restart_file: str, step: int
-                     ) -> tuple[dict[str, Any], dict[str, str]]:
-        """Where a resumed run starts (the restart file, and the running peak so far), and the
-        stress-strain file cut back to the restart's step, for the runner to write."""
-        path = run_dir / CURVE
-        lines = path.read_text().splitlines(keepends=True) if path.exists() else []
-        kept = [ln for ln in lines if ln.startswith("#") or int(float(ln.split()[0])) <= step]
-        stresses = [float(ln.split()[2]) for ln in kept if not ln.startswith("#")]
-        point = {"restart_file": restart_file, "step": step,
-                 "peak_Pa": max(stresses) if stresses else 0.0}
-        return point, {CURVE: "".join(kept)}
+    def resume_point(self, run_dir: Path, restart_file: str, step: int, segment: int
+                     ) -> dict[str, Any]:
+        """Where resumed segment ``segment`` starts: the restart file, the rigid bodies' state
+        written with it (``<restart>.rigid``, which must be of the same step), and the running
+        peak of the curve so far (all earlier segments joined up to ``step``). Reads only.
+
+        Raises:
+            RunFolderError: the bodies' file is missing or of another step (a kill between the
+                two writes); the runner then tries an older restart.
+        """
+        point: dict[str, Any] = {"restart_file": restart_file, "step": step, "segment": segment}
+        if (run_dir / INFILE).is_file():
+            rigid = run_dir / f"{restart_file}.rigid"
+            found = rigid_file_step(rigid)
+            if found != step:
+                raise RunFolderError(f"{rigid} is {'missing' if found is None else f'of step {found}'}"
+                                     f", not of the restart's step {step}.")
+            point["rigid_file"] = rigid.name
+        curve = joined_curve(run_dir, upto_step=step)
+        point["peak_Pa"] = float(curve[:, 2].max()) if len(curve) else 0.0
+        return point
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
                 params: Params) -> Outcome:
         p = params
         assert isinstance(p, UniaxialParams)
-        curve = read_curve(run_dir / CURVE)
+        curve = joined_curve(run_dir)
+        if not len(curve):
+            raise InputError(f"{run_dir} holds no stress-strain points; the run stopped before "
+                             "loading.")
         res = summarize_curve(curve, p.post_peak_fraction)
         meta = prepared.derived["specimen"]
         d = float(meta["fill_diameter_m"])
@@ -229,13 +250,54 @@ class UniaxialScene(Scene):
                        figures={"stress_strain.png": curve_figure(curve, res)})
 
 
+def curve_file(segment: int) -> str:
+    """The stress-strain file of a segment: the first run's, then one per resumed segment."""
+    return CURVE if segment == 0 else CURVE.replace(".txt", f".{segment}.txt")
+
+
 def read_curve(path: Path) -> np.ndarray:
-    """The deck's stress-strain file: columns step, strain, stress (Pa), broken bonds."""
+    """A stress-strain file: columns step, strain, stress (Pa), broken bonds (maybe no rows)."""
+    if not path.is_file():
+        return np.zeros((0, 4))
     data = np.loadtxt(path, comments="#", ndmin=2)
-    if data.size == 0:
-        raise InputError(f"{path} holds no stress-strain points; the run stopped before loading.")
-    _, idx = np.unique(data[:, 0], return_index=True)  # a resumed run may repeat a step
-    return data[np.sort(idx)]
+    return data.reshape(-1, 4)
+
+
+_FROM = re.compile(r"\(segment \d+, from step (\d+)\)")
+
+
+def joined_curve(run_dir: Path, upto_step: int | None = None) -> np.ndarray:
+    """The curve of all segments joined: each segment's points up to the restart step the next
+    one resumed from (its header says which: a killed segment ran on past its last restart,
+    and those points are replaced by the next segment's), then the last segment whole;
+    ``upto_step`` cuts the end. No point is doubled and none is missing."""
+    segments, starts = [], []
+    k = 0
+    while (run_dir / curve_file(k)).is_file():
+        path = run_dir / curve_file(k)
+        segments.append(read_curve(path))
+        m = _FROM.search(path.read_text().split("\n", 1)[0])
+        starts.append(int(m.group(1)) if m else 0)
+        k += 1
+    parts = []
+    for j, seg in enumerate(segments):
+        later = starts[j + 1:]  # a segment counts up to the earliest restart resumed after it
+        parts.append(seg[seg[:, 0] <= min(later)] if later else seg)
+    curve = np.concatenate(parts) if parts else np.zeros((0, 4))
+    if upto_step is not None:
+        curve = curve[curve[:, 0] <= upto_step]
+    return curve
+
+
+def rigid_file_step(path: Path) -> int | None:
+    """The time step in the header of a ``fix rigid/small`` state file (None if unreadable)."""
+    try:
+        with open(path) as fh:
+            head = fh.readline()
+    except OSError:
+        return None
+    m = re.search(r"on timestep (\d+)", head)
+    return int(m.group(1)) if m else None
 
 
 def summarize_curve(curve: np.ndarray, post_peak_fraction: float) -> dict[str, Any]:

@@ -14,4 +14,5 @@ module load openmpi/4.1
 export OMP_NUM_THREADS=1
 RUNS=( '/scratch/r 1' /scratch/r2 )
 RUN_DIR="${RUNS[${SLURM_ARRAY_TASK_ID:-0}]}"
-/opt/venv/bin/lmpdem execute "$RUN_DIR" --np 8 --launcher srun
+# --resume: a requeued task carries on from the run's last restart
+/opt/venv/bin/lmpdem execute "$RUN_DIR" --np 8 --launcher srun --resume
