@@ -195,8 +195,11 @@ def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int
     deck's or step's files first and after), then ``analyze``; write what it returns and
     ``result.json``. Each stage's wall time goes into the manifest's ``timings_s``."""
     segments = _segment_times(rf)  # before the manifest says who runs now
-    rf.mark(RUNNING, run={"mode": mode, "np": np, "launcher": launcher, "deck": deck})
     timings = dict(rf.manifest.get("timings_s", {}))
+    if segments:  # saved now: a kill of this segment must not lose the earlier ones
+        timings["segments"] = segments
+    rf.mark(RUNNING, run={"mode": mode, "np": np, "launcher": launcher, "deck": deck},
+            timings_s=timings)
     stage_times: dict[str, float] = {}
     try:
         t0 = time.perf_counter()
@@ -302,8 +305,8 @@ class Result:
 
     def thermo(self) -> list[dict[str, np.ndarray]]:
         """Thermo tables of the run, one per ``run`` command, over all its segments: a segment
-        that was resumed counts up to the restart step the later segments resumed from, so no
-        step is doubled."""
+        that was resumed counts up to (not including) the restart step the later segments
+        resumed from, whose first line is that step, so no step is doubled."""
         resumed = self.manifest.get("resumed", [])
         logs = [LOG, *(r.get("log") or segment_files(r.get("segment", k + 1))[1]
                        for k, r in enumerate(resumed))]
@@ -314,7 +317,7 @@ class Result:
             for table in parse_log(self.run_dir / name).thermo if (self.run_dir / name).exists() \
                     else []:
                 keep = np.ones(len(table["Step"]), bool) if limit is None \
-                    else table["Step"] <= limit
+                    else table["Step"] < limit
                 if keep.any():
                     tables.append({c: v[keep] for c, v in table.items()})
         return tables

@@ -1,0 +1,174 @@
+"""A uniaxial test killed twice (SIGKILL of its whole process group, between restarts) and
+resumed twice continues the same physics and loses nothing; SIGTERM ends a run like Ctrl-C."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lmpdem import runner
+from lmpdem.logparse import parse_log
+from lmpdem.runfolder import RunFolder
+
+CYLINDER = {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 1000.0, "restart_every": 2000}
+SPECIMEN = {"gradation": "AC-16", "specimen_diameter_m": 0.03, "specimen_height_m": 0.03,
+            "column_height_m": 0.06, "hold_max_time_s": 0.01, "seed": 2}
+
+
+def _cli(*args: str, **kw) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "lmpdem.cli", *args], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True, **kw)
+
+
+def _restart_writes(folder: Path) -> set[tuple[str, int]]:
+    """The restart files and their modification times (each write changes one)."""
+    return {(f.name, f.stat().st_mtime_ns) for f in folder.glob("restart.*.bin")}
+
+
+def _kill_between_restarts(proc: subprocess.Popen, folder: Path, writes: int) -> None:
+    """Let the run write ``writes`` more restart files, then SIGKILL its process group at once
+    (so not at a restart step: the next restart is restart_every steps away)."""
+    seen = _restart_writes(folder)
+    deadline = time.time() + 300
+    new = 0
+    while new < writes and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+        now = _restart_writes(folder)
+        new += len(now - seen)
+        seen = now
+    assert proc.poll() is None, "the run ended before it could be killed"
+    time.sleep(0.3)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+
+def _thermo_at(log: Path, step: int, col: str) -> float:
+    for table in parse_log(log).thermo:
+        hit = np.nonzero(table["Step"] == step)[0]
+        if len(hit):
+            return float(table[col][hit[0]])
+    raise AssertionError(f"no thermo line at step {step} in {log}")
+
+
+def _kill_resume_twice(out: Path, scene_args: list[str]) -> dict:
+    proc = _cli("run", "uniaxial", "--out", str(out), *scene_args)
+    _kill_between_restarts(proc, out, 1)
+    rf = RunFolder.open(out)
+    assert rf.manifest["status"] == "running" and rf.live_status() == "interrupted"
+    status = subprocess.run([sys.executable, "-m", "lmpdem.cli", "status", str(out)],
+                            capture_output=True, text=True).stdout
+    assert "interrupted" in status and "last step" in status
+    proc = _cli("run", "uniaxial", "--out", str(out), "--resume")
+    _kill_between_restarts(proc, out, 2)
+    r = subprocess.run([sys.executable, "-m", "lmpdem.cli", "run", "uniaxial", "--out", str(out),
+                        "--resume"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return json.loads((out / "manifest.json").read_text())
+
+
+def _check_joined(out: Path, man: dict, uninterrupted: runner.Result, *,
+                  same_builds: bool) -> runner.Result:
+    res = runner.Result.load(out)
+    assert man["status"] == "complete" and [s["segment"] for s in man["resumed"]] == [1, 2]
+    for k in (1, 2):  # every segment keeps its own deck, log and curve
+        for name in (f"in.resume.{k}.lmp", f"log.resume.{k}.lammps", f"stress_strain.{k}.txt"):
+            assert (out / name).is_file(), name
+    assert (out / "in.lmp").is_file() and (out / "log.lammps").is_file()
+    curve = res.curve()
+    steps = curve["step"]
+    assert (np.diff(steps) > 0).all(), "a step is doubled or out of order"
+    every = steps[1] - steps[0]
+    assert np.array_equal(steps, np.arange(len(steps)) * every), "the joined curve has a gap"
+    ref = uninterrupted.curve()["step"]
+    n = min(len(ref), len(steps))  # a chaotic run may reach its stop a few points apart
+    assert np.array_equal(steps[:n], ref[:n])
+    thermo_steps = np.concatenate([t["Step"] for t in res.thermo()])
+    assert (np.diff(thermo_steps) >= 0).all() and len(set(thermo_steps)) == len(thermo_steps)
+    seg = man["timings_s"]["segments"]
+    assert len(seg) == 3 and man["timings_s"]["lammps"] == pytest.approx(
+        sum(s["lammps_s"] for s in seg))
+    # each resumed segment starts from its restart with the state the killed run had there
+    for entry in man["resumed"]:
+        step, log = entry["step"], out / entry["log"]
+        earlier = [out / "log.lammps", *(out / e["log"] for e in man["resumed"]
+                                        if e["segment"] < entry["segment"])]
+        before = next(_thermo_at(lg, step, "c_kinetic") for lg in reversed(earlier)
+                      if _has_step(lg, step))
+        assert _thermo_at(log, step, "c_kinetic") == pytest.approx(before, rel=1e-9, abs=1e-18)
+        cutoff = re.search(r"master list distance cutoff = (\S+)", log.read_text()).group(1)
+        assert cutoff == re.search(r"master list distance cutoff = (\S+)",
+                                   (out / "log.lammps").read_text()).group(1)
+    if not same_builds:  # a chaotic specimen: bench/resume.py compares its cost with the spread
+        return res
+    # the neighbour search of the segment that ran to the end is an uninterrupted run's: the
+    # same number of builds over the same steps
+    last = out / man["resumed"][-1]["log"]
+    start = man["resumed"][-1]["step"]
+    seg, ref = parse_log(last).thermo[0], parse_log(uninterrupted.run_dir / "log.lammps").thermo[0]
+    end = min(seg["Step"][-1], ref["Step"][-1])
+    builds = [t["Nbuild"][t["Step"] == end][0] - t["Nbuild"][t["Step"] == start][0]
+              for t in (seg, ref)]
+    assert end - start >= 3000 and builds[0] == pytest.approx(builds[1], rel=0.05), builds
+    return res
+
+
+def _has_step(log: Path, step: int) -> bool:
+    try:
+        _thermo_at(log, step, "Step")
+        return True
+    except AssertionError:
+        return False
+
+
+@pytest.mark.engine
+def test_mortar_cylinder_killed_twice_resumes_to_the_uninterrupted_peak(tmp_path):
+    sets = [x for k, v in CYLINDER.items() for x in ("--set", f"{k}={v}")]
+    ref = runner.run("uniaxial", CYLINDER, out=tmp_path / "ref", progress=False)
+    man = _kill_resume_twice(tmp_path / "killed", sets)
+    res = _check_joined(tmp_path / "killed", man, ref, same_builds=True)
+    assert np.array_equal(res.curve()["step"], ref.curve()["step"])
+    assert res["peak_stress_Pa"] == pytest.approx(ref["peak_stress_Pa"], rel=1e-3)
+
+
+@pytest.mark.engine
+def test_specimen_with_aggregates_resumes_its_rigid_bodies(tmp_path):
+    spec = runner.run("specimen", SPECIMEN, out=tmp_path / "spec", progress=False)
+    params = {"specimen": str(spec.run_dir), "rate_speedup": 1000.0, "restart_every": 2000}
+    ref = runner.run("uniaxial", params, out=tmp_path / "ref", progress=False)
+    sets = [x for k, v in params.items() for x in ("--set", f"{k}={v}")]
+    man = _kill_resume_twice(tmp_path / "killed", sets)
+    assert all(e.get("passed_over") == [] for e in man["resumed"])
+    deck = (tmp_path / "killed" / "in.resume.1.lmp").read_text()
+    assert "infile restart." in deck and ".bin.rigid" in deck
+    _check_joined(tmp_path / "killed", man, ref, same_builds=False)
+    # its peak is not compared with the uninterrupted run's here: a specimen with aggregates
+    # is chaotic (a 1e-5 change of the time step moves this one's peak by 10-30 %); the resumed
+    # peak against that spread is in bench/resume.py (bench/resume.json)
+
+
+@pytest.mark.engine
+def test_sigterm_ends_a_run_with_a_restart_and_marks_it_interrupted(tmp_path):
+    out = tmp_path / "term"
+    sets = [x for k, v in {**CYLINDER, "restart_every": 0}.items() for x in ("--set", f"{k}={v}")]
+    proc = _cli("run", "uniaxial", "--out", str(out), *sets)
+    deadline = time.time() + 120
+    while not (out / "stress_strain.txt").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=120) == 130
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "interrupted" and (out / "restart.stop.bin").is_file()
+    assert not (out / "STOP").exists()
+    res = runner.resume(out, progress=False)
+    assert res.manifest["resumed"][0]["restart_file"] == "restart.stop.bin"
+    assert res["post_peak_reached"]
