@@ -7,7 +7,12 @@ import pytest
 import trimesh
 
 from lmpdem.clumps import (
-    CuboidCutGenerator, default_r_e, fill_mesh, measure_pgf, measure_sar, read_index,
+    CuboidCutGenerator,
+    default_r_e,
+    fill_mesh,
+    measure_pgf,
+    measure_sar,
+    read_index,
     write_library,
 )
 from lmpdem.errors import GeometryError, InputError

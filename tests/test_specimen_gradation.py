@@ -10,7 +10,14 @@ from lmpdem.errors import InputError
 from lmpdem.runfolder import save_figure_atomic
 from lmpdem.specimen.check import check_figure, check_table, gradation_check, r_squared
 from lmpdem.specimen.gradation import (
-    BUILTIN, Gradation, builtin, coarse_groups, get_gradation, load_gradation, mass_targets)
+    BUILTIN,
+    Gradation,
+    builtin,
+    coarse_groups,
+    get_gradation,
+    load_gradation,
+    mass_targets,
+)
 
 
 @pytest.mark.parametrize("name", BUILTIN)

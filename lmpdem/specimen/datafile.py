@@ -12,8 +12,8 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from io import StringIO
-from typing import Sequence
 
 import numpy as np
 
