@@ -53,6 +53,7 @@ import math
 import time
 from collections import Counter
 from dataclasses import dataclass, field
+from itertools import pairwise
 from typing import Any
 
 import numpy as np
@@ -287,7 +288,7 @@ class CuboidCutGenerator:
 
         n_chunks = min(count, 4 * workers)  # a few chunks per worker evens out the load
         bounds = np.linspace(start, start + count, n_chunks + 1).round().astype(int)
-        jobs = [(self, int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        jobs = [(self, int(a), int(b)) for a, b in pairwise(bounds) if b > a]
         out: list[Clump] = []
         with cf.ProcessPoolExecutor(max_workers=workers) as ex:
             for clumps, rep in ex.map(_clump_range, jobs):

@@ -178,7 +178,7 @@ def sphere_union_volume(
         n = np.ceil((hi - lo) / h).astype(int) + 1
     grid = np.zeros(tuple(n), dtype=bool)
     ax = [lo[k] + h * np.arange(n[k]) for k in range(3)]
-    for ci, ri in zip(c, r):
+    for ci, ri in zip(c, r, strict=True):
         sl = []
         for k in range(3):
             i0 = max(int(math.floor((ci[k] - ri - lo[k]) / h)), 0)

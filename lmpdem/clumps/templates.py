@@ -105,7 +105,7 @@ def _greedy_cover(
     rad = np.minimum(depth[cand], r_hi)
     tree = cKDTree(samples)
     rows, cols = [], []
-    for j, (p, r) in enumerate(zip(samples[cand], rad)):
+    for j, (p, r) in enumerate(zip(samples[cand], rad, strict=True)):
         idx = tree.query_ball_point(p, r + 1e-12)
         rows.extend([j] * len(idx))
         cols.extend(idx)

@@ -20,7 +20,7 @@ def overlay_png(photo: Path, result: Any, out: Path) -> Path:
 
     grey = to_grey(read_image(photo))
     img = cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR)
-    for row, poly in zip(result.rows, result.polygons):
+    for row, poly in zip(result.rows, result.polygons, strict=True):
         pts = np.round(poly).astype(np.int32).reshape(-1, 1, 2)
         cv2.polylines(img, [pts], True, (0, 200, 0), 2)
         for x, y in pts.reshape(-1, 2):

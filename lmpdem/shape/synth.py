@@ -136,7 +136,7 @@ def polygon_photo(
         sizes = [float(s) for s in size_px]  # type: ignore[union-attr]
     canvas = np.zeros((shape_hw[0] * _SS, shape_hw[1] * _SS), np.uint8)
     truth = []
-    for poly, c, s in zip(polygons, centres_px, sizes):
+    for poly, c, s in zip(polygons, centres_px, sizes, strict=True):
         a = rng.uniform(0, 2 * np.pi) if rotate else 0.0
         rot = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
         v = poly @ rot.T
@@ -206,7 +206,7 @@ def clump_projection_photo(
     xy = xy - lo
     w, h = (int(math.ceil(v)) for v in hi - lo)
     canvas = np.zeros((h * _SS, w * _SS), np.uint8)
-    for (x, y), rr in zip(xy, rp):
+    for (x, y), rr in zip(xy, rp, strict=True):
         cv2.circle(canvas, (int(x * _SS * 16), int(y * _SS * 16)), int(rr * _SS * 16), 1, -1,
                    lineType=cv2.LINE_8, shift=4)
     return finish_image(canvas, rng, **finish)  # type: ignore[arg-type]

@@ -91,7 +91,7 @@ def gradation_check(g: Gradation, generated_volume_m3: dict[float, float],
         if s < COARSE_LIMIT_MM - 1e-9:
             p, fines = design_p, True
         else:
-            below = sum(v for v, x in zip(gen, groups) if x["upper_mm"] <= s + 1e-9)
+            below = sum(v for v, x in zip(gen, groups, strict=True) if x["upper_mm"] <= s + 1e-9)
             p, fines = min(100.0, 100.0 * (fines_vol + below) / total), False
         row: dict[str, Any] = {"sieve_mm": s, "design_pct": design_p, "generated_pct": p,
                                "fines": fines}
@@ -101,7 +101,7 @@ def gradation_check(g: Gradation, generated_volume_m3: dict[float, float],
         sieves.append(row)
     rows = [{"lower_mm": x["lower_mm"], "upper_mm": x["upper_mm"], "design_share": float(a),
              "generated_share": float(b), "generated_volume_m3": float(v)}
-            for x, a, b, v in zip(groups, s_des, s_gen, gen)]
+            for x, a, b, v in zip(groups, s_des, s_gen, gen, strict=True)]
     return {
         "gradation": g.name,
         "r2": r2,

@@ -43,6 +43,7 @@ import logging
 import math
 import tomllib
 from dataclasses import dataclass
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -115,7 +116,8 @@ class Gradation:
     @property
     def max_size_mm(self) -> float:
         """The smallest sieve that passes 100 % (the maximum aggregate size)."""
-        full = [s for s, p in zip(self.sieves_mm, self.passing_pct) if p >= 100.0 - 1e-9]
+        full = [s for s, p in zip(self.sieves_mm, self.passing_pct, strict=True)
+                if p >= 100.0 - 1e-9]
         return min(full)
 
     def passing_at(self, sieve_mm: float) -> float:
@@ -177,7 +179,7 @@ def validate(g: Gradation) -> None:
         if not sv[k] > sv[k + 1]:
             raise InputError(f"sieves must be strictly descending: {sv[k]:g} mm is followed by "
                              f"{sv[k + 1]:g} mm{where}; list them from the largest down.")
-    for s, p in zip(sv, pv):
+    for s, p in zip(sv, pv, strict=True):
         if isinstance(p, bool) or not isinstance(p, (int, float)) or not math.isfinite(p):
             raise InputError(f"% passing at {s:g} mm = {p!r}{where} is not a number.")
         if p > 100.0 + 1e-9:
@@ -197,7 +199,7 @@ def validate(g: Gradation) -> None:
             f"gradation does not reach the coarse sieves: {pv[0]:g} % passes the largest sieve "
             f"{sv[0]:g} mm{where}, so the maximum size is unknown; add the sieve that passes "
             "100 %.")
-    mx = min(s for s, p in zip(sv, pv) if p >= 100.0 - 1e-9)
+    mx = min(s for s, p in zip(sv, pv, strict=True) if p >= 100.0 - 1e-9)
     if mx > COARSE_SIEVES_MM[0] + 1e-9:
         raise InputError(
             f"maximum size {mx:g} mm{where} is above 31.5 mm, the largest sieve with shape "
@@ -216,7 +218,7 @@ def validate(g: Gradation) -> None:
         if len(g.band_lo_pct) != len(sv) or len(g.band_hi_pct) != len(sv):
             raise InputError(f"band has {len(g.band_lo_pct)}/{len(g.band_hi_pct)} values for "
                              f"{len(sv)} sieves{where}; give one lower and upper per sieve.")
-        for s, lo, p, hi in zip(sv, g.band_lo_pct, pv, g.band_hi_pct):
+        for s, lo, p, hi in zip(sv, g.band_lo_pct, pv, g.band_hi_pct, strict=True):
             if not (lo - 1e-9 <= p <= hi + 1e-9):
                 raise InputError(f"design % passing at {s:g} mm = {p:g} % is outside its band "
                                  f"[{lo:g}, {hi:g}] %{where}.")
@@ -235,7 +237,7 @@ def builtin(name: str) -> Gradation:
     if key not in _BANDS:
         raise InputError(f"gradation = {name!r} is not built in; choose one of "
                          f"{', '.join(_BANDS)} or give a TOML/CSV file.")
-    rows = [(s, b) for s, b in zip(_SIEVES, _BANDS[key]) if b is not None]
+    rows = [(s, b) for s, b in zip(_SIEVES, _BANDS[key], strict=True) if b is not None]
     return Gradation(
         name=key,
         sieves_mm=tuple(s for s, _ in rows),
@@ -340,7 +342,7 @@ def coarse_groups(g: Gradation) -> list[dict[str, float]]:
     mx = g.max_size_mm
     out = []
     sieves = sorted(COARSE_SIEVES_MM)
-    for lo, hi in zip(sieves[:-1], sieves[1:]):
+    for lo, hi in pairwise(sieves):
         if lo >= mx - 1e-9:
             break
         p_hi = 100.0 if hi >= mx - 1e-9 else g.passing_at(hi)
