@@ -24,7 +24,7 @@ STATS = published_statistics()
 def test_reproducible_and_records_drawn_values():
     a = CuboidCutGenerator(13.2, seed=7).generate(3)
     b = CuboidCutGenerator(13.2, seed=7).generate(3, start=0)
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         assert np.array_equal(x.centres, y.centres)
     d = a[0].drawn
     for k in ("sieve_mm", "R_m", "SAR", "PGF", "cuts", "seed", "index", "r_e_m"):
@@ -119,7 +119,7 @@ def test_parallel_generation_is_identical():
     b = CuboidCutGenerator(16.0, seed=4)
     ca, cb = a.generate(12, start=3), b.generate(12, start=3, workers=2)
     assert [c.name for c in ca] == [c.name for c in cb]
-    for x, y in zip(ca, cb):
+    for x, y in zip(ca, cb, strict=True):
         assert np.array_equal(x.centres, y.centres) and x.drawn == y.drawn
     assert (a.report.accepted, a.report.attempts, a.report.rejected) == (
         b.report.accepted, b.report.attempts, b.report.rejected)

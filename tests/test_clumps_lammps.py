@@ -35,8 +35,8 @@ dump d all local 1 rigid.dump c_rl[*]
 
 def _read_dump(path: Path) -> dict[int, np.ndarray]:
     lines = path.read_text().splitlines()
-    last = max(i for i, l in enumerate(lines) if l.startswith("ITEM: ENTRIES"))
-    rows = [np.array(l.split(), float) for l in lines[last + 1:] if l.strip()]
+    last = max(i for i, line in enumerate(lines) if line.startswith("ITEM: ENTRIES"))
+    rows = [np.array(line.split(), float) for line in lines[last + 1:] if line.strip()]
     return {int(r[0]): r[1:] for r in rows}
 
 

@@ -26,7 +26,7 @@ def test_pgf_exact_on_95_percent(size_px, noise, blur):
     seg = segment(img)
     assert len(seg.particles) == 64 and seg.n_border_excluded == 0
     ok = sum(fit_polygon(b.contour).n_vertices == t.n_edges
-             for b, t in zip(seg.particles, _match(seg.particles, truth)))
+             for b, t in zip(seg.particles, _match(seg.particles, truth), strict=True))
     assert ok / 64 >= 0.95
 
 
@@ -49,7 +49,7 @@ def test_sar_within_3_percent_with_thickness_table(tmp_path):
     tt = _match(seg.particles, truth)
     sar_true = rng.uniform(1.0, 3.5, len(tt))
     thick = {("p.png", b.id): t.feret_max_px * px_mm / s
-             for b, t, s in zip(seg.particles, tt, sar_true)}
+             for b, t, s in zip(seg.particles, tt, sar_true, strict=True)}
     cv2.imwrite(str(path), img)
     res = analyze_image(PhotoJob(path, "p.png", 9.5, 13.2), AnalysisParams(pixel_size_mm=px_mm),
                         thickness=thick)
@@ -65,10 +65,16 @@ def test_sar_from_side_view(tmp_path):
     W = [80.0, 120.0, 60.0]
     H = [50.0, 100.0, 70.0]
     xs = [150.0, 450.0, 750.0]
-    rect = lambda a, b: np.array([[-a / 2, -b / 2], [a / 2, -b / 2], [a / 2, b / 2], [-a / 2, b / 2]])
-    top, _ = polygon_photo([rect(l, w) for l, w in zip(L, W)], [(x, 200) for x in xs], [np.hypot(l, w) for l, w in zip(L, W)],
+    centres = [(x, 200) for x in xs]
+
+    def rect(a, b):
+        return np.array([[-a / 2, -b / 2], [a / 2, -b / 2], [a / 2, b / 2], [-a / 2, b / 2]])
+
+    top, _ = polygon_photo([rect(a, w) for a, w in zip(L, W, strict=True)], centres,
+                           [np.hypot(a, w) for a, w in zip(L, W, strict=True)],
                            (400, 900), rng, rotate=False)
-    side, _ = polygon_photo([rect(l, h) for l, h in zip(L, H)], [(x, 200) for x in xs], [np.hypot(l, h) for l, h in zip(L, H)],
+    side, _ = polygon_photo([rect(a, h) for a, h in zip(L, H, strict=True)], centres,
+                            [np.hypot(a, h) for a, h in zip(L, H, strict=True)],
                             (400, 900), rng, rotate=False)
     (tmp_path / "top" / "9.5").mkdir(parents=True)
     (tmp_path / "side" / "9.5").mkdir(parents=True)
@@ -96,7 +102,7 @@ def test_formats(tmp_path, ext, bits, colour):
     seg = segment(raw)
     assert len(seg.particles) == 4
     ok = sum(fit_polygon(b.contour).n_vertices == t.n_edges
-             for b, t in zip(seg.particles, _match(seg.particles, truth)))
+             for b, t in zip(seg.particles, _match(seg.particles, truth), strict=True))
     assert ok >= 3  # JPEG artefacts allowed one miss in four
     assert to_grey(raw).dtype == np.uint8
 
@@ -153,7 +159,7 @@ def test_max_axis_restores_blurred_sharp_tips(tmp_path):
     cv2.imwrite(str(path), img)
     seg = segment(img)
     tt = _match(seg.particles, truth)
-    thick = {("t.png", b.id): t.feret_max_px * 0.05 / 2.0 for b, t in zip(seg.particles, tt)}
+    thick = {("t.png", b.id): t.feret_max_px * 0.05 / 2.0 for b, t in zip(seg.particles, tt, strict=True)}
     res = analyze_image(PhotoJob(path, "t.png", 9.5, 13.2), AnalysisParams(pixel_size_mm=0.05),
                         thickness=thick)
     assert len(res.rows) == 16 and all(r.pgf == 3 for r in res.rows)
@@ -172,7 +178,7 @@ def test_sar_within_3_percent_grid_150px():
     img, truth = grid_photo(64, rng, size_px=150, noise_sigma=10.0, blur_sigma_px=1.5)
     seg = segment(img)
     err = [fit_polygon(b.contour).max_axis_px / t.feret_max_px - 1
-           for b, t in zip(seg.particles, _match(seg.particles, truth))]
+           for b, t in zip(seg.particles, _match(seg.particles, truth), strict=True)]
     assert len(err) == 64 and np.abs(err).max() < 0.03
 
 
@@ -196,7 +202,7 @@ def test_disks_and_ellipses_are_pgf_inf_polygons_are_not(size_px):
                                noise_sigma=8.0, blur_sigma_px=1.2)
     seg = segment(img)
     assert len(seg.particles) == len(shapes)
-    for b, t in zip(seg.particles, _match(seg.particles, truth)):
+    for b, t in zip(seg.particles, _match(seg.particles, truth), strict=True):
         f = fit_polygon(b.contour)
         if t.n_edges > 100:  # disk or ellipse
             assert f.pgf == np.inf and f.smooth_rms_px <= 0.35, (size_px, f.smooth_rms_px)

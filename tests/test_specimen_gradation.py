@@ -23,7 +23,7 @@ from lmpdem.specimen.gradation import (
 @pytest.mark.parametrize("name", BUILTIN)
 def test_builtin_is_band_middle_and_inside_band(name):
     g = builtin(name)
-    for lo, p, hi in zip(g.band_lo_pct, g.passing_pct, g.band_hi_pct):
+    for lo, p, hi in zip(g.band_lo_pct, g.passing_pct, g.band_hi_pct, strict=True):
         assert p == pytest.approx(0.5 * (lo + hi))
     assert g.passing_pct[0] == 100.0 and g.sieves_mm[-1] == 0.075
 
