@@ -69,5 +69,6 @@ def test_sphere_union_volume_two_spheres():
     r, d = 1.0, 1.0
     lens = np.pi * (4 * r + d) * (2 * r - d) ** 2 / 12
     exact = 2 * 4 / 3 * np.pi * r**3 - lens
-    v = sphere_union_volume(np.array([[0, 0, 0], [d, 0, 0.0]]), np.array([r, r]), voxels_per_radius=20)
+    v = sphere_union_volume(np.array([[0, 0, 0], [d, 0, 0.0]]), np.array([r, r]),
+                            voxels_per_radius=20)
     assert abs(v / exact - 1) < 0.01

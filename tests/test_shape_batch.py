@@ -67,7 +67,8 @@ def test_bad_image_is_skipped_rest_kept(photos, tmp_path):
     res = analyze_batch(photos, out, AnalysisParams(pixel_size_mm=0.1), progress=False)
     bad = {e["image"]: e["error"] for e in res.errors}
     assert set(bad) == {"9.5/p2_truncated.png", "9.5/p3_garbage.jpg", "9.5/p4_blank.png"}
-    assert "truncated" in bad["9.5/p2_truncated.png"] and "p2_truncated.png" in bad["9.5/p2_truncated.png"]
+    p2 = bad["9.5/p2_truncated.png"]
+    assert "truncated" in p2 and "p2_truncated.png" in p2
     assert "truncated" in bad["9.5/p3_garbage.jpg"] or "decode" in bad["9.5/p3_garbage.jpg"]
     assert "no particle" in bad["9.5/p4_blank.png"]
     assert len(res.rows) == 27  # every good photo analysed

@@ -159,7 +159,8 @@ def test_max_axis_restores_blurred_sharp_tips(tmp_path):
     cv2.imwrite(str(path), img)
     seg = segment(img)
     tt = _match(seg.particles, truth)
-    thick = {("t.png", b.id): t.feret_max_px * 0.05 / 2.0 for b, t in zip(seg.particles, tt, strict=True)}
+    thick = {("t.png", b.id): t.feret_max_px * 0.05 / 2.0
+             for b, t in zip(seg.particles, tt, strict=True)}
     res = analyze_image(PhotoJob(path, "t.png", 9.5, 13.2), AnalysisParams(pixel_size_mm=0.05),
                         thickness=thick)
     assert len(res.rows) == 16 and all(r.pgf == 3 for r in res.rows)
@@ -169,7 +170,8 @@ def test_max_axis_restores_blurred_sharp_tips(tmp_path):
     # the pixel Feret stays reported, and is the shorter one on these tips
     true_len = np.array([t.feret_max_px * 0.05 for t in tt])
     feret_err = np.array([r.feret_max_mm for r in res.rows]) / true_len - 1
-    assert (np.array([r.max_axis_mm for r in res.rows]) >= np.array([r.feret_max_mm for r in res.rows])).all()
+    max_axis = np.array([r.max_axis_mm for r in res.rows])
+    assert (max_axis >= np.array([r.feret_max_mm for r in res.rows])).all()
     assert feret_err.min() < -0.015
 
 
@@ -194,7 +196,8 @@ def _disk(n=720):
 def test_disks_and_ellipses_are_pgf_inf_polygons_are_not(size_px):
     rng = np.random.default_rng(size_px)
     smooth = [_disk(), _disk() * [1, 1 / 1.5], _disk() * [1, 0.5], _disk() * [1, 1 / 3]]
-    polys = [random_convex_polygon(n, rng, regular=reg) for n in (8, 9, 10) for reg in (True, False)]
+    polys = [random_convex_polygon(n, rng, regular=reg)
+             for n in (8, 9, 10) for reg in (True, False)]
     shapes = smooth + polys
     cell = int(size_px * 1.4)
     centres = [(cell * (0.5 + i % 5), cell * (0.5 + i // 5)) for i in range(len(shapes))]
@@ -221,7 +224,8 @@ def test_pgf_inf_in_csv_json_and_fits(tmp_path):
     from lmpdem.shape.batch import AnalysisParams, analyze_batch
 
     rng = np.random.default_rng(30)
-    shapes = [_disk(), _disk() * [1, 0.5]] + [random_convex_polygon(n, rng) for n in (4, 5, 5, 6, 6, 6, 7)]
+    shapes = [_disk(), _disk() * [1, 0.5]]
+    shapes += [random_convex_polygon(n, rng) for n in (4, 5, 5, 6, 6, 6, 7)]
     centres = [(110 + 220 * (i % 3), 110 + 220 * (i // 3)) for i in range(len(shapes))]
     img, _ = polygon_photo(shapes, centres, 150, (660, 660), rng, noise_sigma=5.0)
     (tmp_path / "ph" / "9.5").mkdir(parents=True)

@@ -89,7 +89,8 @@ def test_fill_sphere_larger_than_the_smallest_feature_is_refused(small):
 
 @pytest.mark.parametrize("kind, n", [("sc", 48040)])
 def test_lattice_count_near_the_method(kind, n):
-    assert len(lattice_sites(kind, 0.0025, 0.05, 0.1)) == n  # the method had 49,520 (axis on a site)
+    # the method had 49,520 (axis on a site)
+    assert len(lattice_sites(kind, 0.0025, 0.05, 0.1)) == n
     for k in ("bcc", "fcc"):
         pts = lattice_sites(k, 0.0025, 0.05, 0.1)
         dmin = cKDTree(pts).query(pts, k=2)[0][:, 1].min()

@@ -29,7 +29,8 @@ def test_builtin_is_band_middle_and_inside_band(name):
 
 
 def test_coarse_groups_follow_max_size():
-    assert [x["lower_mm"] for x in coarse_groups(builtin("AC-25"))] == [4.75, 9.5, 13.2, 16, 19, 26.5]
+    assert ([x["lower_mm"] for x in coarse_groups(builtin("AC-25"))]
+            == [4.75, 9.5, 13.2, 16, 19, 26.5])
     assert [x["lower_mm"] for x in coarse_groups(builtin("AC-16"))] == [4.75, 9.5, 13.2, 16]
     ac20 = coarse_groups(builtin("AC-20"))
     assert ac20[-1]["retained_pct"] == pytest.approx(100 - 95)       # 19-26.5 mm

@@ -45,7 +45,9 @@ __all__ = [
 ]
 
 
-def halfspace_polytope(normals: np.ndarray, offsets: np.ndarray, interior: np.ndarray) -> np.ndarray:
+def halfspace_polytope(
+    normals: np.ndarray, offsets: np.ndarray, interior: np.ndarray
+) -> np.ndarray:
     """Vertices of the convex polytope ``{x : normals @ x <= offsets}`` (a strictly interior
     point must be given). Raises :class:`GeometryError` if the set is empty or degenerate.
     """

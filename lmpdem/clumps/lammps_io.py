@@ -115,7 +115,9 @@ def write_library(
     if not clumps:
         raise InputError(f"no clumps to write to {out}; give at least one.")
     if out.exists() and not overwrite:
-        raise RunFolderError(f"{out} exists; pass overwrite=True (CLI: --overwrite) or pick another folder.")
+        raise RunFolderError(
+            f"{out} exists; pass overwrite=True (CLI: --overwrite) or pick another folder."
+        )
     names = [c.name for c in clumps]
     if len(set(names)) != len(names):
         raise InputError(f"clump names must be unique for a library in {out}.")

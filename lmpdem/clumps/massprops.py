@@ -156,7 +156,11 @@ def box_mesh(size: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def sphere_union_volume(
-    centres: np.ndarray, radii: np.ndarray, *, voxels_per_radius: int = 6, max_voxels: int = 8_000_000
+    centres: np.ndarray,
+    radii: np.ndarray,
+    *,
+    voxels_per_radius: int = 6,
+    max_voxels: int = 8_000_000,
 ) -> float:
     """Volume (m^3) of the union of overlapping spheres, counted on a voxel grid.
 

@@ -89,7 +89,8 @@ class Clump:
     @property
     def extent(self) -> np.ndarray:
         """Size of the sphere envelope's bounding box along x, y, z (m)."""
-        return (self.centres + self.radii[:, None]).max(0) - (self.centres - self.radii[:, None]).min(0)
+        r = self.radii[:, None]
+        return (self.centres + r).max(0) - (self.centres - r).min(0)
 
     @property
     def bounding_radius(self) -> float:

@@ -140,7 +140,10 @@ def polygon_clump(
 ) -> Clump:
     """Regular ``pgf``-gon of disks in the plane z = 0 (module docstring)."""
     k = int(check_number("PGF", pgf, lo=3, hi=64, integer=True))
-    n = POLYGON_DISKS.get(k, 20) if n_disks is None else int(check_number("n_disks", n_disks, lo=1, integer=True))
+    if n_disks is None:
+        n = POLYGON_DISKS.get(k, 20)
+    else:
+        n = int(check_number("n_disks", n_disks, lo=1, integer=True))
     R = check_positive("circumradius_m", circumradius_m, unit="m")
     ratio = check_number("ratio", ratio, lo=0.0, lo_open=True, hi=1.0)
     ang = 2 * math.pi * np.arange(k) / k + math.pi / k * (k % 2 == 0) + math.pi / 2 * (k % 2)

@@ -455,8 +455,9 @@ def load_statistics(path: str | Path, *, fill_from_published: bool = True
         for what in ("pgf", "sar"):
             if fits[what] is None:
                 if not (fill_from_published and lower in published):
-                    raise InputError(f"shape statistics file {p}: sieve {lower:g} mm has no "
-                                     f"{what.upper()} fit (too few particles) and no published row.")
+                    raise InputError(
+                        f"shape statistics file {p}: sieve {lower:g} mm has no "
+                        f"{what.upper()} fit (too few particles) and no published row.")
                 fits[what] = getattr(published[lower], what)
                 source += f"; {what.upper()} from the published table (no fit from photos)"
                 logging.getLogger(__name__).warning(

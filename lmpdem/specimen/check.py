@@ -117,7 +117,8 @@ def check_table(rep: dict[str, Any]) -> str:
 
     >>> from lmpdem.specimen.gradation import builtin, mass_targets
     >>> g = builtin("AC-16"); t = mass_targets(g)
-    >>> "R^2" in check_table(gradation_check(g, {x["lower_mm"]: x["volume_m3"] for x in t["groups"]}))
+    >>> vol = {x["lower_mm"]: x["volume_m3"] for x in t["groups"]}
+    >>> "R^2" in check_table(gradation_check(g, vol))
     True
     """
     lines = [f"gradation {rep['gradation']}: R^2 = {rep['r2']:.4f}",

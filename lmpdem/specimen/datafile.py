@@ -62,7 +62,8 @@ def data_text(
 
 
 def atoms_table(data: str) -> np.ndarray:
-    """The Atoms section of a ``bpm/sphere`` data file: id, mol, type, diameter, density, x, y, z."""
+    """The Atoms section of a ``bpm/sphere`` data file: one row per atom, the columns id,
+    mol, type, diameter, density, x, y, z."""
     start = data.index("Atoms")
     body = data[start:].split("\n", 2)[2]
     end = body.find("\n\n", 1)

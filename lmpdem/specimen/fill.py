@@ -116,7 +116,9 @@ def smallest_feature_m(placed: Sequence[PlacedClump]) -> float:
     return out
 
 
-def check_fill_size(d: float, placed: Sequence[PlacedClump], lower_sieve_m: float) -> dict[str, float]:
+def check_fill_size(
+    d: float, placed: Sequence[PlacedClump], lower_sieve_m: float
+) -> dict[str, float]:
     """Refuse a fill sphere that cannot resolve the aggregates (stated reading of "larger than
     the smallest clump feature"): larger than the smallest coarse sieve, or larger than the
     smallest sphere diameter of any clump (the size of the finest feature the clumps resolve).
