@@ -158,7 +158,7 @@ def read_index(lib_dir: str | Path) -> dict[str, Any]:
 
 
 def rigid_infile_text(
-    bodies: Iterable[tuple[int, Clump, Sequence[float], np.ndarray | None]],
+    bodies: Iterable[tuple[int, Clump, Sequence[float] | np.ndarray, np.ndarray | None]],
 ) -> str:
     """``fix rigid/small ... infile`` text for bodies already in place.
 
@@ -182,7 +182,8 @@ def rigid_infile_text(
 
 
 def write_rigid_infile(
-    bodies: Iterable[tuple[int, Clump, Sequence[float], np.ndarray | None]], path: str | Path
+    bodies: Iterable[tuple[int, Clump, Sequence[float] | np.ndarray, np.ndarray | None]],
+    path: str | Path,
 ) -> Path:
     """Write :func:`rigid_infile_text` atomically."""
     path = Path(path)

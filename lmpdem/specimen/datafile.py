@@ -54,7 +54,7 @@ def data_text(
     ids = np.arange(1, n + 1)
     table = np.column_stack([ids, mol, types, 2.0 * radius, density, xyz])
     np.savetxt(out, table, fmt=["%d", "%d", "%d", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g"])
-    if nb:
+    if bonds is not None and nb:
         bt = np.ones(nb, dtype=int) if bond_types is None else np.asarray(bond_types, int)
         out.write("\nBonds\n\n")
         np.savetxt(out, np.column_stack([np.arange(1, nb + 1), bt, bonds]), fmt="%d")

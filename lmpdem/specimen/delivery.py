@@ -378,8 +378,8 @@ def deliver(
                     for _ in range(final_candidates - 1):
                         pool.append(gen.clump(drawn))
                         drawn += 1
-                    queue = best_subset([x.mass_kg for x in pool], target - mass)
-                    queue = [pool[i] for i in queue]
+                    pick = best_subset([x.mass_kg for x in pool], target - mass)
+                    queue = [pool[i] for i in pick]
                     final = True
                 elif abs(mass + first.mass_kg - target) < abs(mass - target):
                     queue = [first]

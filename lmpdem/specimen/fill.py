@@ -214,7 +214,7 @@ def fill(
     # a rigid body in LAMMPS needs two particles: an aggregate left with fewer gets the free
     # sites nearest its centre of mass (thin 4.75 mm aggregates at the shape resolution)
     topped = 0
-    for k in np.nonzero(counts < MIN_BODY_SPHERES)[0]:
+    for k in np.nonzero(counts < MIN_BODY_SPHERES)[0].tolist():
         _, near = tree.query(placed[k].com_m, k=32)
         free = [int(j) for j in near if owner[j] == -1][: MIN_BODY_SPHERES - int(counts[k])]
         owner[free], depth[free] = k, -np.inf

@@ -270,6 +270,7 @@ def load_gradation(path: str | Path) -> Gradation:
     if not p.is_file():
         raise InputError(f"gradation file {p} does not exist; give a .toml or .csv file or "
                          f"one of {', '.join(BUILTIN)}.")
+    cols: dict[str, list[Any]]  # column name -> values, one per sieve
     if p.suffix.lower() == ".toml":
         try:
             data = tomllib.loads(p.read_text())

@@ -49,10 +49,10 @@ def skeleton_files(d: Delivery, box: tuple[tuple[float, float], ...]) -> Skeleto
     group_type = {g: i + 1 for i, g in enumerate(sorted({p.group_mm for p in d.placed}))}
     for k, p in enumerate(d.placed):
         c = d.dem_spheres(k)
-        r = float(p.clump.radii.max())
+        r_k = float(p.clump.radii.max())
         xyz.append(p.sphere_centres(c))
-        rad.append(np.full(len(c), r))
-        den.append(np.full(len(c), p.mass_kg / len(c) / (4.0 / 3.0 * math.pi * r**3)))
+        rad.append(np.full(len(c), r_k))
+        den.append(np.full(len(c), p.mass_kg / len(c) / (4.0 / 3.0 * math.pi * r_k**3)))
         mol.append(np.full(len(c), k + 1))
         typ.append(np.full(len(c), group_type[p.group_mm]))
         am.append(np.full(len(c), p.mass_kg / len(c)))
