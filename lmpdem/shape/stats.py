@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -154,8 +154,11 @@ class SieveStatistics:
         }
 
 
-# lower sieve mm -> (upper mm, PGF row (y0, xc, w, A, R), SAR row or None)
-_TABLES: dict[float, tuple[float, tuple[float, ...], tuple[float, ...] | None]] = {
+#: A published row: y0, xc, w, A, R.
+_Row = tuple[float, float, float, float, float]
+
+# lower sieve mm -> (upper mm, PGF row, SAR row or None)
+_TABLES: dict[float, tuple[float, _Row, _Row | None]] = {
     26.5: (31.5, (0.084, 5.577, 1.160, 0.584, 0.998), (0.049, 1.858, 0.670, 0.378, 0.991)),
     19.0: (26.5, (0.057, 5.585, 1.929, 0.743, 0.999), (-0.235, 1.955, 2.077, 1.450, 0.990)),
     16.0: (19.0, (0.093, 5.393, 1.365, 0.557, 0.999), (0.055, 2.099, 0.941, 0.376, 0.991)),
@@ -166,6 +169,11 @@ _TABLES: dict[float, tuple[float, tuple[float, ...], tuple[float, ...] | None]] 
 
 #: Which published SAR row fills the missing 4.75 mm row.
 SAR_FILL_FROM_MM = 9.5
+
+
+def _row_fit(row: _Row) -> GaussFit:
+    y0, xc, w, A, R = row
+    return GaussFit(y0=y0, xc=xc, w=w, A=A, R=R)
 
 
 def published_statistics() -> dict[float, SieveStatistics]:
@@ -181,18 +189,18 @@ def published_statistics() -> dict[float, SieveStatistics]:
     """
     out: dict[float, SieveStatistics] = {}
     for lower, (upper, pgf_row, sar_row) in _TABLES.items():
-        pgf = GaussFit(*pgf_row)
+        pgf = _row_fit(pgf_row)
         source = PUBLISHED_SOURCE
         if sar_row is None:
             fill = _TABLES[SAR_FILL_FROM_MM][2]
             assert fill is not None
-            sar = GaussFit(*fill[:4], R=None)
+            sar = replace(_row_fit(fill), R=None)
             source += (
                 f"; SAR row missing in Table 2, filled with the {SAR_FILL_FROM_MM:g} mm row "
                 "(nearest sieve group)"
             )
         else:
-            sar = GaussFit(*sar_row)
+            sar = _row_fit(sar_row)
         out[lower] = SieveStatistics(lower, upper, pgf, sar, source)
     return dict(sorted(out.items()))
 
@@ -443,7 +451,7 @@ def load_statistics(path: str | Path, *, fill_from_published: bool = True
     for r in rows:
         try:
             lower, upper = float(r["lower_mm"]), float(r["upper_mm"])
-            fits = {}
+            fits: dict[str, GaussFit | None] = {}
             for what in ("pgf", "sar"):
                 d = r[what]
                 d = d.get("fit", d) if isinstance(d, dict) and ("fit" in d or "x" in d) else d
@@ -452,17 +460,20 @@ def load_statistics(path: str | Path, *, fill_from_published: bool = True
             raise InputError(f"shape statistics file {p}: a sieve row lacks {exc}; expected the "
                              "output of `lmpdem shape analyze` or SieveStatistics rows.") from None
         source = str(r.get("source", p))
+        resolved: dict[str, GaussFit] = {}
         for what in ("pgf", "sar"):
-            if fits[what] is None:
+            fit = fits[what]
+            if fit is None:
                 if not (fill_from_published and lower in published):
                     raise InputError(
                         f"shape statistics file {p}: sieve {lower:g} mm has no "
                         f"{what.upper()} fit (too few particles) and no published row.")
-                fits[what] = getattr(published[lower], what)
+                fit = getattr(published[lower], what)
                 source += f"; {what.upper()} from the published table (no fit from photos)"
                 logging.getLogger(__name__).warning(
                     "sieve %g mm: %s fit taken from the published table", lower, what.upper())
-        out[lower] = SieveStatistics(lower, upper, fits["pgf"], fits["sar"], source)
+            resolved[what] = fit
+        out[lower] = SieveStatistics(lower, upper, resolved["pgf"], resolved["sar"], source)
     if not out:
         raise InputError(f"shape statistics file {p} holds no sieve.")
     return out

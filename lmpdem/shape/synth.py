@@ -19,13 +19,27 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
 
 from ..checks import check_number
 from ..errors import InputError
 
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
+
 _SS = 4  # super-sampling factor
+
+
+class FinishOptions(TypedDict, total=False):
+    """The keyword arguments of :func:`finish_image` the photo makers pass on (``**finish``)."""
+
+    blur_sigma_px: float
+    noise_sigma: float
+    background: int
+    foreground: int
+    bit_depth: int
 
 
 def _turn_angles_deg(v: np.ndarray) -> np.ndarray:
@@ -122,7 +136,7 @@ def polygon_photo(
     rng: np.random.Generator,
     *,
     rotate: bool = True,
-    **finish: float,
+    **finish: Unpack[FinishOptions],
 ) -> tuple[np.ndarray, list[SyntheticParticle]]:
     """Draw unit-scale polygons at ``centres_px`` with Feret max about ``size_px``.
 
@@ -145,7 +159,7 @@ def polygon_photo(
         pts = np.round(v * _SS * 16).astype(np.int32)  # 4 fractional bits
         cv2.fillPoly(canvas, [pts], 1, lineType=cv2.LINE_8, shift=4)
         truth.append(SyntheticParticle(v, len(poly), _feret_max(v), (float(c[0]), float(c[1]))))
-    return finish_image(canvas, rng, **finish), truth  # type: ignore[arg-type]
+    return finish_image(canvas, rng, **finish), truth
 
 
 def grid_photo(
@@ -156,7 +170,7 @@ def grid_photo(
     edges: tuple[int, int] = (3, 10),
     regular_fraction: float = 0.5,
     margin: float = 1.25,
-    **finish: float,
+    **finish: Unpack[FinishOptions],
 ) -> tuple[np.ndarray, list[SyntheticParticle]]:
     """A photo of ``n_particles`` random convex polygons laid out on a grid, none touching.
 
@@ -186,7 +200,7 @@ def clump_projection_photo(
     *,
     axis: int = 2,
     pad_px: int = 20,
-    **finish: float,
+    **finish: Unpack[FinishOptions],
 ) -> np.ndarray:
     """Orthographic projection of a sphere clump along ``axis`` (0=x, 1=y, 2=z) as a photo.
 
@@ -209,4 +223,4 @@ def clump_projection_photo(
     for (x, y), rr in zip(xy, rp, strict=True):
         cv2.circle(canvas, (int(x * _SS * 16), int(y * _SS * 16)), int(rr * _SS * 16), 1, -1,
                    lineType=cv2.LINE_8, shift=4)
-    return finish_image(canvas, rng, **finish)  # type: ignore[arg-type]
+    return finish_image(canvas, rng, **finish)
