@@ -361,7 +361,7 @@ class CuboidCutGenerator:
         verts = signs * np.array([0.5 * l_b, 0.5 * l_b, 0.5 * h_c])
         inc = np.array([[0 if x > 0 else 1, 2 if y > 0 else 3, 4 if z > 0 else 5]
                         for x, y, z in signs], dtype=np.int64)
-        cuts: list[dict[str, float]] = []
+        cuts: list[dict[str, float | str]] = []
         min_edge_prov = relax * self.min_edge / scale_guess
         if pgf == 3:
             theta0 = rng.uniform()
@@ -398,8 +398,11 @@ class CuboidCutGenerator:
                 # exact clip of the (simple) polytope by the plane; a plane through a vertex
                 # (probability ~0) counts as a miss
                 clipped = clip_polytope(verts, inc, n, float(n @ p), len(normals))
-                edges = None if clipped is None else _outline_edges(clipped[0])
-                if edges is None or len(edges) != k + 1 or edges.min() < min_edge_prov:
+                if clipped is None:
+                    misses += 1
+                    continue
+                edges = _outline_edges(clipped[0])
+                if len(edges) != k + 1 or edges.min() < min_edge_prov:
                     misses += 1
                     continue
                 misses = 0
