@@ -61,7 +61,8 @@ from scipy.spatial import ConvexHull
 
 from ..checks import check_choice, check_number, check_positive
 from ..errors import GeometryError, InputError
-from ..shape.stats import SieveStatistics, published_statistics, sample_pgf, sample_sar
+from ..shape.gauss import sample_pgf, sample_sar
+from ..shape.stats import SieveStatistics, published_statistics
 from .geometry import clip_polytope, hull_mesh, max_feret, outline_2d, passage_size, polygon_edges
 from .massprops import LIMESTONE_DENSITY_KG_M3, mesh_mass_properties
 from .model import Clump

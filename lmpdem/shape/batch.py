@@ -37,11 +37,12 @@ import numpy as np
 from ..checks import check_positive
 from ..errors import ImageError, InputError
 from ..runfolder import write_atomic
+from .gauss import MIN_STABLE_SAMPLE, GaussFit, fit_gauss
 from .image import list_images, read_image
 from .indices import ParticleShape, feret, max_axis, measure, thickness_indices
 from .polygon import DPParams, fit_polygon
 from .segment import Blob, SegmentParams, segment
-from .stats import MIN_STABLE_SAMPLE, PUBLISHED_SOURCE, GaussFit, fit_gauss, published_statistics
+from .stats import PUBLISHED_SOURCE, published_statistics
 
 log = logging.getLogger(__name__)
 

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from .gauss import GaussFit
 from .image import read_image, to_grey
-from .stats import GaussFit
 
 log = logging.getLogger(__name__)
 
