@@ -42,7 +42,7 @@ def test_column_fill_matches_brute_force(sieve):
     g = CuboidCutGenerator(sieve, seed=2)
     for c in g.generate(5):
         v = c.solid_vertices
-        pts, ends = g._fill(v)
+        pts, ends = g.recipe.fill(v)
         # brute force: the full lattice against every face
         lo, hi = v.min(0), v.max(0)
         axes = []
