@@ -23,14 +23,11 @@ Placement, in Python and seeded:
 Before anything is generated, :func:`check_capacity` refuses a mass target the column (or
 the compacted specimen) cannot hold at a sensible porosity.
 
-Two resolutions (docs/specimen.md): the shapes come from the generator at its default rule
-(``r_e = mean opening / size_over_r_e``, 10: every sieve passes the PGF/SAR round trip); for
-the compaction each solid is re-meshed (:func:`remesh`) with spheres of radius ``mean opening
-/ dem_size_over_r`` (5: about 35 spheres per clump in every group). With ``shell_only`` the
-spheres buried inside the lattice (all six lattice neighbours present) are dropped, since they
-never touch anything. ``sphere_ratio`` given: the old single rule ``r_e = sphere_ratio * lower``
-for shape and contacts. The mass, centre and inertia of each body are the solid's (the
-infile), never the spheres'.
+Two resolutions (docs/specimen.md, :mod:`lmpdem.specimen.resolution`): the shapes come from
+the generator at its default rule (``r_e = mean opening / size_over_r_e``); for the
+compaction each solid is re-meshed (:func:`remesh`) with coarser spheres, and with
+``shell_only`` only the spheres that can touch anything are kept (:func:`shell_spheres`).
+The mass, centre and inertia of each body are the solid's (the infile), never the spheres'.
 
 >>> from lmpdem.specimen.gradation import builtin, mass_targets
 >>> t = mass_targets(builtin("AC-16"), diameter_m=0.05, height_m=0.05)
@@ -55,6 +52,7 @@ from scipy.spatial.transform import Rotation
 from ..checks import check_number, check_positive
 from ..clumps import Clump, CuboidCutGenerator
 from ..errors import InputError
+from .resolution import DEFAULT_DEM_SIZE_OVER_R, DEFAULT_SIZE_OVER_R_E, remesh, shell_spheres
 
 log = logging.getLogger(__name__)
 
@@ -68,13 +66,6 @@ MAX_DELIVERY_FRACTION = 0.30
 #: Largest coarse solid fraction a compacted skeleton can reach: random close packing of
 #: polydisperse angular particles is about 0.60-0.65; above it no compaction reaches the height.
 MAX_PACKING_FRACTION = 0.62
-#: Shape resolution: the solids come from the clump generator at its own default rule
-#: (r_e = mean sieve opening / 10: every sieve passes the PGF/SAR round trip, docs/clumps.md).
-DEFAULT_SIZE_OVER_R_E = 10.0
-#: Contact resolution of the compaction: each solid re-meshed with spheres of radius mean
-#: opening / 5 (about five radii across every clump, ~50 spheres; 1.425 mm for 4.75-9.5 mm,
-#: as the old 0.3 x lower sieve); docs/specimen.md gives the cost and the round trip numbers.
-DEFAULT_DEM_SIZE_OVER_R = 5.0
 
 
 @dataclass
@@ -148,66 +139,6 @@ class Delivery:
                 "solid_fraction_in_column": vol / col, "shell_only": self.shell_only,
                 "seed": self.seed, "seconds": self.seconds}
 
-
-def shell_spheres(clump: Clump) -> np.ndarray:
-    """The clump's spheres that are not buried: fewer than six lattice neighbours at one
-    lattice spacing (the generator's lattice spacing is the sphere radius).
-
-    >>> import numpy as np
-    >>> from lmpdem.clumps import CuboidCutGenerator
-    >>> c = CuboidCutGenerator(19.0, r_e_m=2e-3, seed=1).clump(0)
-    >>> 0 < len(shell_spheres(c)) < c.n_spheres
-    True
-    """
-    c, r = clump.centres, float(clump.radii.max())
-    if len(c) < 27:
-        return c
-    tree = cKDTree(c)
-    counts = np.array([len(x) for x in tree.query_ball_point(c, 1.01 * r)]) - 1
-    keep = counts < 6
-    return c[keep] if keep.any() else c
-
-
-
-
-def remesh(clump: Clump, r: float, inset_r: float = 0.75) -> Clump:
-    """The clump's solid re-meshed with spheres of radius ``r`` on a cubic lattice of spacing
-    ``r`` centred on the solid's box, centres at least ``inset_r * r`` inside every face (the
-    generator's convention); a solid too thin for that gets the inset halved until one point
-    fits (at last its centre of mass). Mass properties, solid and drawn values are kept.
-
-    >>> from lmpdem.clumps import CuboidCutGenerator
-    >>> c = CuboidCutGenerator(9.5, seed=1).clump(0)
-    >>> coarse = remesh(c, 2.27e-3)
-    >>> coarse.n_spheres < c.n_spheres and coarse.mass_kg == c.mass_kg
-    True
-    """
-    from dataclasses import replace
-
-    from scipy.spatial import ConvexHull
-
-    v = clump.solid_vertices
-    if v is None:
-        raise InputError("remesh needs a clump with its solid (solid_vertices).")
-    eq = ConvexHull(v).equations
-    lo, hi = v.min(0), v.max(0)
-    inset = inset_r * r
-    pts = np.zeros((0, 3))
-    for _ in range(8):
-        axes = []
-        for k in range(3):
-            n = int(math.floor(max(hi[k] - lo[k] - 2 * inset, 0.0) / r + 1e-9)) + 1
-            axes.append(0.5 * (lo[k] + hi[k]) + (np.arange(n) - 0.5 * (n - 1)) * r)
-        g = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
-        pts = g[(g @ eq[:, :3].T + eq[:, 3] <= -inset + 1e-12 * r).all(1)]
-        if len(pts):
-            break
-        inset *= 0.5
-    if not len(pts):
-        pts = np.zeros((1, 3))
-    out = replace(clump, centres=pts, radii=np.full(len(pts), r),
-                  drawn={**clump.drawn, "dem_r_m": r, "shape_r_e_m": float(clump.radii.max())})
-    return out
 
 def best_subset(masses: Sequence[float], rest: float) -> list[int]:
     """Indices of the subset of ``masses`` whose sum is nearest ``rest`` (the empty subset
