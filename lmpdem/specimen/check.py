@@ -30,7 +30,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from .gradation import COARSE_LIMIT_MM, Gradation, coarse_groups
+from .coarse import COARSE_LIMIT_MM, coarse_groups
+from .gradation import Gradation
 
 log = logging.getLogger(__name__)
 
