@@ -10,19 +10,27 @@ from lmpdem.errors import InputError
 from lmpdem.runfolder import save_figure_atomic
 from lmpdem.specimen.check import check_figure, check_table, gradation_check, r_squared
 from lmpdem.specimen.gradation import (
-    BUILTIN, Gradation, builtin, coarse_groups, get_gradation, load_gradation, mass_targets)
+    BUILTIN,
+    Gradation,
+    builtin,
+    coarse_groups,
+    get_gradation,
+    load_gradation,
+    mass_targets,
+)
 
 
 @pytest.mark.parametrize("name", BUILTIN)
 def test_builtin_is_band_middle_and_inside_band(name):
     g = builtin(name)
-    for lo, p, hi in zip(g.band_lo_pct, g.passing_pct, g.band_hi_pct):
+    for lo, p, hi in zip(g.band_lo_pct, g.passing_pct, g.band_hi_pct, strict=True):
         assert p == pytest.approx(0.5 * (lo + hi))
     assert g.passing_pct[0] == 100.0 and g.sieves_mm[-1] == 0.075
 
 
 def test_coarse_groups_follow_max_size():
-    assert [x["lower_mm"] for x in coarse_groups(builtin("AC-25"))] == [4.75, 9.5, 13.2, 16, 19, 26.5]
+    assert ([x["lower_mm"] for x in coarse_groups(builtin("AC-25"))]
+            == [4.75, 9.5, 13.2, 16, 19, 26.5])
     assert [x["lower_mm"] for x in coarse_groups(builtin("AC-16"))] == [4.75, 9.5, 13.2, 16]
     ac20 = coarse_groups(builtin("AC-20"))
     assert ac20[-1]["retained_pct"] == pytest.approx(100 - 95)       # 19-26.5 mm

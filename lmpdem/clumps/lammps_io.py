@@ -115,7 +115,9 @@ def write_library(
     if not clumps:
         raise InputError(f"no clumps to write to {out}; give at least one.")
     if out.exists() and not overwrite:
-        raise RunFolderError(f"{out} exists; pass overwrite=True (CLI: --overwrite) or pick another folder.")
+        raise RunFolderError(
+            f"{out} exists; pass overwrite=True (CLI: --overwrite) or pick another folder."
+        )
     names = [c.name for c in clumps]
     if len(set(names)) != len(names):
         raise InputError(f"clump names must be unique for a library in {out}.")
@@ -156,7 +158,7 @@ def read_index(lib_dir: str | Path) -> dict[str, Any]:
 
 
 def rigid_infile_text(
-    bodies: Iterable[tuple[int, Clump, Sequence[float], np.ndarray | None]],
+    bodies: Iterable[tuple[int, Clump, Sequence[float] | np.ndarray, np.ndarray | None]],
 ) -> str:
     """``fix rigid/small ... infile`` text for bodies already in place.
 
@@ -180,7 +182,8 @@ def rigid_infile_text(
 
 
 def write_rigid_infile(
-    bodies: Iterable[tuple[int, Clump, Sequence[float], np.ndarray | None]], path: str | Path
+    bodies: Iterable[tuple[int, Clump, Sequence[float] | np.ndarray, np.ndarray | None]],
+    path: str | Path,
 ) -> Path:
     """Write :func:`rigid_infile_text` atomically."""
     path = Path(path)

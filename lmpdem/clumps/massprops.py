@@ -156,7 +156,11 @@ def box_mesh(size: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def sphere_union_volume(
-    centres: np.ndarray, radii: np.ndarray, *, voxels_per_radius: int = 6, max_voxels: int = 8_000_000
+    centres: np.ndarray,
+    radii: np.ndarray,
+    *,
+    voxels_per_radius: int = 6,
+    max_voxels: int = 8_000_000,
 ) -> float:
     """Volume (m^3) of the union of overlapping spheres, counted on a voxel grid.
 
@@ -178,7 +182,7 @@ def sphere_union_volume(
         n = np.ceil((hi - lo) / h).astype(int) + 1
     grid = np.zeros(tuple(n), dtype=bool)
     ax = [lo[k] + h * np.arange(n[k]) for k in range(3)]
-    for ci, ri in zip(c, r):
+    for ci, ri in zip(c, r, strict=True):
         sl = []
         for k in range(3):
             i0 = max(int(math.floor((ci[k] - ri - lo[k]) / h)), 0)

@@ -30,7 +30,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from .gradation import COARSE_LIMIT_MM, Gradation, coarse_groups
+from .coarse import COARSE_LIMIT_MM, coarse_groups
+from .gradation import Gradation
 
 log = logging.getLogger(__name__)
 
@@ -91,7 +92,7 @@ def gradation_check(g: Gradation, generated_volume_m3: dict[float, float],
         if s < COARSE_LIMIT_MM - 1e-9:
             p, fines = design_p, True
         else:
-            below = sum(v for v, x in zip(gen, groups) if x["upper_mm"] <= s + 1e-9)
+            below = sum(v for v, x in zip(gen, groups, strict=True) if x["upper_mm"] <= s + 1e-9)
             p, fines = min(100.0, 100.0 * (fines_vol + below) / total), False
         row: dict[str, Any] = {"sieve_mm": s, "design_pct": design_p, "generated_pct": p,
                                "fines": fines}
@@ -101,7 +102,7 @@ def gradation_check(g: Gradation, generated_volume_m3: dict[float, float],
         sieves.append(row)
     rows = [{"lower_mm": x["lower_mm"], "upper_mm": x["upper_mm"], "design_share": float(a),
              "generated_share": float(b), "generated_volume_m3": float(v)}
-            for x, a, b, v in zip(groups, s_des, s_gen, gen)]
+            for x, a, b, v in zip(groups, s_des, s_gen, gen, strict=True)]
     return {
         "gradation": g.name,
         "r2": r2,
@@ -117,7 +118,8 @@ def check_table(rep: dict[str, Any]) -> str:
 
     >>> from lmpdem.specimen.gradation import builtin, mass_targets
     >>> g = builtin("AC-16"); t = mass_targets(g)
-    >>> "R^2" in check_table(gradation_check(g, {x["lower_mm"]: x["volume_m3"] for x in t["groups"]}))
+    >>> vol = {x["lower_mm"]: x["volume_m3"] for x in t["groups"]}
+    >>> "R^2" in check_table(gradation_check(g, vol))
     True
     """
     lines = [f"gradation {rep['gradation']}: R^2 = {rep['r2']:.4f}",

@@ -12,8 +12,8 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from io import StringIO
-from typing import Sequence
 
 import numpy as np
 
@@ -54,7 +54,7 @@ def data_text(
     ids = np.arange(1, n + 1)
     table = np.column_stack([ids, mol, types, 2.0 * radius, density, xyz])
     np.savetxt(out, table, fmt=["%d", "%d", "%d", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g"])
-    if nb:
+    if bonds is not None and nb:
         bt = np.ones(nb, dtype=int) if bond_types is None else np.asarray(bond_types, int)
         out.write("\nBonds\n\n")
         np.savetxt(out, np.column_stack([np.arange(1, nb + 1), bt, bonds]), fmt="%d")
@@ -62,7 +62,8 @@ def data_text(
 
 
 def atoms_table(data: str) -> np.ndarray:
-    """The Atoms section of a ``bpm/sphere`` data file: id, mol, type, diameter, density, x, y, z."""
+    """The Atoms section of a ``bpm/sphere`` data file: one row per atom, the columns id,
+    mol, type, diameter, density, x, y, z."""
     start = data.index("Atoms")
     body = data[start:].split("\n", 2)[2]
     end = body.find("\n\n", 1)

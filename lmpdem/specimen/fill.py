@@ -38,8 +38,9 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.spatial import ConvexHull, cKDTree
@@ -115,7 +116,9 @@ def smallest_feature_m(placed: Sequence[PlacedClump]) -> float:
     return out
 
 
-def check_fill_size(d: float, placed: Sequence[PlacedClump], lower_sieve_m: float) -> dict[str, float]:
+def check_fill_size(
+    d: float, placed: Sequence[PlacedClump], lower_sieve_m: float
+) -> dict[str, float]:
     """Refuse a fill sphere that cannot resolve the aggregates (stated reading of "larger than
     the smallest clump feature"): larger than the smallest coarse sieve, or larger than the
     smallest sphere diameter of any clump (the size of the finest feature the clumps resolve).
@@ -211,7 +214,7 @@ def fill(
     # a rigid body in LAMMPS needs two particles: an aggregate left with fewer gets the free
     # sites nearest its centre of mass (thin 4.75 mm aggregates at the shape resolution)
     topped = 0
-    for k in np.nonzero(counts < MIN_BODY_SPHERES)[0]:
+    for k in np.nonzero(counts < MIN_BODY_SPHERES)[0].tolist():
         _, near = tree.query(placed[k].com_m, k=32)
         free = [int(j) for j in near if owner[j] == -1][: MIN_BODY_SPHERES - int(counts[k])]
         owner[free], depth[free] = k, -np.inf

@@ -1,32 +1,13 @@
-"""Gradations (JTG F40-2004 dense-graded bands and user curves) and the mass per coarse sieve
-group of a specimen.
+"""Gradations: JTG F40-2004 dense-graded bands and user curves, checked on creation.
 
 A gradation is a list of sieves (mm, descending) with the design % passing by mass and,
 optionally, the specification band (lower/upper % passing) it is checked against. AC-16,
 AC-20 and AC-25 are built in (docs/method.md section 1); their design curve is the middle of the
 band. User curves come from TOML or CSV (:func:`load_gradation`).
 
-Coarse sieve groups are the intervals between consecutive coarse sieves (4.75 mm and above),
-named by their lower sieve as in the shape statistics: 4.75-9.5, 9.5-13.2, 13.2-16, 16-19,
-19-26.5 and 26.5-31.5 mm. A user curve that skips one of these sieves is interpolated there
-(linear in % passing against log sieve size, the usual semi-log reading of a grading curve).
-
-Mass per group (:func:`mass_targets`), step by step and recorded in the returned dict:
-
-1. specimen volume ``V = pi/4 D^2 H``;
-2. theoretical maximum density (no binder absorption, so the effective aggregate density is
-   the aggregate's own): ``rho_max = 1 / (P_s/rho_agg + P_b/rho_b)`` with ``P_b`` the asphalt
-   content by mass of mixture and ``P_s = 1 - P_b``;
-3. bulk density at the target air voids ``VV``: ``rho_mix = rho_max (1 - VV)``;
-4. mixture mass ``M = rho_mix V``, aggregate mass ``M_s = P_s M``;
-5. mass retained in group ``[d_i, d_i+1)``: ``M_i = M_s (P(d_i+1) - P(d_i)) / 100``;
-   its solid volume ``V_i = M_i / rho_agg``.
-
-Densities (assumptions, stated): limestone aggregate 2700 kg/m^3 (the clump density of
-:mod:`lmpdem.clumps`, middle of the 2.65-2.75 apparent specific gravity range of limestone
-coarse aggregate); asphalt binder 1030 kg/m^3 (relative density of paving grade binders at
-25 C is 1.01-1.05, JTG E20 T0603 reports about 1.03 for 70# binder). The method gives
-neither; both are parameters.
+Coarse sieve groups (4.75 mm and above, named by their lower sieve as in the shape
+statistics) and the mass of each in a specimen (:func:`mass_targets`, with the densities it
+assumes) are in :mod:`lmpdem.specimen.coarse`; their names are re-exported here.
 
 >>> g = builtin("AC-20")
 >>> g.passing_at(9.5)
@@ -46,8 +27,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..checks import check_number, check_positive
+from ..checks import check_number
 from ..errors import InputError
+from .coarse import (
+    AGGREGATE_DENSITY_KG_M3,
+    BINDER_DENSITY_KG_M3,
+    COARSE_LIMIT_MM,
+    COARSE_SIEVES_MM,
+    coarse_groups,
+    mass_targets,
+)
 
 log = logging.getLogger(__name__)
 
@@ -56,15 +45,6 @@ __all__ = [
     "AGGREGATE_DENSITY_KG_M3", "BINDER_DENSITY_KG_M3", "builtin", "load_gradation",
     "get_gradation", "coarse_groups", "mass_targets",
 ]
-
-#: Coarse means larger than 4.75 mm (docs/method.md section 1).
-COARSE_LIMIT_MM = 4.75
-#: The sieves bounding the coarse groups of the shape statistics (lower sieves + 31.5).
-COARSE_SIEVES_MM = (31.5, 26.5, 19.0, 16.0, 13.2, 9.5, 4.75)
-#: Limestone aggregate density, kg/m^3 (see the module docstring).
-AGGREGATE_DENSITY_KG_M3 = 2700.0
-#: Asphalt binder density, kg/m^3 (see the module docstring).
-BINDER_DENSITY_KG_M3 = 1030.0
 
 _SIEVES = (31.5, 26.5, 19.0, 16.0, 13.2, 9.5, 4.75, 2.36, 1.18, 0.6, 0.3, 0.15, 0.075)
 _BANDS: dict[str, list[tuple[float, float] | None]] = {
@@ -115,7 +95,8 @@ class Gradation:
     @property
     def max_size_mm(self) -> float:
         """The smallest sieve that passes 100 % (the maximum aggregate size)."""
-        full = [s for s, p in zip(self.sieves_mm, self.passing_pct) if p >= 100.0 - 1e-9]
+        full = [s for s, p in zip(self.sieves_mm, self.passing_pct, strict=True)
+                if p >= 100.0 - 1e-9]
         return min(full)
 
     def passing_at(self, sieve_mm: float) -> float:
@@ -177,7 +158,7 @@ def validate(g: Gradation) -> None:
         if not sv[k] > sv[k + 1]:
             raise InputError(f"sieves must be strictly descending: {sv[k]:g} mm is followed by "
                              f"{sv[k + 1]:g} mm{where}; list them from the largest down.")
-    for s, p in zip(sv, pv):
+    for s, p in zip(sv, pv, strict=True):
         if isinstance(p, bool) or not isinstance(p, (int, float)) or not math.isfinite(p):
             raise InputError(f"% passing at {s:g} mm = {p!r}{where} is not a number.")
         if p > 100.0 + 1e-9:
@@ -197,7 +178,7 @@ def validate(g: Gradation) -> None:
             f"gradation does not reach the coarse sieves: {pv[0]:g} % passes the largest sieve "
             f"{sv[0]:g} mm{where}, so the maximum size is unknown; add the sieve that passes "
             "100 %.")
-    mx = min(s for s, p in zip(sv, pv) if p >= 100.0 - 1e-9)
+    mx = min(s for s, p in zip(sv, pv, strict=True) if p >= 100.0 - 1e-9)
     if mx > COARSE_SIEVES_MM[0] + 1e-9:
         raise InputError(
             f"maximum size {mx:g} mm{where} is above 31.5 mm, the largest sieve with shape "
@@ -216,7 +197,7 @@ def validate(g: Gradation) -> None:
         if len(g.band_lo_pct) != len(sv) or len(g.band_hi_pct) != len(sv):
             raise InputError(f"band has {len(g.band_lo_pct)}/{len(g.band_hi_pct)} values for "
                              f"{len(sv)} sieves{where}; give one lower and upper per sieve.")
-        for s, lo, p, hi in zip(sv, g.band_lo_pct, pv, g.band_hi_pct):
+        for s, lo, p, hi in zip(sv, g.band_lo_pct, pv, g.band_hi_pct, strict=True):
             if not (lo - 1e-9 <= p <= hi + 1e-9):
                 raise InputError(f"design % passing at {s:g} mm = {p:g} % is outside its band "
                                  f"[{lo:g}, {hi:g}] %{where}.")
@@ -235,7 +216,7 @@ def builtin(name: str) -> Gradation:
     if key not in _BANDS:
         raise InputError(f"gradation = {name!r} is not built in; choose one of "
                          f"{', '.join(_BANDS)} or give a TOML/CSV file.")
-    rows = [(s, b) for s, b in zip(_SIEVES, _BANDS[key]) if b is not None]
+    rows = [(s, b) for s, b in zip(_SIEVES, _BANDS[key], strict=True) if b is not None]
     return Gradation(
         name=key,
         sieves_mm=tuple(s for s, _ in rows),
@@ -268,6 +249,7 @@ def load_gradation(path: str | Path) -> Gradation:
     if not p.is_file():
         raise InputError(f"gradation file {p} does not exist; give a .toml or .csv file or "
                          f"one of {', '.join(BUILTIN)}.")
+    cols: dict[str, list[Any]]  # column name -> values, one per sieve
     if p.suffix.lower() == ".toml":
         try:
             data = tomllib.loads(p.read_text())
@@ -328,96 +310,3 @@ def get_gradation(spec: str | Path | Gradation) -> Gradation:
     if s.upper().replace("_", "-") in _BANDS:
         return builtin(s)
     return load_gradation(s)
-
-
-def coarse_groups(g: Gradation) -> list[dict[str, float]]:
-    """The coarse sieve groups of ``g`` (ascending), each with its % retained by mass of
-    aggregate. Groups above the maximum size are left out (they retain nothing).
-
-    >>> [x["lower_mm"] for x in coarse_groups(builtin("AC-20"))]
-    [4.75, 9.5, 13.2, 16.0, 19.0]
-    """
-    mx = g.max_size_mm
-    out = []
-    sieves = sorted(COARSE_SIEVES_MM)
-    for lo, hi in zip(sieves[:-1], sieves[1:]):
-        if lo >= mx - 1e-9:
-            break
-        p_hi = 100.0 if hi >= mx - 1e-9 else g.passing_at(hi)
-        p_lo = g.passing_at(lo)
-        out.append({"lower_mm": lo, "upper_mm": hi, "passing_upper_pct": p_hi,
-                    "passing_lower_pct": p_lo, "retained_pct": p_hi - p_lo})
-    return out
-
-
-def mass_targets(
-    g: Gradation,
-    *,
-    diameter_m: float = 0.1,
-    height_m: float = 0.1,
-    asphalt_content_pct: float | None = None,
-    air_voids_pct: float = 4.0,
-    aggregate_density_kg_m3: float = AGGREGATE_DENSITY_KG_M3,
-    binder_density_kg_m3: float = BINDER_DENSITY_KG_M3,
-) -> dict[str, Any]:
-    """Mass and solid volume of each coarse group for a cylindrical specimen, with every step.
-
-    The returned dict (JSON-ready, for the manifest) holds the inputs, each intermediate
-    quantity with its formula, and ``groups``: one entry per coarse group with
-    ``mass_kg`` and ``volume_m3``. See the module docstring for the steps.
-
-    >>> t = mass_targets(builtin("AC-16"))
-    >>> round(t["steps"]["mixture_density_kg_m3"]["value"])
-    2394
-    """
-    d = check_positive("diameter_m", diameter_m, unit="m")
-    h = check_positive("height_m", height_m, unit="m")
-    ac = asphalt_content_pct if asphalt_content_pct is not None else g.asphalt_content_pct
-    if ac is None:
-        raise InputError(f"gradation {g.name!r} has no asphalt content; give "
-                         "asphalt_content_pct (% by mass of mixture).")
-    pb = check_number("asphalt_content_pct", ac, lo=0.0, hi=20.0, lo_open=True, unit="%") / 100
-    vv = check_number("air_voids_pct", air_voids_pct, lo=0.0, hi=30.0, unit="%") / 100
-    ra = check_positive("aggregate_density_kg_m3", aggregate_density_kg_m3, unit="kg/m^3")
-    rb = check_positive("binder_density_kg_m3", binder_density_kg_m3, unit="kg/m^3")
-    vol = math.pi / 4.0 * d * d * h
-    ps = 1.0 - pb
-    rho_max = 1.0 / (ps / ra + pb / rb)
-    rho_mix = rho_max * (1.0 - vv)
-    m_mix = rho_mix * vol
-    m_agg = ps * m_mix
-    groups = []
-    for grp in coarse_groups(g):
-        m = m_agg * grp["retained_pct"] / 100.0
-        groups.append({**grp, "mass_kg": m, "volume_m3": m / ra,
-                       "volume_share_of_specimen": m / ra / vol})
-    m_coarse = sum(x["mass_kg"] for x in groups)
-
-    def step(value: float, formula: str, unit: str) -> dict[str, Any]:
-        return {"value": value, "formula": formula, "unit": unit}
-
-    return {
-        "gradation": g.name,
-        "inputs": {"diameter_m": d, "height_m": h, "asphalt_content_pct": 100 * pb,
-                   "asphalt_content_basis": "by mass of mixture",
-                   "air_voids_pct": 100 * vv, "aggregate_density_kg_m3": ra,
-                   "binder_density_kg_m3": rb,
-                   "density_sources": {
-                       "aggregate": "limestone, 2700 kg/m^3 assumed (apparent specific gravity "
-                                    "of limestone coarse aggregate 2.65-2.75)",
-                       "binder": "1030 kg/m^3 assumed (paving binder at 25 C: 1.01-1.05)"}},
-        "steps": {
-            "specimen_volume_m3": step(vol, "V = pi/4 D^2 H", "m^3"),
-            "max_density_kg_m3": step(rho_max, "rho_max = 1/((1-Pb)/rho_agg + Pb/rho_b), no "
-                                      "absorption", "kg/m^3"),
-            "mixture_density_kg_m3": step(rho_mix, "rho_mix = rho_max (1 - VV)", "kg/m^3"),
-            "mixture_mass_kg": step(m_mix, "M = rho_mix V", "kg"),
-            "aggregate_mass_kg": step(m_agg, "M_s = (1 - Pb) M", "kg"),
-            "binder_mass_kg": step(pb * m_mix, "M_b = Pb M", "kg"),
-            "coarse_mass_kg": step(m_coarse, "sum of M_i = M_s (P(upper) - P(lower))/100 over "
-                                   "the coarse groups", "kg"),
-            "coarse_volume_fraction": step(m_coarse / ra / vol, "sum V_i / V, V_i = M_i/rho_agg",
-                                           "1"),
-        },
-        "groups": groups,
-    }
