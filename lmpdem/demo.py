@@ -96,14 +96,15 @@ def run_demo(out: str | Path = "runs/demo", *, size: str = "small",
 
     spec = check(size, stats)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    stats_path, stats_source = _statistics(out, stats)
     specimen_params = {**spec.specimen}
     if stats is not None:
-        specimen_params["shape_statistics"] = str(stats_path)
+        specimen_params["shape_statistics"] = str(Path(stats).resolve())
     log.info("demo (%s): specimen %s", size, specimen_params)
+    # the specimen scene checks everything (the fits' ranges too) before its folder is made,
+    # so a bad statistics file leaves nothing behind; the demo's own files come after it
     sp = runner.run("specimen", specimen_params, out=out / "specimen", np=np, overwrite=True,
                     progress=progress)
+    stats_path, stats_source = _statistics(out, stats)
     # the study folder is the demo's own: its points are rerun each time, never read back
     udir = out / "uniaxial"
     if udir.exists():

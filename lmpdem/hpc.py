@@ -33,7 +33,10 @@ log = logging.getLogger(__name__)
 
 SUBMIT_COMMAND = {"slurm": "sbatch", "pbs": "qsub"}
 SCRIPT_NAME = {"slurm": "job.slurm", "pbs": "job.pbs"}
-_WALLTIME = re.compile(r"^(\d+-)?\d{1,3}:\d{2}:\d{2}$")
+_WALLTIME = re.compile(r"^(?:(\d+)-)?(\d{1,3}):(\d{2}):(\d{2})$")
+#: what SLURM partitions/accounts and PBS queues/projects are named with (no spaces, quotes or
+#: shell characters; SLURM takes a comma-separated list of partitions)
+_NAME = re.compile(r"^[A-Za-z0-9_.\-]+(,[A-Za-z0-9_.\-]+)*$")
 
 
 @dataclass(frozen=True)
@@ -60,8 +63,18 @@ class JobSpec(Params):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not _WALLTIME.match(self.walltime):
+        m = _WALLTIME.match(self.walltime)
+        if not m:
             raise InputError(f"walltime = {self.walltime!r} is not HH:MM:SS or D-HH:MM:SS.")
+        days, hours, minutes, seconds = (int(g or 0) for g in m.groups())
+        if minutes > 59 or seconds > 59 or (days and hours > 23):
+            raise InputError(f"walltime = {self.walltime!r}: minutes and seconds must be 00-59"
+                             f"{' and hours 00-23 after a day count' if days else ''}.")
+        for key in ("partition", "account"):
+            value = getattr(self, key)
+            if value and not _NAME.match(value):
+                raise InputError(f"{key} = {value!r} is not a name a scheduler accepts: letters, "
+                                 "digits, '_', '.', '-' (comma-separated for several).")
         if self.nodes > self.ntasks:
             raise InputError(f"nodes = {self.nodes} is more than ntasks = {self.ntasks}; "
                              "allowed: nodes <= ntasks.")

@@ -118,3 +118,50 @@ def test_demo_sizes_name_their_specimen():
 
     with pytest.raises(InputError, match="demo size 'huge'"):
         check("huge", None)
+
+
+def test_demo_refuses_an_out_of_range_fit_before_writing_anything(tmp_path):
+    from lmpdem.shape.stats import published_statistics
+
+    rows = [s.to_dict() for s in published_statistics().values()]
+    rows[0]["pgf"]["xc"] = 50.0  # a PGF fit centred far beyond any polygon
+    bad = tmp_path / "stats.json"
+    bad.write_text(json.dumps(rows))
+    out = tmp_path / "demo"
+    r = _run("demo", "--out", str(out), "--stats", str(bad))
+    assert r.returncode == 2 and "xc=50" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_a_statistics_file_of_bare_numbers_is_refused(tmp_path):
+    bad = tmp_path / "stats.json"
+    bad.write_text("5\n")
+    r = _run("demo", "--out", str(tmp_path / "demo"), "--stats", str(bad))
+    assert r.returncode == 2 and str(bad) in r.stderr and "not sieve rows" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--partition", "cpu; touch X"], ["partition = 'cpu; touch X'", "letters, digits"]),
+    (["--account", "a b"], ["account = 'a b'"]),
+    (["--walltime", "25:99:99"], ["walltime = '25:99:99'", "00-59"]),
+    (["--walltime", "1-25:00:00"], ["walltime = '1-25:00:00'", "hours 00-23"]),
+])
+def test_submit_refuses_values_no_scheduler_accepts(tmp_path, args, words):
+    out = tmp_path / "sw"
+    r = _run("submit", "uniaxial", "--out", str(out), "--sweep", "specimen_seed=1,2",
+             "--scheduler", "slurm", "--dry-run", *args)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    for w in words:
+        assert w in r.stderr
+    assert not out.exists() and not (tmp_path / "X").exists()
+
+
+def test_study_refuses_zero_ranks_and_an_empty_summary(tmp_path):
+    r = _run("study", "sweep", "uniaxial", "--vary", "rate_speedup=1000,3000", "--out",
+             str(tmp_path / "s"), "--np", "0")
+    assert r.returncode == 2 and "--np = 0" in r.stderr and not (tmp_path / "s").exists()
+    r = _run("study", "sweep", "uniaxial", "--vary", "rate_speedup=1000,3000", "--seeds", "1",
+             "--out", str(tmp_path / "e"), "--summarize-only")
+    assert r.returncode == 2 and "no run below" in r.stderr
+    assert not list((tmp_path / "e").glob("*.png"))  # no empty plot

@@ -17,8 +17,8 @@ LMPDEM = [sys.executable, "-m", "lmpdem.cli"]
 
 
 
-SPEC = dict(job_name="ac20", nodes=2, ntasks=8, walltime="1-02:00:00", partition="cpu queue",
-            account="proj$1", modules=("gcc/12", "openmpi/4.1"))
+SPEC = dict(job_name="ac20", nodes=2, ntasks=8, walltime="1-02:00:00", partition="cpu,long",
+            account="proj-1.a", modules=("gcc/12", "openmpi/4.1"))
 
 
 @pytest.mark.parametrize("scheduler", ["slurm", "pbs"])
@@ -29,10 +29,15 @@ def test_scripts_match_golden_and_pass_bash_n(tmp_path, scheduler, golden):
     f = tmp_path / "job.sh"
     f.write_text(text)
     subprocess.run(["bash", "-n", str(f)], check=True)
-    assert "'/scratch/r 1'" in text and "'cpu queue'" in text and "'proj$1'" in text
+    assert "'/scratch/r 1'" in text and "cpu,long" in text and "proj-1.a" in text
 
 
 def test_bad_job_values():
+    # values no scheduler accepts are refused, not just quoted
+    for key, value in (("partition", "cpu queue"), ("account", "proj$1"),
+                       ("partition", "cpu; touch X")):
+        with pytest.raises(InputError, match=f"{key} = "):
+            JobSpec(**{key: value})
     with pytest.raises(InputError, match="walltime = '90 minutes'"):
         JobSpec(walltime="90 minutes")
     with pytest.raises(InputError, match="nodes = 4 is more than ntasks = 2"):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 from pathlib import Path
 
 from ..errors import LmpdemError
@@ -83,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
             meta = {"volume_match": clumps[0].drawn["volume_match"]}
         out = write_library(clumps, args.out, meta=meta, overwrite=args.overwrite)
     except (LmpdemError, OSError) as exc:
-        print(f"error: {exc}")
+        print(f"lmpdem: error: {exc}", file=sys.stderr)
         return 2
     n = sum(c.n_spheres for c in clumps)
     line = f"wrote {len(clumps)} templates ({n} spheres) to {out}"

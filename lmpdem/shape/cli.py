@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -91,11 +92,10 @@ def _analyze(args: argparse.Namespace) -> int:
         g = s["sar"]["fit"]
         pf = f"PGF xc={f['xc']:.3f} w={f['w']:.3f}" if f else "PGF: no fit"
         sf = f"SAR xc={g['xc']:.3f} w={g['w']:.3f}" if g else "SAR: no fit"
-        print(f"  sieve {key} mm: n={s['n_particles']}  {pf}  {sf}")
-        for w in s["warnings"]:
-            print(f"    warning: {w}")
-    for e in res.errors:
-        print(f"  skipped {e['image']}: {e['error']}")
+        print(f"  sieve {key} mm: n={s['n_particles']}  {pf}  {sf}"
+              + (f"  ({len(s['warnings'])} warning(s), logged above)" if s["warnings"] else ""))
+    if res.errors:  # each one was logged (stderr) as it happened
+        print(f"  {len(res.errors)} photo(s) skipped; their reasons are in {res.out_json}")
     return 0 if not res.errors else 3
 
 
@@ -133,5 +133,5 @@ def run(args: argparse.Namespace) -> int:
             return _synth(args)
         return _analyze(args)
     except LmpdemError as exc:
-        print(f"lmpdem shape: error: {exc}")
+        print(f"lmpdem: error: {exc}", file=sys.stderr)
         return 2

@@ -161,6 +161,12 @@ def load_statistics(path: str | Path, *, fill_from_published: bool = True
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"shape statistics file {p} is not JSON: {exc}.") from None
     rows = raw.get("sieves", raw) if isinstance(raw, dict) else raw
+    if not isinstance(rows, (dict, list)) or not all(isinstance(r, dict) for r in
+                                                      (rows.values() if isinstance(rows, dict)
+                                                       else rows)):
+        raise InputError(f"shape statistics file {p} holds {type(rows).__name__} values, not "
+                         "sieve rows; expected the output of `lmpdem shape analyze` (a 'sieves' "
+                         "table) or a list of SieveStatistics rows.")
     rows = list(rows.values()) if isinstance(rows, dict) else list(rows)
     published = published_statistics()
     out: dict[float, SieveStatistics] = {}

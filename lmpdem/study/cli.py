@@ -18,6 +18,8 @@ import argparse
 import logging
 from typing import Any
 
+from ..errors import InputError
+
 log = logging.getLogger(__name__)
 
 
@@ -107,6 +109,7 @@ def _specimens(args: argparse.Namespace) -> int:
                              np=args.np, reuse=not args.no_reuse,
                              summarize_only=args.summarize_only,
                              progress=False if args.no_progress else None)
+    _refuse_empty_summary(args, st.points)
     mets = args.metric or ["peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa"]
     paths = study.write_sweep(st, args.out, metrics=mets)
     print(study.sweep_table(st, mets))
@@ -118,10 +121,20 @@ def _specimens(args: argparse.Namespace) -> int:
     return 0
 
 
+def _refuse_empty_summary(args: argparse.Namespace, points: list) -> None:
+    """``--summarize-only`` over a study with no complete run has nothing to summarise."""
+    if args.summarize_only and not any(p.status == "complete" for p in points):
+        raise InputError(f"--summarize-only: no run below {args.out} is complete yet "
+                         f"({len(points)} points); run the study (or its batch jobs) first.")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the parsed ``study`` command; prints the table and where the summary went."""
     from .. import study
 
+    if isinstance(args.np, int) and args.np < 1:
+        raise InputError(f"--np = {args.np} MPI ranks is outside the allowed range [1, cores]; "
+                         "give 1 or more.")
     if args.study_command == "specimens":
         return _specimens(args)
     base = study.parse_overrides(args.set)
@@ -138,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"{len(st.points)} run folders written under {args.out}; run them, then "
                   f"`lmpdem study errortime ... --summarize-only`")
             return 0
+        _refuse_empty_summary(args, st.points)
         paths = study.write_errortime(st, args.out)
         print(study.errortime_table(st))
     else:
@@ -147,6 +161,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"{len(st2.points)} run folders written under {args.out}; run them, then "
                   f"`lmpdem study sweep ... --summarize-only`")
             return 0
+        _refuse_empty_summary(args, st2.points)
         paths = study.write_sweep(st2, args.out, metrics=args.metric or None)
         print(study.sweep_table(st2, args.metric or None))
     print("summary: " + ", ".join(str(p) for p in paths.values()))

@@ -3,8 +3,8 @@
 #SBATCH --nodes=2
 #SBATCH --ntasks=8
 #SBATCH --time=1-02:00:00
-#SBATCH --partition='cpu queue'
-#SBATCH --account='proj$1'
+#SBATCH --partition=cpu,long
+#SBATCH --account=proj-1.a
 #SBATCH --output=/scratch/job.out
 #SBATCH --array=0-1
 # lmpdem 0.1.0 batch job: 2 run folder(s); written by `lmpdem submit`
