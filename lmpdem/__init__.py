@@ -21,6 +21,7 @@ from typing import Any
 __version__ = "0.1.0"
 
 _API = {"run": "runner", "write_deck": "runner", "execute": "runner", "resume": "runner",
+        "finish": "runner",
         "Result": "runner", "make_params": "runner", "SCENES": "scenes", "get_scene": "scenes"}
 
 

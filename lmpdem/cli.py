@@ -75,6 +75,11 @@ def build_parser() -> argparse.ArgumentParser:
     p_par.add_argument("--toml", action="store_true",
                        help="print a TOML config with every parameter documented")
     sub.add_parser("scenes", help="list the scenes")
+    p_ana = sub.add_parser("analyze", help="finish a folder whose deck ran under plain lmp",
+                           description="After `lmpdem deck` and `cd OUT && lmp -in in.lmp`: read "
+                                       "the log, run the scene's later stages and analysis, and "
+                                       "mark the folder complete.")
+    p_ana.add_argument("run_dir")
     p_show = sub.add_parser("show", help="print the result of a run folder")
     p_show.add_argument("run_dir")
     p_exe = sub.add_parser("execute", help="run a folder written by `deck` or `submit` (batch jobs)",
@@ -169,6 +174,10 @@ def _dispatch(args: argparse.Namespace) -> int:
         res = runner.Result.load(args.run_dir)
         print(json.dumps(res.values, indent=2, sort_keys=True))
         return 0
+    if args.command == "analyze":
+        res = runner.finish(args.run_dir)
+        print(f"{res.run_dir}: complete; result in {res.run_dir / 'result.json'}")
+        return 0
     if args.command == "execute":
         launcher = None if args.launcher is None else engine.launcher_command(args.launcher, args.np)
         res = runner.execute(args.run_dir, np=args.np, launcher=launcher, resume_ok=args.resume)
@@ -253,46 +262,64 @@ def _folders(paths: list[str]) -> list[Path]:
     for p in map(Path, paths):
         if (p / MANIFEST).is_file():
             folders.append(p)
-        elif p.is_dir():
-            folders.extend(sorted(q.parent for q in p.glob(f"*/{MANIFEST}")))
+        elif p.is_dir():  # any depth: a study's point folders hold a specimen and a test each
+            folders.extend(sorted(q.parent for q in p.rglob(MANIFEST)))
         else:
             raise ConfigError(f"{p} is neither a run folder nor a folder of run folders.")
     return folders
 
 
 def report(paths: list[str], keys: list[str] | None, csv_path: str | None) -> str:
-    """Results of the complete runs among ``paths`` as a table (parameters that differ, then
-    the chosen result keys); incomplete runs are listed with their status."""
-    from .runfolder import RunFolder, write_atomic
+    """Results of the complete runs among ``paths`` as a table per scene (parameters that
+    differ, then the chosen result keys; a test that did not reach its stopping criterion is
+    marked); incomplete runs are listed with their status. ``csv_path`` takes one scene's
+    table (the first, or the only one)."""
+    from .runfolder import RunFolder
 
-    rows, skipped = [], []
+    by_scene: dict[str, list[tuple[Path, dict[str, Any], dict[str, Any]]]] = {}
+    skipped = []
     for f in _folders(paths):
         rf = RunFolder.open(f)
         if rf.manifest.get("status") != "complete":
-            skipped.append(f"{f}: {rf.manifest.get('status')}")
+            skipped.append(f"{f}: {rf.live_status()}")
             continue
-        vals = rf.result()["values"]
-        rows.append((f, rf.manifest.get("parameters", {}), vals))
-    if not rows:
+        by_scene.setdefault(str(rf.manifest.get("scene")), []).append(
+            (f, rf.manifest.get("parameters", {}), rf.result()["values"]))
+    if not by_scene:
         return "no complete runs" + ("".join(f"\n  {s}" for s in skipped))
+    if keys is not None and all(all(k not in r[2] for r in rows for k in keys)
+                                for rows in by_scene.values()):
+        have = sorted({k for rows in by_scene.values() for r in rows for k in r[2]})
+        raise ConfigError(f"result key(s) {', '.join(keys)} are in none of the runs; they have: "
+                          f"{', '.join(have)}.")
+    parts = []
+    for n, (scene, rows) in enumerate(sorted(by_scene.items(), key=lambda kv: -len(kv[1]))):
+        table = _scene_table(rows, keys, csv_path if n == 0 else None)
+        parts.append((f"{scene} ({len(rows)} runs)\n" if len(by_scene) > 1 else "") + table)
+    return "\n\n".join(parts) + "".join(f"\nnot complete: {s}" for s in skipped)
+
+
+def _scene_table(rows: list[tuple[Path, dict[str, Any], dict[str, Any]]],
+                 keys: list[str] | None, csv_path: str | None) -> str:
+    from .runfolder import write_atomic
+
     varying = sorted(k for k in rows[0][1] if len({json.dumps(r[1].get(k)) for r in rows}) > 1)
     if keys is None:
         keys = [k for k, v in rows[0][2].items() if isinstance(v, (int, float))
                 and not isinstance(v, bool)]
-    missing = [k for k in keys if all(k not in r[2] for r in rows)]
-    if missing:
-        raise ConfigError(f"result key(s) {', '.join(missing)} are in none of the runs; they have: "
-                          f"{', '.join(sorted(rows[0][2]))}.")
-    header = ["run", *varying, *keys]
+    keys = [k for k in keys if any(k in r[2] for r in rows)]
+    flagged = any("post_peak_reached" in r[2] for r in rows)
+    header = ["run", *varying, *keys, *(["stopped"] if flagged else [])]
     table = [[str(f), *(str(p.get(k)) for k in varying),
-              *(f"{v[k]:.6g}" if isinstance(v.get(k), float) else str(v.get(k, "")) for k in keys)]
+              *(f"{v[k]:.6g}" if isinstance(v.get(k), float) else str(v.get(k, "")) for k in keys),
+              *([("post-peak" if v.get("post_peak_reached") else "NOT at post-peak (cap)")]
+                if flagged else [])]
              for f, p, v in rows]
     if csv_path:
         write_atomic(csv_path, "\n".join(",".join(r) for r in [header, *table]) + "\n")
     widths = [max(len(r[i]) for r in [header, *table]) for i in range(len(header))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in [header, *table]]
-    lines += [f"not complete: {s}" for s in skipped]
-    return "\n".join(lines)
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True))
+                     for r in [header, *table])
 
 
 def status_lines(paths: list[str]) -> list[str]:

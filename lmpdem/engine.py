@@ -251,7 +251,17 @@ def run_deck(
     finally:
         stop.unlink(missing_ok=True)  # the deck has read it (or ended) by now
     wall = time.perf_counter() - t0
+    return read_output(deck_path, workdir, log_name, mode=mode, np=np, wall_time_s=wall,
+                       lammps_error=lammps_error, version=version)
 
+
+def read_output(deck_path: Path, workdir: Path, log_name: str = LOG_NAME, *, mode: str = "lmp",
+                np: int = 1, wall_time_s: float | None = None, lammps_error: str | None = None,
+                version: str = "") -> RunOutput:
+    """The :class:`RunOutput` of a deck that has run in ``workdir`` (by lmpdem, or by plain
+    ``lmp -in``), with the same checks: an ERROR in the log or non-finite thermo raises
+    :class:`~lmpdem.errors.EngineError`."""
+    log_path = workdir / log_name
     summary = parse_log(log_path) if log_path.exists() else LogSummary()
     error = lammps_error or summary.error
     if error is not None:
@@ -261,7 +271,7 @@ def run_deck(
     return RunOutput(
         thermo=summary.thermo,
         log_path=log_path,
-        wall_time_s=wall,
+        wall_time_s=summary.loop_time_s if wall_time_s is None else wall_time_s,
         loop_time_s=summary.loop_time_s,
         warnings=summary.warnings,
         mode=mode,

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .engine import run_deck
+from .engine import RunOutput, run_deck
 from .errors import EngineError, InputError, RunFolderError
 from .logparse import parse_log
 from .params import Params, load_toml
@@ -107,13 +107,43 @@ def execute(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
         return resume(rf.path, np=np, mode=mode, launcher=launcher, progress=progress)
     if rf.manifest.get("status") == COMPLETE:
         raise RunFolderError(f"run in {rf.path} is already complete; write a new folder to rerun.")
+    sc, p, prepared = _prepared_again(rf)
+    return _execute(sc, p, prepared, rf, np=np, mode=mode, progress=progress, launcher=launcher)
+
+
+def finish(run_dir: str | Path) -> Result:
+    """Analyse a folder whose deck ran under plain LAMMPS (``lmp -in in.lmp`` after
+    ``lmpdem deck``): the log is read with the same checks as a run by lmpdem, the scene's later
+    stages run, its analysis is written and the folder becomes ``complete``
+    (``lmpdem analyze DIR``).
+
+    Raises:
+        RunFolderError: the deck was edited, or its log shows it has not run to its end.
+    """
+    from .engine import read_output
+
+    rf = RunFolder.open(run_dir)
+    if rf.manifest.get("status") == COMPLETE:
+        return Result.load(rf.path)
+    sc, p, prepared = _prepared_again(rf)
+    log_path = rf.path / LOG
+    if not log_path.is_file() or "Total wall time" not in log_path.read_text(errors="replace"):
+        raise RunFolderError(f"{log_path} does not show a finished run (no 'Total wall time' "
+                             f"line); run the deck first: cd {rf.path} && lmp -in {DECK}")
+    output = read_output(rf.path / DECK, rf.path, LOG)
+    return _execute(sc, p, prepared, rf, np=1, mode="lmp", progress=False, ran=output)
+
+
+def _prepared_again(rf: RunFolder) -> tuple[Scene, Params, Prepared]:
+    """The scene prepared again from the manifest; the folder's deck must be what it gives."""
     sc = get_scene(str(rf.manifest.get("scene")))
-    p = sc.Params.from_mapping(rf.manifest.get("parameters", {}), source=str(rf.path / "manifest.json"))
+    p = sc.Params.from_mapping(rf.manifest.get("parameters", {}),
+                               source=str(rf.path / "manifest.json"))
     prepared = sc.prepare(p)
     if (rf.path / DECK).read_text() != prepared.deck:
         raise RunFolderError(f"{rf.path / DECK} differs from the deck its manifest's parameters "
                              "give; it was edited. Write a new folder with `lmpdem deck`.")
-    return _execute(sc, p, prepared, rf, np=np, mode=mode, progress=progress, launcher=launcher)
+    return sc, p, prepared
 
 
 RESTART_GLOB = "restart.*.bin"
@@ -190,7 +220,7 @@ def _mode(np: int, mode: str | None) -> str:
 
 def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int, mode: str,
              progress: bool | None, launcher: list[str] | None = None, deck: str = DECK,
-             log_name: str = LOG) -> Result:
+             log_name: str = LOG, ran: RunOutput | None = None) -> Result:
     """The one executor: run the main deck, then every later stage in order (writing each
     deck's or step's files first and after), then ``analyze``; write what it returns and
     ``result.json``. Each stage's wall time goes into the manifest's ``timings_s``."""
@@ -203,10 +233,15 @@ def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int
     stage_times: dict[str, float] = {}
     try:
         t0 = time.perf_counter()
-        with rf.heartbeat():
-            output = run_deck(deck, rf.path, mode=mode, np=np, progress=progress,
-                              progress_key=sc.progress_key, launcher=launcher, log_name=log_name)
-        segments.append({"deck": deck, "log": log_name, "lammps_s": time.perf_counter() - t0,
+        if ran is not None:  # the deck ran outside lmpdem (plain `lmp -in`): its log is there
+            output = ran
+        else:
+            with rf.heartbeat():
+                output = run_deck(deck, rf.path, mode=mode, np=np, progress=progress,
+                                  progress_key=sc.progress_key, launcher=launcher,
+                                  log_name=log_name)
+        segments.append({"deck": deck, "log": log_name,
+                         "lammps_s": output.wall_time_s if ran else time.perf_counter() - t0,
                          "lammps_loop_s": output.loop_time_s})
         # over all segments (a killed segment counts from its start to its last heartbeat)
         timings.update(lammps=sum(s["lammps_s"] for s in segments),

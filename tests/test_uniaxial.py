@@ -136,6 +136,26 @@ def test_deck_alone_with_lmp_gives_the_same_curve(compressed, lmp_bin, tmp_path)
 
 
 @pytest.mark.engine
+def test_a_deck_run_under_plain_lmp_is_finished_by_analyze(compressed, lmp_bin, tmp_path):
+    """`lmpdem deck` + `lmp -in in.lmp` + `lmpdem analyze`: the folder ends complete with the
+    result lmpdem's own run gives; before the deck has run, analyze refuses and says what to do."""
+    out = tmp_path / "plain"
+    rf = runner.write_deck("uniaxial", SMALL, out=out)
+    with pytest.raises(RunFolderError, match="lmp -in in.lmp"):
+        runner.finish(out)
+    subprocess.run([lmp_bin, "-in", "in.lmp"], cwd=out, check=True, capture_output=True)
+    r = subprocess.run([sys.executable, "-m", "lmpdem.cli", "analyze", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    res = runner.Result.load(rf.path)
+    assert res["peak_stress_Pa"] == compressed["peak_stress_Pa"]
+    assert (out / "stress_strain.csv").is_file() and (out / "stress_strain.png").is_file()
+    shown = subprocess.run([sys.executable, "-m", "lmpdem.cli", "show", str(out)],
+                           capture_output=True, text=True)
+    assert shown.returncode == 0
+
+
+@pytest.mark.engine
 @pytest.mark.mpi
 def test_one_and_two_ranks_same_peak(compressed, tmp_path):
     two = runner.run("uniaxial", SMALL, out=tmp_path / "np2", np=2)
