@@ -181,7 +181,7 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "execute":
         launcher = None if args.launcher is None else engine.launcher_command(args.launcher, args.np)
         res = runner.execute(args.run_dir, np=args.np, launcher=launcher, resume_ok=args.resume)
-        print(json.dumps({"run_dir": str(res.run_dir), **res.values}, indent=2, sort_keys=True))
+        print(summary(res))
         return 0
     if args.command == "report":
         print(report(args.paths, args.keys.split(",") if args.keys else None, args.csv))
@@ -200,12 +200,12 @@ def _dispatch(args: argparse.Namespace) -> int:
         return 0
     if args.command == "run" and args.resume:
         res = runner.resume(args.out, np=args.np, mode=args.mode)
-        print(json.dumps({"run_dir": str(res.run_dir), **res.values}, indent=2, sort_keys=True))
+        print(summary(res))
         return 0
     if args.command == "run":
         res = runner.run(args.scene, overrides, out=args.out, config=args.config, np=args.np,
                          mode=args.mode, overwrite=args.overwrite, command=sys.argv)
-        print(json.dumps({"run_dir": str(res.run_dir), **res.values}, indent=2, sort_keys=True))
+        print(summary(res))
         return 0
     raise AssertionError(args.command)
 
@@ -253,6 +253,24 @@ def _sweep(text: str) -> tuple[str, list[Any]]:
     if not values:
         raise ConfigError(f"--sweep {text!r} lists no values.")
     return key.strip(), values
+
+
+def summary(res: Any, limit: int = 14) -> str:
+    """A few lines for a person: the folder, the scene's scalar results (numbers to 4 figures),
+    any warning, and where the whole result is; `lmpdem show DIR` prints all of it as JSON."""
+    lines = [f"{res.scene} complete: {res.run_dir}"]
+    scalars = [(k, v) for k, v in res.values.items()
+               if isinstance(v, (int, float, bool, str)) and k not in ("warning", "measurement")
+               and not (isinstance(v, str) and len(v) > 60)]
+    for k, v in scalars[:limit]:
+        shown = f"{v:.4g}" if isinstance(v, float) else str(v)
+        lines.append(f"  {k:<28} {shown}")
+    if len(scalars) > limit:
+        lines.append(f"  ... {len(scalars) - limit} more")
+    if "warning" in res.values:
+        lines.append(f"  warning: {res.values['warning']}")
+    lines.append(f"full result: {res.run_dir / 'result.json'} (or `lmpdem show {res.run_dir}`)")
+    return "\n".join(lines)
 
 
 def _folders(paths: list[str]) -> list[Path]:

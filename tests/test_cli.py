@@ -165,3 +165,16 @@ def test_study_refuses_zero_ranks_and_an_empty_summary(tmp_path):
              "--out", str(tmp_path / "e"), "--summarize-only")
     assert r.returncode == 2 and "no run below" in r.stderr
     assert not list((tmp_path / "e").glob("*.png"))  # no empty plot
+
+
+def test_run_prints_a_short_summary_not_the_whole_result(tmp_path):
+    from lmpdem.cli import summary
+    from lmpdem.runner import Result
+
+    values = {f"k{i}": float(i) / 3 for i in range(40)}
+    values.update(fill={"spheres": 10}, gradation_check={"r2": 0.99}, warning="not quasi-static")
+    text = summary(Result(tmp_path, "specimen", values, {}))
+    lines = text.splitlines()
+    assert len(lines) <= 18 and "k0" in text and "0.3333" in text and "26 more" in text
+    assert "warning: not quasi-static" in text and str(tmp_path / "result.json") in text
+    assert "spheres" not in text  # nested tables stay in result.json

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -47,6 +48,18 @@ def test_progress_quiet_off_terminal(tmp_path, capfd):
     (tmp_path / "in.lmp").write_text(DECK.replace("run 20000", "run 2000"))
     run_deck("in.lmp", tmp_path, mode="lmp")  # stderr is not a terminal under pytest
     assert "LAMMPS run" not in capfd.readouterr().err
+
+
+@pytest.mark.engine
+def test_progress_off_a_terminal_is_periodic_log_lines(tmp_path, monkeypatch, caplog):
+    """A batch job or a log file gets 'step S of N (P %), time left' lines instead of a bar."""
+    monkeypatch.setenv("LMPDEM_PROGRESS_S", "0.3")
+    (tmp_path / "in.lmp").write_text(DECK.replace("run 20000", "run 60000"))
+    with caplog.at_level("INFO", logger="lmpdem.progress"):
+        run_deck("in.lmp", tmp_path, mode="lmp", progress_key="KinEng")
+    lines = [r.getMessage() for r in caplog.records if r.name == "lmpdem.progress"]
+    assert lines, "no progress line in a run of several seconds"
+    assert all(re.match(r"LAMMPS step \d+ of 60000 \(\d+ %\), .*KinEng=", ln) for ln in lines)
 
 
 @pytest.mark.engine

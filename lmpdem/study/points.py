@@ -251,8 +251,10 @@ def run_points(scene: str, points: list[Point], out: str | Path, *, np: int = 1,
     out.mkdir(parents=True, exist_ok=True)
     enabled = progress if progress is not None else sys.stderr.isatty()
     bar = tqdm(points, desc="study", unit="run", disable=not enabled)
-    for pt in bar:
+    for k, pt in enumerate(bar, start=1):
         bar.set_postfix_str(pt.name)
+        if not enabled:  # off a terminal (a log, a batch job): one line per point
+            log.info("point %d of %d: %s", k, len(points), pt.name)
         run_dir = out / pt.name
         status = folder_status(run_dir)
         if status == COMPLETE and (reuse or summarize_only):
@@ -269,8 +271,9 @@ def run_points(scene: str, points: list[Point], out: str | Path, *, np: int = 1,
             continue
         t0 = time.perf_counter()
         try:
+            # off a terminal each run logs its own progress lines; on one the study's bar shows
             runner.run(scene, pt.params, out=run_dir, config=config, np=np, overwrite=True,
-                       progress=False, command=sys.argv)
+                       progress=False if enabled else None, command=sys.argv)
         except (EngineError, InputError) as exc:
             pt.status = "failed"
             pt.error = str(exc)

@@ -88,7 +88,8 @@ def run(vary: Sequence[Ladder], seeds: int | Sequence[int] = 5,
                          "--summarize-only) or give the folder it was written to.")
     out.mkdir(parents=True, exist_ok=True)
     test_base = dict(test_base or {})
-    for pt in points:
+    for k, pt in enumerate(points, start=1):
+        log.info("point %d of %d: %s", k, len(points), pt.name)
         sdir, tdir = out / pt.name / SPECIMEN, out / pt.name / test
         status = folder_status(tdir)
         if (reuse or summarize_only) and status == COMPLETE:
