@@ -33,7 +33,9 @@ def test_bad_settings_stop_before_any_folder(tmp_path, vary, spec, test, match):
 @pytest.mark.engine
 def test_runs_builds_tests_and_summarises(tmp_path):
     vary = [study.parse_ladder("gradation=AC-16", "--vary", min_values=1)]
-    st = ss.run(vary, 2, SMALL, "uniaxial", FAST, out=tmp_path / "s", progress=False)
+    # FAST tests stop at their strain cap before the post-peak drop: counted only when asked
+    st = ss.run(vary, 2, SMALL, "uniaxial", FAST, out=tmp_path / "s", progress=False,
+                include_unfinished=True)
     assert [p.name for p in st.points] == ["gradation-AC-16_seed-1", "gradation-AC-16_seed-2"]
     for p in st.points:
         assert p.status == "complete", p.error
@@ -46,9 +48,12 @@ def test_runs_builds_tests_and_summarises(tmp_path):
     assert peaks[0] != peaks[1] and min(peaks) > 0  # two seeds, two different specimens
     g = st.groups[0]["stats"]["peak_stress_Pa"]
     assert g["n"] == 2 and g["mean"] == pytest.approx(sum(peaks) / 2) and g["ci95"] > 0
-    # read back: the same numbers, nothing rerun
+    assert st.groups[0]["unfinished_seeds"] == [1, 2]
+    # read back: the same numbers, nothing rerun; by default the capped tests are left out
     again = ss.run(vary, 2, SMALL, "uniaxial", FAST, out=tmp_path / "s", summarize_only=True)
     assert [p.values["peak_stress_Pa"] for p in again.points] == peaks
+    assert again.groups[0]["in_statistics"] == 0 and "peak_stress_Pa" not in again.groups[0]["stats"]
+    assert "2 at strain cap" in study.sweep_table(again, ["peak_stress_Pa"])
     paths = study.write_sweep(again, tmp_path / "s", metrics=["peak_stress_Pa"])
     assert paths["png"].stat().st_size > 0 and "gradation" in paths["csv"].read_text()
 

@@ -148,6 +148,10 @@ class CompactionParams(Params):
                                      lo_open=True)
 
 
+#: a specimen narrower than this many times its largest stone is warned about before it is built
+NARROW_RATIO = 3.0
+
+
 @dataclass
 class SkeletonPrepared(Prepared):
     """A prepared compaction, with the Python objects ``analyze`` needs (not in the manifest)."""
@@ -217,6 +221,13 @@ class CompactionScene(Scene):
             raise InputError(f"column_height_m = {p.column_height_m} m is below "
                              f"specimen_height_m = {p.specimen_height_m} m; the column must be "
                              "at least the specimen height.")
+        ratio = p.specimen_diameter_m * 1e3 / g.max_size_mm
+        if ratio < NARROW_RATIO:
+            log.warning("specimen_diameter_m = %g m is %.2f times the largest stone of %s "
+                        "(%g mm), under %g: stones may bridge the specimen and jam between the "
+                        "platens, and its strength is not the mix's; use a wider specimen or a "
+                        "finer gradation", p.specimen_diameter_m, ratio, p.gradation,
+                        g.max_size_mm, NARROW_RATIO)
         coarse_v = sum(x["volume_m3"] for x in targets["groups"])
         capacity = check_capacity(coarse_v, p.specimen_diameter_m / 2, p.column_height_m,
                                   p.specimen_height_m)
@@ -270,6 +281,7 @@ class CompactionScene(Scene):
         derived = {
             "gradation": g.to_dict(), "mass_calculation": targets, "capacity": capacity,
             "delivery": d.summary(), "atoms": sk.n_atoms,
+            "diameter_over_largest_stone": ratio,
             "stage_times_s": stages,  # of prepare; the run's stages are in timings_s
             **{k: context[k] for k in ("compress_steps", "hold_max_steps", "ke_reference_J",
                                        "force_reference_N", "wall_modulus_Pa", "comm_cutoff_m",

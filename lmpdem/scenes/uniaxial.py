@@ -242,9 +242,18 @@ class UniaxialScene(Scene):
             "steps": int(curve[-1, 0]) if len(curve) else 0,
             "n_atoms": int(meta["n_atoms"]), "n_bonds": int(meta["n_bonds"]),
         })
+        warnings = []
+        if not res["post_peak_reached"]:
+            warnings.append(
+                f"the test ended at strain {res['final_strain']:.4g} (strain_max = "
+                f"{p.strain_max:g}) before the stress fell to {p.post_peak_fraction:g} of its "
+                "peak: the 'peak' may be the stress at the cap (a jammed specimen?); studies "
+                "leave it out of their statistics unless asked")
         if not res["quasi_static"]:
-            res["warning"] = (f"inertial number {inertial:.3g} exceeds {p.inertial_number_max:g}: "
-                              "the test is not quasi-static; lower rate_speedup or mass_scale")
+            warnings.append(f"inertial number {inertial:.3g} exceeds {p.inertial_number_max:g}: "
+                            "the test is not quasi-static; lower rate_speedup or mass_scale")
+        if warnings:
+            res["warning"] = "; ".join(warnings)
             log.warning(res["warning"])
         return Outcome(res, files={"stress_strain.csv": curve_csv_text(curve)},
                        figures={"stress_strain.png": curve_figure(curve, res)})

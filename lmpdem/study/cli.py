@@ -36,6 +36,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     g.add_argument("--write-only", action="store_true", help="write the run folders, run nothing")
     g.add_argument("--summarize-only", action="store_true", help="only read finished folders")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--include-unfinished", action="store_true",
+                   help="count in the statistics the tests that ended at their strain cap "
+                        "before the post-peak drop (left out and named by default)")
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -84,6 +87,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     c.add_argument("--job", metavar="TOML", help="batch job settings for --write-only "
                    "(scheduler, ntasks, walltime, ...; see `lmpdem submit --help`)")
     c.add_argument("--metric", action="append", default=[], help="result key(s) to tabulate")
+    c.add_argument("--include-unfinished", action="store_true",
+                   help="count in the statistics the tests that ended at their strain cap "
+                        "before the post-peak drop (left out and named by default)")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p
@@ -108,7 +114,8 @@ def _specimens(args: argparse.Namespace) -> int:
     st = study.run_specimens(vary, args.seeds, spec_base, args.test, test_base, out=args.out,
                              np=args.np, reuse=not args.no_reuse,
                              summarize_only=args.summarize_only,
-                             progress=False if args.no_progress else None)
+                             progress=False if args.no_progress else None,
+                             include_unfinished=args.include_unfinished)
     _refuse_empty_summary(args, st.points)
     mets = args.metric or ["peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa"]
     paths = study.write_sweep(st, args.out, metrics=mets)
@@ -156,7 +163,8 @@ def run(args: argparse.Namespace) -> int:
         print(study.errortime_table(st))
     else:
         vary = [study.parse_ladder(t, "--vary", min_values=1) for t in args.vary]
-        st2 = study.sweep(args.scene, vary, args.seeds, base, seed_key=args.seed_key, **common)
+        st2 = study.sweep(args.scene, vary, args.seeds, base, seed_key=args.seed_key,
+                          include_unfinished=args.include_unfinished, **common)
         if args.write_only:
             print(f"{len(st2.points)} run folders written under {args.out}; run them, then "
                   f"`lmpdem study sweep ... --summarize-only`")

@@ -20,7 +20,7 @@ from typing import Any
 from ..runfolder import COMPLETE, save_figure_atomic, write_atomic
 from .errortime import ErrorTimeStudy, default_metrics
 from .points import Point, fmt_value
-from .sweep import SweepStudy
+from .sweep import SweepStudy, reached_stop
 
 # ----------------------------------------------------------------------------- errortime
 
@@ -159,7 +159,12 @@ def sweep_table(st: SweepStudy, metrics: Sequence[str] | None = None) -> str:
             s = g["stats"].get(m, {})
             cells.append(f"{_num(s.get('mean')):>14} +/- {_num(s.get('ci95')):>10} "
                          f"({_num(s.get('std')):>10})")
-        lines.append(f"{setting:<32} {g['complete']:>3} " + " ".join(f"{c:>44}" for c in cells))
+        left_out = g.get("unfinished_seeds") or []
+        note = "" if not left_out else (
+            f"  ({len(left_out)} at strain cap, seeds {', '.join(map(str, left_out))}: "
+            + ("included)" if g.get("unfinished_included") else "left out)"))
+        n = g.get("in_statistics", g["complete"])
+        lines.append(f"{setting:<32} {n:>3} " + " ".join(f"{c:>44}" for c in cells) + note)
     return "\n".join(lines)
 
 
@@ -175,40 +180,72 @@ def write_sweep(st: SweepStudy, out: str | Path, stem: str = "sweep",
     keys = [v.key for v in st.vary]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["folder", *keys, st.seed_key, "status", "wall_s", *mets])
+    w.writerow(["folder", *keys, st.seed_key, "status", "reached_stop", "wall_s", *mets])
     for p in st.points:
         w.writerow([p.name, *[p.changes.get(k) for k in keys], p.seed, p.status,
-                    _num(p.wall_s), *[_num(p.values.get(m)) for m in mets]])
+                    reached_stop(p) if p.status == COMPLETE else "", _num(p.wall_s),
+                    *[_num(p.values.get(m)) for m in mets]])
     write_atomic(paths["csv"], buf.getvalue())
     plot_sweep(st, paths["png"], mets[0])
     return paths
 
 
+def _unit(metric: str) -> tuple[float, str]:
+    """Scale and label of a metric for a plot: stresses and moduli in MPa."""
+    if metric.endswith("_Pa"):
+        return 1e-6, metric[:-3].replace("_", " ") + " (MPa)"
+    return 1.0, metric.replace("_", " ")
+
+
 def plot_sweep(st: SweepStudy, path: Path, metric: str) -> None:
-    """Mean and 95 % CI of ``metric`` for each combination (error bars)."""
+    """Mean and 95 % CI of ``metric`` for each combination (error bars), stresses in MPa; a
+    bar of a quantity that cannot be negative is cut at zero (said on the plot); runs left out
+    of the statistics (strain cap before the post-peak drop) are shown as open circles."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    labels, means, cis, ns = [], [], [], []
+    scale, ylabel = _unit(metric)
+    labels, means, lows, highs, ns, left_out = [], [], [], [], [], []
     for g in st.groups:
         s = g["stats"].get(metric, {})
         if s.get("mean") is None:
             continue
         labels.append(", ".join(fmt_value(v) for v in g["setting"].values()) or "base")
-        means.append(s["mean"])
-        cis.append(s["ci95"] or 0.0)
+        m, ci = s["mean"] * scale, (s["ci95"] or 0.0) * scale
+        means.append(m)
+        lows.append(min(ci, m) if m >= 0 else ci)
+        highs.append(ci)
         ns.append(s["n"])
-    fig, ax = plt.subplots(figsize=(max(4.0, 0.9 * len(labels) + 2), 3.6))
-    ax.errorbar(range(len(means)), means, yerr=cis, fmt="o", color="k", capsize=4)
+        left_out.append([p.values.get(metric) for p in st.points
+                         if p.status == COMPLETE and not reached_stop(p)
+                         and p.seed in (g.get("unfinished_seeds") or [])
+                         and all(p.changes.get(k) == v for k, v in g["setting"].items())
+                         and not g.get("unfinished_included")])
+    fig, ax = plt.subplots(figsize=(max(4.0, 0.9 * len(labels) + 2), 3.8))
+    ax.errorbar(range(len(means)), means, yerr=[lows, highs], fmt="o", color="k", capsize=4,
+                label="mean, 95 % CI")
     for i, (m, n) in enumerate(zip(means, ns, strict=True)):  # runs behind each point
         ax.annotate(f"n={n}" + ("" if n > 1 else " (no CI)"), (i, m), textcoords="offset points",
                     xytext=(6, -3), fontsize=8)
+    shown = False
+    for i, vals in enumerate(left_out):
+        ys = [v * scale for v in vals if isinstance(v, (int, float))]
+        if ys:
+            ax.plot([i] * len(ys), ys, "o", mfc="none", color="r",
+                    label=None if shown else "at strain cap (left out)")
+            shown = True
+    if any(lo < hi for lo, hi in zip(lows, highs, strict=True)):
+        ax.text(0.01, 0.01, "CI bars cut at zero", transform=ax.transAxes, fontsize=7)
     ax.set_xticks(range(len(labels)), labels, rotation=20, fontsize=8)
-    ax.set_ylabel(f"{metric} (mean, 95 % CI)")
+    ax.set_xlabel(", ".join(v.key for v in st.vary) or "replicates")
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(bottom=min(0.0, *(m - lo for m, lo in zip(means, lows, strict=True)))
+                if means else 0.0)
     ax.set_title(f"{st.scene}: {', '.join(v.key for v in st.vary) or 'replicates'} "
                  f"(seeds {', '.join(map(str, st.seeds))})", fontsize=10)
+    ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     save_figure_atomic(fig, path)
 

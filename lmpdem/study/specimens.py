@@ -72,8 +72,10 @@ def run(vary: Sequence[Ladder], seeds: int | Sequence[int] = 5,
         specimen_base: dict[str, Any] | None = None, test: str = "uniaxial",
         test_base: dict[str, Any] | None = None, *, out: str | Path, np: int = 1,
         reuse: bool = True, summarize_only: bool = False,
-        progress: bool | None = None) -> SweepStudy:
-    """Build, test and summarise every point; a finished folder is read back when ``reuse``.
+        progress: bool | None = None, include_unfinished: bool = False) -> SweepStudy:
+    """Build, test and summarise every point; a finished folder is read back when ``reuse``;
+    a test that did not reach its post-peak stop is left out of the statistics (and named)
+    unless ``include_unfinished``.
 
     A point whose specimen or test fails (refused input, LAMMPS error) is recorded with its
     message and the study goes on; it is left out of the statistics, never replaced.
@@ -111,7 +113,8 @@ def run(vary: Sequence[Ladder], seeds: int | Sequence[int] = 5,
         collect(pt, tdir)
     st = SweepStudy(test, {"specimen": dict(specimen_base or {}), test: test_base},
                     list(vary), seed_list, "seed", points)
-    st.groups = summarize_groups(points, [v.key for v in vary])
+    st.groups = summarize_groups(points, [v.key for v in vary],
+                                 include_unfinished=include_unfinished)
     return st
 
 

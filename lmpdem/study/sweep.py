@@ -129,8 +129,10 @@ def plan_sweep(scene: str, vary: Sequence[Ladder], seeds: int | Sequence[int],
 def sweep(scene: str, vary: Sequence[Ladder], seeds: int | Sequence[int] = 5,
           base: dict[str, Any] | None = None, *, out: str | Path, seed_key: str | None = None,
           np: int = 1, reuse: bool = True, write_only: bool = False,
-          summarize_only: bool = False, progress: bool | None = None) -> SweepStudy:
-    """A parameter study with replicate seeds; statistics per combination of the varied values.
+          summarize_only: bool = False, progress: bool | None = None,
+          include_unfinished: bool = False) -> SweepStudy:
+    """A parameter study with replicate seeds; statistics per combination of the varied values
+    (runs that did not reach their stopping criterion left out unless ``include_unfinished``).
 
     >>> sweep("uniaxial", [parse_ladder("rate_speedup=1000,3000")], 3,
     ...       {"diameter_m": 0.02, "height_m": 0.02}, out="runs/sw")    # doctest: +SKIP
@@ -140,23 +142,40 @@ def sweep(scene: str, vary: Sequence[Ladder], seeds: int | Sequence[int] = 5,
     run_points(scene, points, out, np=np, reuse=reuse, write_only=write_only,
                summarize_only=summarize_only, progress=progress)
     st = SweepStudy(scene, dict(base or {}), list(vary), seed_list, key, points)
-    st.groups = summarize_groups(points, [v.key for v in vary])
+    st.groups = summarize_groups(points, [v.key for v in vary],
+                                 include_unfinished=include_unfinished)
     return st
 
 
-def summarize_groups(points: Sequence[Point], keys: Sequence[str]) -> list[dict[str, Any]]:
-    """Per combination of ``keys`` values: replicate statistics of every numeric result."""
+def reached_stop(p: Point) -> bool:
+    """Whether a complete run reached its scene's stopping criterion (a compression test its
+    post-peak drop; a run without that criterion counts as reached)."""
+    return bool(p.values.get("post_peak_reached", True))
+
+
+def summarize_groups(points: Sequence[Point], keys: Sequence[str], *,
+                     include_unfinished: bool = False) -> list[dict[str, Any]]:
+    """Per combination of ``keys`` values: replicate statistics of every numeric result.
+
+    A run that did not reach its stopping criterion (e.g. a compression test that ended at
+    its strain cap before the post-peak drop: its "peak" is the cap's stress) is left out of
+    the statistics and named in ``unfinished_seeds``, unless ``include_unfinished``."""
     groups: dict[str, list[Point]] = {}
     for p in points:
         groups.setdefault(json.dumps([p.changes.get(k) for k in keys], default=str), []).append(p)
     out = []
     for sig, pts in groups.items():
-        done = [p for p in pts if p.status == COMPLETE]
+        complete = [p for p in pts if p.status == COMPLETE]
+        unfinished = [p for p in complete if not reached_stop(p)]
+        done = complete if include_unfinished else [p for p in complete if reached_stop(p)]
         names = sorted({k for p in done for k, v in p.values.items() if _is_num(v)})
         stats = {k: replicate_stats([p.values.get(k) for p in done if _is_num(p.values.get(k))])
                  for k in names}
         stats["wall_s"] = replicate_stats([p.wall_s for p in done])
         out.append({"setting": dict(zip(keys, json.loads(sig), strict=False)), "runs": len(pts),
-                    "complete": len(done), "seeds": [p.seed for p in done], "stats": stats})
+                    "complete": len(complete), "in_statistics": len(done),
+                    "seeds": [p.seed for p in done],
+                    "unfinished_seeds": [p.seed for p in unfinished],
+                    "unfinished_included": include_unfinished, "stats": stats})
     return out
 
