@@ -26,10 +26,15 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="shape_command", required=True)
     y = sub.add_parser("synth", help="write synthetic photos (polygons with known answers)")
     y.add_argument("out", help="folder to create; one subfolder per sieve")
-    y.add_argument("--sieve", type=float, nargs="+", default=[9.5], help="lower sieves, mm")
+    y.add_argument("--sieve", type=float, nargs="+", default=None,
+                   help="lower sieves, mm (default: every coarse group, 4.75 to 26.5)")
     y.add_argument("--photos", type=int, default=2, help="photos per sieve")
-    y.add_argument("--particles", type=int, default=25, help="particles per photo")
-    y.add_argument("--size-px", type=float, default=150.0, help="particle size across, px")
+    y.add_argument("--particles", type=int, default=16, help="particles per photo")
+    y.add_argument("--pixel-size", type=float, default=0.08, metavar="MM",
+                   help="mm per pixel: each sieve's particles are drawn at their size (the "
+                        "middle of the group) at this scale; analyse with the same value")
+    y.add_argument("--size-px", type=float, default=None,
+                   help="draw every sieve's particles this size across instead, px")
     y.add_argument("--seed", type=int, default=1)
     a = sub.add_parser("analyze", help="analyse a folder of photos (one subfolder per sieve)")
     a.add_argument("photos_dir", help="folder with one subfolder per sieve group, e.g. 9.5/")
@@ -100,27 +105,63 @@ def _analyze(args: argparse.Namespace) -> int:
 
 
 def _synth(args: argparse.Namespace) -> int:
-    """Synthetic photos of convex polygons (known answers) in OUT/<sieve>/, to try the pipeline."""
+    """Synthetic photos of convex polygons (known answers) in OUT/<sieve>/, their edge counts
+    drawn from the sieve's published PGF fit, and a thickness table OUT/thickness.csv (each
+    particle's thickness from a SAR drawn from its published SAR fit), so `shape analyze`
+    gives PGF and SAR statistics for every sieve that a specimen can be built from."""
+    import csv
+    import io
+
     import cv2
     import numpy as np
 
     from ..checks import check_number
     from ..errors import InputError
+    from ..runfolder import write_atomic
+    from .gauss import sample_pgf, sample_sar
+    from .segment import segment
+    from .stats import published_statistics
     from .synth import grid_photo
 
     out = Path(args.out)
     if out.exists() and any(out.iterdir()):
         raise InputError(f"{out} is not empty; choose a new folder for the synthetic photos.")
+    published = published_statistics()
+    sieves = args.sieve or sorted(published)
+    unknown = [s for s in sieves if s not in published]
+    if unknown:
+        raise InputError(f"--sieve {', '.join(f'{s:g}' for s in unknown)} is not a coarse sieve "
+                         f"group; allowed: {', '.join(f'{s:g}' for s in sorted(published))}.")
+    px_mm = check_number("pixel_size", args.pixel_size, lo=0.0, lo_open=True, hi=10.0)
     rng = np.random.default_rng(int(check_number("seed", args.seed, lo=0, integer=True)))
     n = int(check_number("particles", args.particles, lo=1, hi=400, integer=True))
-    for sieve in args.sieve:
+    photos = int(check_number("photos", args.photos, lo=1, hi=100, integer=True))
+    rows = []
+    for sieve in sieves:
+        st = published[sieve]
+        size_px = args.size_px or 0.5 * (st.lower_mm + st.upper_mm) / px_mm
+        check_number("particle size", size_px, lo=40.0, hi=2000.0, unit="px")
         folder = out / f"{sieve:g}"
         folder.mkdir(parents=True, exist_ok=True)
-        for i in range(int(check_number("photos", args.photos, lo=1, hi=100, integer=True))):
-            img, _ = grid_photo(n, rng, size_px=float(args.size_px))
-            cv2.imwrite(str(folder / f"photo{i + 1}.png"), img)
-    print(f"wrote {args.photos} photo(s) of {n} particles for sieve(s) "
-          f"{', '.join(f'{x:g}' for x in args.sieve)} mm into {out}")
+        for i in range(photos):
+            pgf = sample_pgf(st.pgf, n, rng)  # edge counts as the method measured them
+            img, truth = grid_photo(n, rng, size_px=float(size_px), edge_counts=pgf)
+            name = f"{sieve:g}/photo{i + 1}.png"
+            cv2.imwrite(str(out / name), img)
+            sar = sample_sar(st.sar, len(truth), rng)
+            centres = np.array([t.centre_px for t in truth])
+            for blob in segment(img).particles:  # numbered as `shape analyze` numbers them
+                k = int(np.argmin(np.hypot(*(centres - np.array(blob.centroid_px)).T)))
+                rows.append((name, blob.id, truth[k].feret_max_px * px_mm / sar[k]))
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["image", "particle", "thickness_mm"])
+    w.writerows((im, pid, f"{th:.4f}") for im, pid, th in rows)
+    write_atomic(out / "thickness.csv", buf.getvalue())
+    print(f"wrote {photos} photo(s) of {n} particles for sieve(s) "
+          f"{', '.join(f'{x:g}' for x in sieves)} mm into {out}, and {out / 'thickness.csv'}\n"
+          f"analyse them with: lmpdem shape analyze {out} --pixel-size {px_mm:g} "
+          f"--thickness {out / 'thickness.csv'} --out STATS.json")
     return 0
 
 

@@ -140,8 +140,9 @@ def load_statistics(path: str | Path, *, fill_from_published: bool = True
     ``sieves`` table with ``pgf.fit`` / ``sar.fit``) or a list/dict of
     :meth:`SieveStatistics.to_dict` rows.
 
-    A sieve whose photos gave no fit (too few particles) takes the published row when
-    ``fill_from_published`` (logged, and named in its ``source``); otherwise it is an error.
+    A sieve whose photos gave no fit (too few particles), or a coarse sieve group the file
+    has no row for, takes the published row when ``fill_from_published`` (logged, and named
+    in its ``source``); otherwise a missing fit is an error.
     A file that is missing or of neither form is an :class:`~lmpdem.errors.InputError`.
 
     >>> import json, tempfile, os
@@ -198,4 +199,14 @@ def load_statistics(path: str | Path, *, fill_from_published: bool = True
         out[lower] = SieveStatistics(lower, upper, resolved["pgf"], resolved["sar"], source)
     if not out:
         raise InputError(f"shape statistics file {p} holds no sieve.")
-    return out
+    absent = sorted(set(published) - set(out))
+    if absent and fill_from_published:
+        # a file from photos of some sieves only: the other coarse groups keep the published
+        # fits, so a graded specimen (which needs every group) can still be built from it
+        for lower in absent:
+            st = published[lower]
+            out[lower] = SieveStatistics(st.lower_mm, st.upper_mm, st.pgf, st.sar,
+                                         st.source + f"; sieve not in {p}")
+        log.warning("shape statistics %s has no row for sieve(s) %s mm: the published fits are "
+                    "used there", p, ", ".join(f"{x:g}" for x in absent))
+    return dict(sorted(out.items()))

@@ -27,6 +27,8 @@ from ..checks import check_number
 from ..errors import InputError
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from typing_extensions import Unpack
 
 _SS = 4  # super-sampling factor
@@ -170,9 +172,11 @@ def grid_photo(
     edges: tuple[int, int] = (3, 10),
     regular_fraction: float = 0.5,
     margin: float = 1.25,
+    edge_counts: Sequence[int] | None = None,
     **finish: Unpack[FinishOptions],
 ) -> tuple[np.ndarray, list[SyntheticParticle]]:
-    """A photo of ``n_particles`` random convex polygons laid out on a grid, none touching.
+    """A photo of ``n_particles`` random convex polygons laid out on a grid, none touching;
+    their edge counts uniform in ``edges`` or given one per particle (``edge_counts``).
 
     >>> img, truth = grid_photo(4, np.random.default_rng(0), size_px=60)
     >>> img.shape[0] > 0 and len(truth) == 4
@@ -184,8 +188,11 @@ def grid_photo(
     cell = size_px * margin
     shape = (int(rows * cell + cell * 0.5), int(cols * cell + cell * 0.5))
     polys, centres = [], []
+    if edge_counts is not None and len(edge_counts) != n:
+        raise InputError(f"edge_counts has {len(edge_counts)} values for {n} particles.")
     for i in range(n):
-        k = int(rng.integers(edges[0], edges[1] + 1))
+        k = int(edge_counts[i]) if edge_counts is not None else int(rng.integers(edges[0],
+                                                                                 edges[1] + 1))
         polys.append(random_convex_polygon(k, rng, regular=bool(rng.uniform() < regular_fraction)))
         r, c = divmod(i, cols)
         centres.append(((c + 0.75) * cell, (r + 0.75) * cell))
