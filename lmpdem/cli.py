@@ -99,7 +99,10 @@ def build_parser() -> argparse.ArgumentParser:
     scene_args(p_sub)
     p_sub.add_argument("--sweep", metavar="KEY=V1,V2,...",
                        help="one run folder per value under --out, submitted as a job array")
-    p_sub.add_argument("--job", metavar="FILE.toml", help="job settings (keys as the flags below)")
+    p_sub.add_argument("--job", metavar="FILE.toml",
+                       help="job settings: a TOML file with the keys scheduler, nodes, ntasks, "
+                            "walltime, partition, account, modules (a list: the repeatable "
+                            "--module), launcher; flags given here override it")
     p_sub.add_argument("--scheduler", choices=("slurm", "pbs"))
     p_sub.add_argument("--nodes", type=int)
     p_sub.add_argument("--ntasks", type=int, help="MPI ranks")
