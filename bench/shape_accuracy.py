@@ -23,7 +23,12 @@ from lmpdem.shape.indices import max_axis, measure
 from lmpdem.shape.polygon import DPParams, fit_polygon
 from lmpdem.shape.segment import segment
 from lmpdem.shape.stats import fit_samples, published_statistics, sample_pgf, sample_sar
-from lmpdem.shape.synth import clump_projection_photo, grid_photo, polygon_photo, random_convex_polygon
+from lmpdem.shape.synth import (
+    clump_projection_photo,
+    grid_photo,
+    polygon_photo,
+    random_convex_polygon,
+)
 
 
 def pgf_sweep(n_particles: int, sizes, noises, blurs, seed: int = 100) -> list[dict]:

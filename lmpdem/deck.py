@@ -22,6 +22,7 @@ import jinja2
 from .errors import RenderError
 from .resources import package_dir
 
+
 def templates_dir() -> Path:
     """The folder of deck templates: the package's own (``lmpdem.templates``), or the folder
     ``LMPDEM_TEMPLATES`` names."""

@@ -76,9 +76,9 @@ def write_json_atomic(path: str | Path, obj: Any) -> None:
 
 def save_figure_atomic(fig: Any, path: str | Path, dpi: int = 120) -> Path:
     """Save a matplotlib figure to ``path`` via a temporary file and a rename, then close it."""
-    import matplotlib.pyplot as plt
-
     import io
+
+    import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
     fig.savefig(buf, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")

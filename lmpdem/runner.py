@@ -22,11 +22,10 @@ from .errors import EngineError, InputError, RunFolderError
 from .logparse import parse_log
 from .params import Params, load_toml
 from .runfolder import COMPLETE, DECK, FAILED, HEARTBEAT, INTERRUPTED, RUNNING, RunFolder
-
-LOG = "log.lammps"
 from .scenes import Prepared, Scene, get_scene
 from .scenes.base import MAIN, Outcome, Results, Stage, Step
 
+LOG = "log.lammps"
 log = logging.getLogger(__name__)
 
 

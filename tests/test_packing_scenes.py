@@ -36,7 +36,7 @@ def test_golden_decks(scene, params, golden_name, golden):
     # packing decks: no bonds, no plugin, no gravity; rigid only for clumps
     for absent in ("bond_style", "plugin", "gravity", "burgers"):
         assert absent not in prep.deck
-    rigid = getattr(params, "particle") in ("ellipsoid", "polygon")
+    rigid = params.particle in ("ellipsoid", "polygon")
     assert ("fix             integrate all rigid/small" in prep.deck) == rigid
     assert ("bodies_rigid.txt" in prep.files) == rigid
     assert prep.files["bodies.lmp"].count("create_atoms 0 single") == prep.derived["n_bodies"]

@@ -29,16 +29,16 @@ from __future__ import annotations
 import logging
 import math
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from ..clumps import Clump, ellipsoid_clump, polygon_clump
-from ..clumps.massprops import MassProperties, ellipsoid_mass_properties
 from ..clumps.lammps_io import molecule_text, rigid_infile_text
+from ..clumps.massprops import MassProperties, ellipsoid_mass_properties
 from ..errors import InputError
 from ..materials import load_materials
 from ..params import Params, param

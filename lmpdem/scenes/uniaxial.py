@@ -31,16 +31,16 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..clumps.lammps_io import scale_infile_masses
 from ..deck import render
 from ..engine import STOP_NAME
 from ..errors import InputError, RunFolderError
-from ..clumps.lammps_io import scale_infile_masses
-from ..specimen.datafile import largest_body_extent_m
-from ..specimen.folder import INFILE, SpecimenFiles, load_specimen, mortar_density
-from ..specimen.mortar import mortar_cylinder
 from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
 from ..params import Params, param
 from ..plugin import burgers_timestep_limit
+from ..specimen.datafile import largest_body_extent_m
+from ..specimen.folder import INFILE, SpecimenFiles, load_specimen, mortar_density
+from ..specimen.mortar import mortar_cylinder
 from ..timestep import hertz_limit, propose, rayleigh_limit
 from .base import Outcome, Prepared, Results, Scene
 
