@@ -98,12 +98,12 @@ def trends(summary: dict) -> dict:
     return {
         "porosity_rises_with_SAR": {
             "holds": rises, "linear_slope_per_unit_SAR": slope,
-            "means": dict(zip([f"{s:g}" for s in SARS], means.tolist())),
+            "means": dict(zip([f"{s:g}" for s in SARS], means.tolist(), strict=True)),
             "test": "slope > 0 and (SAR 3.5 - SAR 1.5) larger than the sum of their 95 % CIs"},
         "porosity_depends_on_PGF_non_monotonically": {
             "holds": bool(sign_changes >= 1 and interior), "sign_changes_of_successive_differences": sign_changes,
-            "means": dict(zip([str(k) for k in PGFS], pm.tolist())),
-            "ci95": dict(zip([str(k) for k in PGFS], [e["ci95"] for e in pg])),
+            "means": dict(zip([str(k) for k in PGFS], pm.tolist(), strict=True)),
+            "ci95": dict(zip([str(k) for k in PGFS], [e["ci95"] for e in pg], strict=True)),
             "disk": summary["disk"]["porosity"]["mean"],
             "test": "at least one sign change of successive differences, with the extreme inside 4-8"},
         "spheres_compact_differently_from_ellipsoids": {
@@ -125,7 +125,9 @@ def plot(summary: dict, path: Path) -> None:
     s = summary["sphere"]["porosity"]
     a1.axhspan(s["mean"] - s["ci95"], s["mean"] + s["ci95"], color="grey", alpha=0.3,
                label="spheres (mean +- 95 % CI)")
-    a1.set_xlabel("SAR"); a1.set_ylabel("porosity (measurement region)"); a1.set_title("triaxial, 3D")
+    a1.set_xlabel("SAR")
+    a1.set_ylabel("porosity (measurement region)")
+    a1.set_title("triaxial, 3D")
     a1.legend()
     m = [summary[f"PGF {k}"]["porosity"] for k in PGFS]
     a2.errorbar(PGFS, [x["mean"] for x in m], yerr=[x["ci95"] for x in m], fmt="s-", capsize=3,
@@ -133,7 +135,9 @@ def plot(summary: dict, path: Path) -> None:
     s = summary["disk"]["porosity"]
     a2.axhspan(s["mean"] - s["ci95"], s["mean"] + s["ci95"], color="grey", alpha=0.3,
                label="disks (mean +- 95 % CI)")
-    a2.set_xlabel("PGF"); a2.set_ylabel("porosity (area, measurement region)"); a2.set_title("biaxial, 2D")
+    a2.set_xlabel("PGF")
+    a2.set_ylabel("porosity (area, measurement region)")
+    a2.set_title("biaxial, 2D")
     a2.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -253,7 +253,7 @@ def _coeff_dict(coeffs: Mapping[str, float] | Sequence[float]) -> dict[str, floa
     if len(vals) != len(COEFF_NAMES):
         raise PluginError(f"{len(vals)} bond coefficients given; burgers takes "
                           f"{len(COEFF_NAMES)}: {' '.join(COEFF_NAMES)}.")
-    return dict(zip(COEFF_NAMES, map(float, vals)))
+    return dict(zip(COEFF_NAMES, map(float, vals), strict=True))
 
 
 def burgers_stiffness_N_per_m(coeffs: Mapping[str, float] | Sequence[float],

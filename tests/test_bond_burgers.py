@@ -219,8 +219,8 @@ def test_relaxation_error_falls_with_second_order(tmp_path, direction):
         errs.append(relax_run(d, body, direction, dt=dt, t_end=0.02,
                               other=FAST if direction == "x" else TABLE3_N))
     orders = [math.log2(errs[i] / errs[i + 1]) for i in range(len(errs) - 1)]
-    print(f"burgers: convergence {direction} errs {['%.2e' % e for e in errs]} orders "
-          f"{['%.2f' % o for o in orders]}")
+    print(f"burgers: convergence {direction} errs {[f'{e:.2e}' for e in errs]} orders "
+          f"{[f'{o:.2f}' for o in orders]}")
     assert all(1.8 < o < 2.3 for o in orders)
 
 

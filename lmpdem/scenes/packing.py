@@ -251,7 +251,7 @@ class _CellGrid:
         for p in pts:
             k = self._key(p)
             for o in self.offsets:
-                idx.update(self.cells.get(tuple(a + b for a, b in zip(k, o)), ()))
+                idx.update(self.cells.get(tuple(a + b for a, b in zip(k, o, strict=True)), ()))
         if not idx:
             return False
         sel = np.fromiter(idx, dtype=int)
@@ -261,7 +261,7 @@ class _CellGrid:
         return bool((d < rad[:, None] + rq[None, :] + gap).any())
 
     def add(self, pts: np.ndarray, rad: np.ndarray) -> None:
-        for p, r in zip(pts, rad):
+        for p, r in zip(pts, rad, strict=True):
             self.cells[self._key(p)].append(len(self.xyz))
             self.xyz.append(p)
             self.r.append(float(r))
@@ -434,15 +434,15 @@ def union_fraction(xyz: np.ndarray, r: np.ndarray, lo: np.ndarray, hi: np.ndarra
     mask = np.broadcast_to(region(mesh), [len(a) for a in axes])
     occ = np.zeros([len(a) for a in axes], dtype=bool)
     pts = np.asarray(xyz, float)[:, :dim]
-    for p, rad in zip(pts, np.asarray(r, float)):
+    for p, rad in zip(pts, np.asarray(r, float), strict=True):
         i0 = [max(0, int(math.floor((p[k] - rad - lo[k]) / h))) for k in range(dim)]
         i1 = [min(len(axes[k]), int(math.ceil((p[k] + rad - lo[k]) / h)) + 1) for k in range(dim)]
-        if any(a >= b for a, b in zip(i0, i1)):
+        if any(a >= b for a, b in zip(i0, i1, strict=True)):
             continue
         sub = np.meshgrid(*[axes[k][i0[k]:i1[k]] - p[k] for k in range(dim)], indexing="ij",
                           sparse=True)
         d2 = sum(s * s for s in sub)
-        sl = tuple(slice(a, b) for a, b in zip(i0, i1))
+        sl = tuple(slice(a, b) for a, b in zip(i0, i1, strict=True))
         occ[sl] |= d2 <= rad * rad
     n = int(mask.sum())
     if n == 0:
@@ -483,7 +483,7 @@ def coordination(pairs: np.ndarray, bodies: np.ndarray) -> tuple[float, float]:
     if len(bodies) == 0:
         return float("nan"), float("nan")
     ids, n = np.unique(pairs.ravel(), return_counts=True) if len(pairs) else (np.zeros(0, int), np.zeros(0, int))
-    count = dict(zip(ids.tolist(), n.tolist()))
+    count = dict(zip(ids.tolist(), n.tolist(), strict=True))
     z = np.array([count.get(int(b), 0) for b in bodies], float)
     return float(z.mean()), float((z < 2).mean())
 

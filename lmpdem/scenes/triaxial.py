@@ -169,9 +169,10 @@ class TriaxialScene(Scene):
         steps = int(last["Step"][-1])
         equilibrated = steps < prepared.derived["max_steps"]
         dt = prepared.timestep.dt_s
-        solid_global = sum(u * s for u, s in zip(
-            union, [n * (math.pi / 6 * d**3) for n, d in zip(prepared.derived["bodies_per_class"],
-                                                            prepared.derived["size_classes_m"])]))
+        class_solid = [n * (math.pi / 6 * d**3)
+                       for n, d in zip(prepared.derived["bodies_per_class"],
+                                       prepared.derived["size_classes_m"], strict=True)]
+        solid_global = sum(u * s for u, s in zip(union, class_solid, strict=True))
         result = {
             "n_bodies": int(len(ids)),
             "n_spheres": int(len(r)),
