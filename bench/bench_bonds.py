@@ -86,7 +86,8 @@ def run_pair(args, order, neigh: str = "") -> dict:
                          "cpu_use_percent": cpu}
     b, p = res["burgers"], res["bpm/rotational"]
     # wall-clock Bond times scaled by the share of the loop the process had a core for
-    cpu_ratio = (p["bond_time_s"] * p["cpu_use_percent"]) / (b["bond_time_s"] * b["cpu_use_percent"])
+    cpu_ratio = ((p["bond_time_s"] * p["cpu_use_percent"])
+                 / (b["bond_time_s"] * b["cpu_use_percent"]))
     return {"styles": res, "ratio_burgers_over_bpm": b["bond_steps_per_s"] / p["bond_steps_per_s"],
             "ratio_loop_time_bpm_over_burgers": p["loop_time_s"] / b["loop_time_s"],
             "ratio_cpu_normalised": cpu_ratio}
@@ -121,7 +122,8 @@ def main() -> None:
               "styles": repeats[-1]["styles"],
               "ratio_burgers_over_bpm": min(ratios),
               "ratios_per_repeat": ratios,
-              "ratio_loop_time_per_repeat": [r["ratio_loop_time_bpm_over_burgers"] for r in repeats],
+              "ratio_loop_time_per_repeat": [r["ratio_loop_time_bpm_over_burgers"]
+                                             for r in repeats],
               "ratio_cpu_normalised_per_repeat": [r["ratio_cpu_normalised"] for r in repeats],
               "repeats": repeats, "target": 0.9,
               "note": ("ratio_burgers_over_bpm is the lowest repeat (wall-clock Bond times); the "

@@ -36,7 +36,8 @@ def write_dump(path: Path, atoms: int, frames: int) -> None:
 
 def write_log(path: Path, rows: int) -> None:
     with open(path, "w") as f:
-        f.write("LAMMPS (22 Jul 2025)\nPer MPI rank memory allocation (min/avg/max) = 1 | 1 | 1 Mbytes\n")
+        f.write("LAMMPS (22 Jul 2025)\n"
+                "Per MPI rank memory allocation (min/avg/max) = 1 | 1 | 1 Mbytes\n")
         f.write("   Step   KinEng   PotEng   Press   c_f   v_s\n")
         rng = np.random.default_rng(2)
         for i in range(rows):
@@ -73,7 +74,8 @@ def main() -> None:
         mb, mb_log = os.path.getsize(dump) / 1e6, os.path.getsize(logf) / 1e6
         t_ours, ours = timed(read_dump_frames, dump)
         t_np, ref = timed(numpy_reference, dump, a.atoms, a.frames)
-        assert len(ours) == len(ref) and all(np.array_equal(o[2], r) for o, r in zip(ours, ref, strict=True))
+        assert len(ours) == len(ref) and all(np.array_equal(o[2], r)
+                                             for o, r in zip(ours, ref, strict=True))
         t_log, _ = timed(parse_log, logf)
         try:
             import MDAnalysis as mda

@@ -104,12 +104,14 @@ def main() -> None:
            "size_scaling": sizes, "wall_per_step_vs_atoms_exponent": exponent,
            "target_share_outside_run_loop": 0.05}
     write_record("uniaxial", rec)
-    print(f"AC-20 uniaxial: {one['atoms']} atoms, {one['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s "
+    print(f"AC-20 uniaxial: {one['atoms']} atoms, "
+          f"{one['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s "
           f"(1 rank), outside run loop {one['share_outside_run_loop']:.1%}, "
           f"2 ranks speed-up {rec['mpi_speedup_2_ranks']:.2f}")
-    print("profile (% of loop): " + ", ".join(f"{k} {v:.1f}" for k, v in one["breakdown_pct"].items()))
-    print(f"whole test: about {full_steps:,.0f} steps, {rec['full_test_wall_s_estimate_np1'] / 60:.0f} "
-          "min on 1 rank")
+    print("profile (% of loop): "
+          + ", ".join(f"{k} {v:.1f}" for k, v in one["breakdown_pct"].items()))
+    print(f"whole test: about {full_steps:,.0f} steps, "
+          f"{rec['full_test_wall_s_estimate_np1'] / 60:.0f} min on 1 rank")
     print("size scaling: " + ", ".join(f"{s['atoms']} atoms {s['atom_steps_per_s'] / 1e6:.2f} M/s"
                                        for s in sizes) + f"; time/step ~ atoms^{exponent:.2f}")
 

@@ -4,7 +4,8 @@ scaling, time-step factor (and fill-sphere size on the built-in specimen).
 Not part of the test suite. Run (each case is a study folder under runs/, reusable):
 
     .venv/bin/python bench/errortime.py --case mortar20     # built-in 20 mm mortar cylinder, ~3 min
-    .venv/bin/python bench/errortime.py --case ac16_50      # 50 mm AC-16 specimen, ~8 min, free core
+    .venv/bin/python bench/errortime.py --case ac16_50      # 50 mm AC-16 specimen, ~8 min,
+                                                            # on a free core
     .venv/bin/python bench/errortime.py --case ac20_100     # the default AC-20 100 mm test, ~2 h
     .venv/bin/python bench/errortime.py --merge             # -> bench/errortime.json
 

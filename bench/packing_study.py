@@ -67,7 +67,8 @@ def _one(job: tuple[str, str, dict, int, str]) -> dict:
     v = res.values
     frac = v["packing_fraction"] if scene == "triaxial" else v["area_fraction"]
     return {"scene": scene, "case": name, "seed": seed, "porosity": 1.0 - frac,
-            "global_porosity": 1.0 - v.get("global_packing_fraction", v.get("solid_area_fraction", float("nan"))),
+            "global_porosity": 1.0 - v.get("global_packing_fraction",
+                                           v.get("solid_area_fraction", float("nan"))),
             "coordination_number": v["coordination_number"], "equilibrated": v["equilibrated"],
             "pressure_error": v["pressure_error"], "equilibrium_time_s": v["equilibrium_time_s"],
             "n_bodies": v["n_bodies"], "wall_s": time.perf_counter() - t0}
@@ -77,8 +78,8 @@ def _stats(xs: list[float]) -> dict:
     a = np.asarray(xs, float)
     n = len(a)
     sd = float(a.std(ddof=1)) if n > 1 else float("nan")
-    return {"mean": float(a.mean()), "std": sd, "ci95": T95.get(n, 1.96) * sd / math.sqrt(n) if n > 1 else float("nan"),
-            "n": n}
+    ci95 = T95.get(n, 1.96) * sd / math.sqrt(n) if n > 1 else float("nan")
+    return {"mean": float(a.mean()), "std": sd, "ci95": ci95, "n": n}
 
 
 def trends(summary: dict) -> dict:
@@ -101,15 +102,18 @@ def trends(summary: dict) -> dict:
             "means": dict(zip([f"{s:g}" for s in SARS], means.tolist(), strict=True)),
             "test": "slope > 0 and (SAR 3.5 - SAR 1.5) larger than the sum of their 95 % CIs"},
         "porosity_depends_on_PGF_non_monotonically": {
-            "holds": bool(sign_changes >= 1 and interior), "sign_changes_of_successive_differences": sign_changes,
+            "holds": bool(sign_changes >= 1 and interior),
+            "sign_changes_of_successive_differences": sign_changes,
             "means": dict(zip([str(k) for k in PGFS], pm.tolist(), strict=True)),
             "ci95": dict(zip([str(k) for k in PGFS], [e["ci95"] for e in pg], strict=True)),
             "disk": summary["disk"]["porosity"]["mean"],
-            "test": "at least one sign change of successive differences, with the extreme inside 4-8"},
+            "test": "at least one sign change of successive differences, with the extreme "
+                    "inside 4-8"},
         "spheres_compact_differently_from_ellipsoids": {
             "sphere_mean": sph["mean"], "sphere_ci95": sph["ci95"],
             "ellipsoid_minus_sphere": diffs,
-            "holds": bool(any(abs(v) > sph["ci95"] + summary[k]["porosity"]["ci95"] for k, v in diffs.items()))},
+            "holds": bool(any(abs(v) > sph["ci95"] + summary[k]["porosity"]["ci95"]
+                              for k, v in diffs.items()))},
     }
 
 
@@ -153,7 +157,8 @@ def main() -> None:
     args = ap.parse_args()
     logging.basicConfig(level=logging.WARNING)
     scale = SCALES[args.scale]
-    jobs = [(scene, name, {**scale[scene], **shape}, 1000 + k, f"{args.runs}/{name.replace(' ', '')}_s{k}")
+    jobs = [(scene, name, {**scale[scene], **shape}, 1000 + k,
+             f"{args.runs}/{name.replace(' ', '')}_s{k}")
             for scene, name, shape in cases() for k in range(args.seeds)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as ex:
@@ -169,8 +174,9 @@ def main() -> None:
     out = {"scale": args.scale, "parameters": scale, "seeds": args.seeds,
            "gradation": "mono (one size per study; graded runs are possible, not run here)",
            "confining_pressure_Pa": 1e7, "wall_time_s": time.perf_counter() - t0,
-           "porosity_definition": "1 - solid fraction of the measurement region (union of spheres "
-                                  "/ disks, clump overlaps once); global = all solid / wall-enclosed",
+           "porosity_definition": "1 - solid fraction of the measurement region (union of "
+                                  "spheres / disks, clump overlaps once); global = all solid "
+                                  "/ wall-enclosed",
            "summary": summary, "trends": trends(summary), "runs": rows}
     Path(args.out).write_text(json.dumps(out, indent=1))
     plot(summary, Path(args.out).with_suffix(".png"))

@@ -58,11 +58,13 @@ def pgf_sweep(n_particles: int, sizes, noises, blurs, seed: int = 100) -> list[d
                     "size_px": size, "noise_sigma_grey": noise, "blur_sigma_px": blur,
                     "contrast_grey": 160, "n_found": len(seg.particles), "n_drawn": n_particles,
                     "pgf_exact": ok / max(len(seg.particles), 1),
-                    "pgf_exact_by_edges": {str(k): float(np.mean(v)) for k, v in sorted(by_n.items())},
+                    "pgf_exact_by_edges": {str(k): float(np.mean(v))
+                                           for k, v in sorted(by_n.items())},
                     "n_read_smooth": int(n_smooth),
                     # SAR = max axis / given thickness: its error is the max axis error.
                     # max axis = sub-pixel polygon (what SAR uses now)
-                    "sar_abs_err_max": float(aerr.max()), "sar_abs_err_p95": float(np.percentile(aerr, 95)),
+                    "sar_abs_err_max": float(aerr.max()),
+                    "sar_abs_err_p95": float(np.percentile(aerr, 95)),
                     "sar_within_3pct": float((aerr < 0.03).mean()),
                     "sar_rel_err_mean": float(saerr.mean()),
                     # the pixel Feret max (what SAR used before; still the feret_max column)
@@ -72,8 +74,10 @@ def pgf_sweep(n_particles: int, sizes, noises, blurs, seed: int = 100) -> list[d
                     "feret_sar_rel_err_mean": float(sferr.mean()),
                 }
                 print(f"size {size:4.0f} px noise {noise:4.1f} blur {blur:3.1f}: PGF exact "
-                      f"{row['pgf_exact']:.3f} (smooth {n_smooth})  SAR<3% {row['sar_within_3pct']:.3f} "
-                      f"max {row['sar_abs_err_max']:.4f} | pixel Feret {row['feret_sar_within_3pct']:.3f} "
+                      f"{row['pgf_exact']:.3f} (smooth {n_smooth})  "
+                      f"SAR<3% {row['sar_within_3pct']:.3f} "
+                      f"max {row['sar_abs_err_max']:.4f} | "
+                      f"pixel Feret {row['feret_sar_within_3pct']:.3f} "
                       f"max {row['feret_sar_abs_err_max']:.4f}")
                 out.append(row)
     return out
@@ -96,7 +100,8 @@ def refit_sweep(n_seeds: int, n: int = 2000) -> list[dict]:
                    "xc_rel_err_max": float(np.abs(e[:, 0]).max()),
                    "w_rel_err_max": float(np.abs(e[:, 1]).max()),
                    "pass_rate_5pct": float((np.abs(e) < 0.05).all(1).mean())}
-            print(f"refit {kind} {lower:5g}: w sd {row['w_rel_err_sd']:.3f} pass {row['pass_rate_5pct']:.3f}")
+            print(f"refit {kind} {lower:5g}: w sd {row['w_rel_err_sd']:.3f} "
+                  f"pass {row['pass_rate_5pct']:.3f}")
             out.append(row)
     return out
 
@@ -188,7 +193,8 @@ def clump_round_trip(sieves, n_clumps: int, size_px: float = 200.0, seed: int = 
                          fit_polygon(b.contour, hull).pgf))
         r = np.array(recs, float)
         row = {"sieve_mm": sieve, "n_clumps": n_clumps, "size_px": size_px, "seed": seed,
-               "mean_pgf_measure_pgf": float(r[:, 0].mean()), "mean_pgf_drawn": float(r[:, 1].mean()),
+               "mean_pgf_measure_pgf": float(r[:, 0].mean()),
+               "mean_pgf_drawn": float(r[:, 1].mean()),
                "measure_pgf_equals_drawn": float((r[:, 0] == r[:, 1]).mean())}
         for j, name in ((2, "outline"), (3, "hull")):
             fin = np.isfinite(r[:, j])

@@ -3,7 +3,8 @@ proposed time step or stops with a message that says what to change.
 
 Not part of the test suite (``tests/test_stability.py`` runs the tiny scale). Run:
 
-    .venv/bin/python bench/stability.py                 # bench scale, ~5 min -> bench/stability.json
+    .venv/bin/python bench/stability.py                 # bench scale, ~5 min
+                                                        #   -> bench/stability.json
     .venv/bin/python bench/stability.py --scale tiny    # what the tests run, ~1 min
 
 Outcomes:
@@ -91,7 +92,8 @@ def assess_uniaxial(run_dir: Path) -> dict[str, Any]:
     h = float(meta["height_m"])
     curve = read_curve(run_dir / "stress_strain.txt")
     eps, sig = curve[:, 1], curve[:, 2]
-    work = float(area * h * np.sum(0.5 * (sig[1:] + sig[:-1]) * np.diff(eps))) if len(eps) > 1 else 0.0
+    work = (float(area * h * np.sum(0.5 * (sig[1:] + sig[:-1]) * np.diff(eps)))
+            if len(eps) > 1 else 0.0)
     ke = np.concatenate([t["c_kinetic"] for t in res.thermo() if "c_kinetic" in t])
     finite = bool(np.all(np.isfinite(ke)) and np.all(np.isfinite(sig)))
     ke_max = float(np.max(ke)) if ke.size else 0.0
@@ -252,7 +254,8 @@ def main() -> int:
     Path(args.out).write_text(json.dumps(rec, indent=2, default=str) + "\n")
     for r in rows:
         extra = (r.get("message") or "").splitlines()[0][:110] if r["outcome"] == "stopped" else (
-            f"KE/W {r.get('ke_over_work')}, peak {r.get('peak_stress_Pa')}, dt {r.get('timestep_s')}"
+            f"KE/W {r.get('ke_over_work')}, peak {r.get('peak_stress_Pa')}, "
+            f"dt {r.get('timestep_s')}"
             if "ke_over_work" in r else f"porosity {r.get('porosity')}")
         print(f"{r['name']:<22} {r['outcome']:<9} {extra}")
     return 0

@@ -37,7 +37,8 @@ SUITE: dict[str, tuple[str, list[str], str]] = {
 def headline(name: str, rec: dict) -> str:
     """The one line of the table for a benchmark's record."""
     if name == "engine":
-        return (f"chute {rec['chute_plain_lmp_atom_steps_per_s'] / 1e6:.1f} M atom-steps/s (plain lmp); "
+        return (f"chute {rec['chute_plain_lmp_atom_steps_per_s'] / 1e6:.1f} M atom-steps/s "
+                "(plain lmp); "
                 f"packing scene {rec['packing_over_chute']:.2f} x chute; "
                 f"in-process/lmp {rec['inprocess_over_lmp']:.3f}; "
                 f"2-rank speed-up {rec['machine_2_process_speedup']:.2f}")
@@ -52,9 +53,11 @@ def headline(name: str, rec: dict) -> str:
         one = rec["ac20_np1"]
         return (f"AC-20 {one['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s, outside loop "
                 f"{one['share_outside_run_loop']:.1%}, 2-rank speed-up "
-                f"{rec['mpi_speedup_2_ranks']:.2f}, time/step ~ N^{rec['wall_per_step_vs_atoms_exponent']:.2f}")
+                f"{rec['mpi_speedup_2_ranks']:.2f}, "
+                f"time/step ~ N^{rec['wall_per_step_vs_atoms_exponent']:.2f}")
     if name == "scenes":
-        return "; ".join(f"{k} {r['wall_s']:.0f} s, {r['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s"
+        return "; ".join(f"{k} {r['wall_s']:.0f} s, "
+                         f"{r['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s"
                          for k, r in rec["scenes"].items())
     keys = [k for k, v in rec.items() if isinstance(v, (int, float)) and k != "machine"]
     return ", ".join(f"{k}={rec[k]:.3g}" for k in keys[:4])

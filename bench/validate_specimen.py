@@ -52,7 +52,8 @@ def main() -> None:
             print(f"{name} seed {seed}: R^2 = {rep['r2']:.5f}, in band: {rep['all_in_band']}, "
                   f"{len(d.placed)} clumps, {rows[-1]['seconds']:.1f} s")
     summary = {g: {"r2_min": min(r["r2"] for r in rows if r["gradation"] == g),
-                   "all_seeds_r2_ge_0.99": all(r["r2"] >= 0.99 for r in rows if r["gradation"] == g),
+                   "all_seeds_r2_ge_0.99": all(r["r2"] >= 0.99
+                                               for r in rows if r["gradation"] == g),
                    "all_in_band": all(r["all_in_band"] for r in rows if r["gradation"] == g)}
                for g in BUILTIN}
     OUT.write_text(json.dumps({"what": "delivery R^2 and band check, default settings",
