@@ -62,7 +62,8 @@ def check_positive(name: str, value: Any, *, unit: str = "", source: str | None 
     return check_number(name, value, lo=0.0, lo_open=True, unit=unit, source=source)
 
 
-def check_choice(name: str, value: Any, choices: list[str] | tuple[str, ...], *, source: str | None = None) -> str:
+def check_choice(name: str, value: Any, choices: list[str] | tuple[str, ...], *,
+                 source: str | None = None) -> str:
     """One of a fixed set of strings."""
     if value not in choices:
         raise InputError(

@@ -77,7 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("scenes", help="list the scenes")
     p_show = sub.add_parser("show", help="print the result of a run folder")
     p_show.add_argument("run_dir")
-    p_exe = sub.add_parser("execute", help="run a folder written by `deck` or `submit` (batch jobs)",
+    p_exe = sub.add_parser("execute",
+                           help="run a folder written by `deck` or `submit` (batch jobs)",
                            description="Run the deck of an existing run folder and analyse it.")
     p_exe.add_argument("run_dir")
     p_exe.add_argument("--np", type=int, default=1, help="MPI ranks")
@@ -101,7 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_sub.add_argument("--walltime", help="HH:MM:SS")
     p_sub.add_argument("--partition")
     p_sub.add_argument("--account")
-    p_sub.add_argument("--module", action="append", dest="modules", help="module to load (repeatable)")
+    p_sub.add_argument("--module", action="append", dest="modules",
+                       help="module to load (repeatable)")
     p_sub.add_argument("--launcher", choices=("auto", "srun", "mpiexec"))
     p_sub.add_argument("--dry-run", action="store_true", help="write everything, submit nothing")
     from .clumps import cli as clumps_cli
@@ -115,13 +117,15 @@ def build_parser() -> argparse.ArgumentParser:
     p_rep.add_argument("paths", nargs="+", help="run folders or folders of run folders")
     p_rep.add_argument("--keys", help="result keys, comma-separated (default: every number)")
     p_rep.add_argument("--csv", metavar="FILE", help="write the table as CSV")
-    p_stat = sub.add_parser("status", help="status of run folders (or of the folders below a folder)")
+    p_stat = sub.add_parser("status",
+                            help="status of run folders (or of the folders below a folder)")
     p_stat.add_argument("paths", nargs="+")
     p_demo = sub.add_parser("demo", help="the whole pipeline on built-in data (`make demo`): "
                             "statistics, specimen, uniaxial test, error against run time")
     p_demo.add_argument("--out", default="runs/demo", help="demo folder (replaced each time)")
     p_demo.add_argument("--size", choices=("small", "full"), default="small",
-                        help="small: AC-16 50 mm (minutes); full: the method's AC-20 100 mm (hours)")
+                        help="small: AC-16 50 mm (minutes); "
+                             "full: the method's AC-20 100 mm (hours)")
     p_demo.add_argument("--stats", metavar="JSON",
                         help="shape statistics from `lmpdem shape analyze` (default: published)")
     p_demo.add_argument("--np", type=int, default=1, help="MPI ranks per run")
@@ -142,7 +146,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         from .shape import cli as shape_cli
         from .study import cli as study_cli
 
-        return {"shape": shape_cli, "clumps": clumps_cli, "study": study_cli}[args.command].run(args)
+        tool = {"shape": shape_cli, "clumps": clumps_cli, "study": study_cli}[args.command]
+        return tool.run(args)
     if args.command == "demo":
         from .demo import run_demo, summary_text
 
@@ -170,7 +175,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(json.dumps(res.values, indent=2, sort_keys=True))
         return 0
     if args.command == "execute":
-        launcher = None if args.launcher is None else engine.launcher_command(args.launcher, args.np)
+        launcher = (None if args.launcher is None
+                    else engine.launcher_command(args.launcher, args.np))
         res = runner.execute(args.run_dir, np=args.np, launcher=launcher, resume_ok=args.resume)
         print(json.dumps({"run_dir": str(res.run_dir), **res.values}, indent=2, sort_keys=True))
         return 0
@@ -225,7 +231,8 @@ def _submit(args: argparse.Namespace, overrides: dict[str, Any]) -> int:
                                      overwrite=args.overwrite, command=sys.argv).path]
     script = hpc.write_job(spec, folders, out)
     if args.dry_run:
-        print(f"batch script written: {script}\nsubmit it with: {hpc.SUBMIT_COMMAND[spec.scheduler]} {script}")
+        print(f"batch script written: {script}\n"
+              f"submit it with: {hpc.SUBMIT_COMMAND[spec.scheduler]} {script}")
         return 0
     sub = hpc.submit(script, spec.scheduler)
     if sub.job_id is None:
@@ -290,7 +297,8 @@ def report(paths: list[str], keys: list[str] | None, csv_path: str | None) -> st
     if csv_path:
         write_atomic(csv_path, "\n".join(",".join(r) for r in [header, *table]) + "\n")
     widths = [max(len(r[i]) for r in [header, *table]) for i in range(len(header))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in [header, *table]]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True))
+             for r in [header, *table]]
     lines += [f"not complete: {s}" for s in skipped]
     return "\n".join(lines)
 
@@ -323,7 +331,9 @@ def _last_step_note(rf: Any) -> str:
         thermo = parse_log(path).thermo if path.exists() else []
     except Exception:  # noqa: BLE001 - a log cut by a kill may end mid-line
         return ""
-    return f", last step {int(thermo[-1]['Step'][-1])}" if thermo and len(thermo[-1].get("Step", [])) else ""
+    if thermo and len(thermo[-1].get("Step", [])):
+        return f", last step {int(thermo[-1]['Step'][-1])}"
+    return ""
 
 
 def main(argv: list[str] | None = None) -> int:

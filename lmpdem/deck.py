@@ -1,4 +1,5 @@
-"""Render scene decks from the Jinja2 templates in ``templates/`` (shipped in the package). Pure: nothing is written.
+"""Render scene decks from the Jinja2 templates in ``templates/`` (shipped in the package).
+Pure: nothing is written.
 
 Templates use ``StrictUndefined``, so a value the scene forgot fails here, at render time,
 not in LAMMPS. Every scene template extends ``base.lmp.j2`` and fills only the blocks it uses.
@@ -63,7 +64,8 @@ def render(template: str, context: dict[str, Any]) -> str:
     try:
         text = env.get_template(template).render(**context)
     except jinja2.UndefinedError as exc:
-        raise RenderError(f"template {template} needs a value that was not given: {exc.message}.") from None
+        raise RenderError(f"template {template} needs a value that was not given: "
+                          f"{exc.message}.") from None
     except jinja2.TemplateNotFound as exc:
         raise RenderError(f"template {exc.name} is not in {templates_dir()}.") from None
     lines = [ln.rstrip() for ln in text.splitlines()]

@@ -107,7 +107,8 @@ LAUNCHERS = ("mpiexec", "srun")
 
 
 def launcher_command(name: str, np: int) -> list[str]:
-    """The MPI launcher prefix for ``np`` ranks: this environment's ``mpiexec`` or SLURM's ``srun``."""
+    """The MPI launcher prefix for ``np`` ranks: this environment's ``mpiexec`` or SLURM's
+    ``srun``."""
     if name not in LAUNCHERS:
         raise InputError(f"launcher = {name!r} is not one of: {', '.join(LAUNCHERS)}.")
     exe = _bin("mpiexec") if name == "mpiexec" else (shutil.which("srun") or "srun")
@@ -184,7 +185,8 @@ def restart_step(path: str | Path) -> int | None:
 
 
 def has_style(category: str, name: str) -> bool:
-    """Whether this LAMMPS (with lmpdem's plugin path) knows a style, e.g. ``("bond", "burgers")``."""
+    """Whether this LAMMPS (with lmpdem's plugin path) knows a style, e.g.
+    ``("bond", "burgers")``."""
     lmp = _new_lammps(["-log", "none", "-screen", "none", "-nocite"])
     try:
         return bool(lmp.has_style(category, name))
@@ -223,7 +225,8 @@ def run_deck(
     if mode not in MODES:
         raise InputError(f"mode = {mode!r} is not one of: {', '.join(MODES)}.")
     if isinstance(np, bool) or not isinstance(np, int) or np < 1:
-        raise InputError(f"np = {np!r} MPI ranks is outside the allowed range [1, cores]; give 1 or more.")
+        raise InputError(f"np = {np!r} MPI ranks is outside the allowed range [1, cores]; "
+                         "give 1 or more.")
     if np > 1 and mode != "mpiexec":
         raise InputError(f"np = {np} needs mode = 'mpiexec' (mode = {mode!r} runs one rank).")
     workdir = Path(workdir).resolve()
@@ -437,11 +440,14 @@ def _hint(msg: str) -> str:
                 "time-step record) or soften the loading.")
     if "fix-id blowup" in low or "fix blowup" in low:
         return ("the kinetic energy exceeded the work the platen has done (an energy balance a "
-                "stable run keeps): the integration blew up. Lower the time step (timestep_factor, or a "
-                "smaller timestep_s), or lower rate_speedup / mass_scale, and rerun.")
+                "stable run keeps): the integration blew up. Lower the time step "
+                "(timestep_factor, or a smaller timestep_s), or lower rate_speedup / mass_scale, "
+                "and rerun.")
     if "unrecognized bond style" in low and "burgers" in low:
-        why = f" (building it failed: {_PLUGIN_PROBLEM[0].splitlines()[0]})" if _PLUGIN_PROBLEM else ""
-        return f"the Burger's bond plugin is missing{why}: run `lmpdem plugin build` (or `python -m lmpdem.plugin build`)."
+        why = (f" (building it failed: {_PLUGIN_PROBLEM[0].splitlines()[0]})"
+               if _PLUGIN_PROBLEM else "")
+        return (f"the Burger's bond plugin is missing{why}: run `lmpdem plugin build` "
+                "(or `python -m lmpdem.plugin build`).")
     if "unrecognized" in low:
         return "this LAMMPS build lacks the style; check `lmpdem.engine.lammps_info()`."
     return ""

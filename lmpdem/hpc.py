@@ -41,7 +41,8 @@ class JobSpec(Params):
     scheduler: str = param("slurm", doc="batch system", choices=("slurm", "pbs"))
     job_name: str = param("lmpdem", doc="job name shown by the scheduler")
     nodes: int = param(1, doc="nodes", lo=1, hi=100_000)
-    ntasks: int = param(1, doc="MPI ranks in all (LAMMPS domain decomposition)", lo=1, hi=10_000_000)
+    ntasks: int = param(1, doc="MPI ranks in all (LAMMPS domain decomposition)", lo=1,
+                        hi=10_000_000)
     walltime: str = param("01:00:00", doc="wall-clock limit, HH:MM:SS or D-HH:MM:SS")
     partition: str = param("", doc="partition (SLURM) or queue (PBS); empty: the default")
     account: str = param("", doc="account or project to charge; empty: none")

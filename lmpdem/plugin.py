@@ -330,7 +330,8 @@ def burgers_timestep_limit(coeffs: Mapping[str, float] | Sequence[float], mass_k
     """
     from .timestep import SPRING_SHARE, Limit
 
-    bound = burgers_critical_timestep_s(coeffs, mass_kg, r1_m, r2_m) / math.sqrt(max(1, bonds_per_sphere))
+    bound = (burgers_critical_timestep_s(coeffs, mass_kg, r1_m, r2_m)
+             / math.sqrt(max(1, bonds_per_sphere)))
     return Limit("bond burgers", SPRING_SHARE * bound, bound,
                  f"min(2 sqrt(m/k), 2 sqrt(I/k_rot))/sqrt({bonds_per_sphere}) x {SPRING_SHARE}")
 

@@ -107,7 +107,8 @@ def execute(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
     if rf.manifest.get("status") == COMPLETE:
         raise RunFolderError(f"run in {rf.path} is already complete; write a new folder to rerun.")
     sc = get_scene(str(rf.manifest.get("scene")))
-    p = sc.Params.from_mapping(rf.manifest.get("parameters", {}), source=str(rf.path / "manifest.json"))
+    p = sc.Params.from_mapping(rf.manifest.get("parameters", {}),
+                               source=str(rf.path / "manifest.json"))
     prepared = sc.prepare(p)
     if (rf.path / DECK).read_text() != prepared.deck:
         raise RunFolderError(f"{rf.path / DECK} differs from the deck its manifest's parameters "
@@ -167,8 +168,9 @@ def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
             log.warning("passing over %s: %s", f.name, exc)
     if point is None:
         raise RunFolderError(
-            f"{rf.path} has no readable restart file ({RESTART_GLOB}) it can resume from; the run wrote none "
-            "before it stopped (set restart_every) — rerun it into a new folder."
+            f"{rf.path} has no readable restart file ({RESTART_GLOB}) it can resume from; "
+            "the run wrote none before it stopped (set restart_every) — rerun it into a new "
+            "folder."
             + (f" Passed over: {'; '.join(skipped)}" if skipped else ""))
     prepared = sc.prepare(p, resume=point)  # type: ignore[call-arg]
     deck, log_name = segment_files(segment)
@@ -183,7 +185,8 @@ def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
 
 def _mode(np: int, mode: str | None) -> str:
     if isinstance(np, bool) or not isinstance(np, int) or np < 1:
-        raise InputError(f"np = {np!r} MPI ranks is outside the allowed range [1, cores]; give 1 or more.")
+        raise InputError(f"np = {np!r} MPI ranks is outside the allowed range [1, cores]; "
+                         "give 1 or more.")
     return mode or ("inprocess" if np == 1 else "mpiexec")
 
 
@@ -256,7 +259,8 @@ def _segment_times(rf: RunFolder) -> list[dict[str, Any]]:
         start = (rf.manifest.get("process") or {}).get("started")
         seconds = None
         if beat.exists() and start:
-            seconds = beat.stat().st_mtime - time.mktime(time.strptime(start, "%Y-%m-%dT%H:%M:%S%z"))
+            started = time.mktime(time.strptime(start, "%Y-%m-%dT%H:%M:%S%z"))
+            seconds = beat.stat().st_mtime - started
         segments.append({"deck": run["deck"], "lammps_s": max(0.0, seconds or 0.0),
                          "killed": True, "estimate": "process start to last heartbeat"})
     return segments
@@ -337,7 +341,8 @@ class Result:
         broken_bonds, step); an error for scenes that write none."""
         path = self.run_dir / "stress_strain.csv"
         if not path.exists():
-            raise RunFolderError(f"{self.run_dir} holds no stress-strain curve (scene {self.scene!r}).")
+            raise RunFolderError(f"{self.run_dir} holds no stress-strain curve "
+                                 f"(scene {self.scene!r}).")
         data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
         return {"step": data[:, 0], "strain": data[:, 1], "stress_Pa": data[:, 2],
                 "broken_bonds": data[:, 3]}

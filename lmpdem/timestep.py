@@ -68,7 +68,8 @@ def rayleigh_limit(radius_m: float, density_kg_m3: float, youngs_Pa: float, pois
     nu = check_number("poisson", poisson, lo=-1.0, hi=0.5, lo_open=True, hi_open=True)
     g = e / (2.0 * (1.0 + nu))
     bound = math.pi * r * math.sqrt(rho / g) / (0.1631 * nu + 0.8766)
-    return Limit("rayleigh", share * bound, bound, f"pi R sqrt(rho/G)/(0.1631 nu + 0.8766) x {share}")
+    return Limit("rayleigh", share * bound, bound,
+                 f"pi R sqrt(rho/G)/(0.1631 nu + 0.8766) x {share}")
 
 
 def hertz_limit(radius_m: float, density_kg_m3: float, youngs_Pa: float, poisson: float,

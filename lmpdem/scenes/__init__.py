@@ -20,7 +20,8 @@ def get_scene(name: str) -> Scene:
     try:
         return SCENES[name]()
     except KeyError:
-        raise InputError(f"unknown scene {name!r}; the scenes are: {', '.join(sorted(SCENES))}.") from None
+        raise InputError(f"unknown scene {name!r}; the scenes are: "
+                         f"{', '.join(sorted(SCENES))}.") from None
 
 
 __all__ = ["SCENES", "Prepared", "Scene", "get_scene", "PourParams", "PourScene",

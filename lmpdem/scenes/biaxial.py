@@ -75,7 +75,8 @@ class BiaxialScene(Scene):
                              "larger bodies or a smaller specimen.")
 
         def inside(pts: np.ndarray, rad: np.ndarray) -> bool:
-            return bool((np.abs(pts[:, 0]) + rad < xw).all() and (np.abs(pts[:, 1]) + rad < yw).all())
+            return bool((np.abs(pts[:, 0]) + rad < xw).all()
+                        and (np.abs(pts[:, 1]) + rad < yw).all())
 
         def sample(rng: np.random.Generator, rb: float) -> np.ndarray:
             return np.array([rng.uniform(-max(xw - rb, 0), max(xw - rb, 0)),

@@ -195,8 +195,8 @@ def shape_statistics(p: CompactionParams) -> dict:
     for k, st in table.items():
         pgf = st.pgf if p.pgf_xc is None else dataclasses.replace(st.pgf, xc=float(p.pgf_xc))
         sar = st.sar if p.sar_xc is None else dataclasses.replace(st.sar, xc=float(p.sar_xc))
-        note = "".join(f"; {n} centre set to {v:g}" for n, v in (("PGF", p.pgf_xc), ("SAR", p.sar_xc))
-                       if v is not None)
+        note = "".join(f"; {n} centre set to {v:g}"
+                       for n, v in (("PGF", p.pgf_xc), ("SAR", p.sar_xc)) if v is not None)
         out[k] = dataclasses.replace(st, pgf=pgf, sar=sar, source=st.source + note)
     return out
 

@@ -87,7 +87,8 @@ class PackingParams(Params):
                                           hi=1.0)
     max_time_s: float = param(0.3, unit="s", doc="cap on the simulated time", lo=0.0,
                               lo_open=True, hi=100.0)
-    check_every: int = param(200, doc="steps between equilibrium checks and thermo lines", lo=1, hi=1_000_000)
+    check_every: int = param(200, doc="steps between equilibrium checks and thermo lines",
+                             lo=1, hi=1_000_000)
     wall_margin: float = param(2.0, doc="measurement region inset from the walls, in largest "
                                "body diameters", lo=0.0, hi=10.0)
     blowup_speed_m_s: float = param(20.0, unit="m/s", doc="stop the run when a particle is "
@@ -186,7 +187,8 @@ def templates_2d(particle: str, pgf: int, classes: list[tuple[float, float]],
             c.name = f"polygon_{k}"
             c.centres[:, 2] = 0.0  # the prism is symmetric about z = 0 (round-off only); 2D needs 0
             c.props = MassProperties(c.props.mass, c.props.volume,
-                                     np.array([c.props.com[0], c.props.com[1], 0.0]), c.props.inertia)
+                                     np.array([c.props.com[0], c.props.com[1], 0.0]),
+                                     c.props.inertia)
         out.append(BodyTemplate(c, d, share, area))
     return out
 
@@ -302,7 +304,8 @@ def random_assembly(templates: list[BodyTemplate], counts: list[int], *,
                     f"the initial assembly found no free place for body {len(placed) + 1} "
                     f"({c.name}, {n + 1} of {counts[k]}) in {max_tries} tries: "
                     "initial_solid_fraction is too high for this container and these bodies; "
-                    "lower it (0.2 fits when the container is 10 bodies wide) or make the container larger.")
+                    "lower it (0.2 fits when the container is 10 bodies wide) or make the "
+                    "container larger.")
     return placed
 
 
@@ -349,7 +352,8 @@ def _lens_area(a: np.ndarray, big_r: float, rho: np.ndarray) -> np.ndarray:
         c1 = np.clip((rr**2 + aa**2 - big_r**2) / (2 * rr * aa), -1, 1)
         c2 = np.clip((rr**2 + big_r**2 - aa**2) / (2 * rr * big_r), -1, 1)
         k = (-rr + aa + big_r) * (rr + aa - big_r) * (rr - aa + big_r) * (rr + aa + big_r)
-        out[part] = aa**2 * np.arccos(c1) + big_r**2 * np.arccos(c2) - 0.5 * np.sqrt(np.clip(k, 0, None))
+        out[part] = (aa**2 * np.arccos(c1) + big_r**2 * np.arccos(c2)
+                     - 0.5 * np.sqrt(np.clip(k, 0, None)))
     return out
 
 
@@ -391,7 +395,8 @@ def disk_area_in_rect(xy: np.ndarray, r: np.ndarray, x_lo: float, x_hi: float, y
     """Area of each disk inside the rectangle: exact for disks inside, a chord quadrature
     (``x = x_c + r sin t``, 48-point Gauss-Legendre) for disks cut by its sides.
 
-    >>> float(disk_area_in_rect(np.array([[0.0, 0.0]]), np.array([1.0]), 0, 5, -5, 5)[0]) * 2 / np.pi
+    >>> a = disk_area_in_rect(np.array([[0.0, 0.0]]), np.array([1.0]), 0, 5, -5, 5)
+    >>> float(a[0]) * 2 / np.pi
     1.0
     """
     xy, r = np.asarray(xy, float), np.asarray(r, float)
@@ -482,13 +487,17 @@ def coordination(pairs: np.ndarray, bodies: np.ndarray) -> tuple[float, float]:
     walls do not), and the share of those bodies with fewer than two contacts (rattlers)."""
     if len(bodies) == 0:
         return float("nan"), float("nan")
-    ids, n = np.unique(pairs.ravel(), return_counts=True) if len(pairs) else (np.zeros(0, int), np.zeros(0, int))
+    if len(pairs):
+        ids, n = np.unique(pairs.ravel(), return_counts=True)
+    else:
+        ids, n = np.zeros(0, int), np.zeros(0, int)
     count = dict(zip(ids.tolist(), n.tolist(), strict=True))
     z = np.array([count.get(int(b), 0) for b in bodies], float)
     return float(z.mean()), float((z < 2).mean())
 
 
-def body_centres(xyz: np.ndarray, mol: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def body_centres(xyz: np.ndarray, mol: np.ndarray, mass: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """Molecule IDs and mass centres of the bodies of a dump frame (per-atom masses)."""
     mol = np.asarray(mol, int)
     ids, inv = np.unique(mol, return_inverse=True)

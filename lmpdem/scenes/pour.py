@@ -91,9 +91,10 @@ class PourScene(Scene):
         if bed_guess < 7.0 * d:
             need = int(math.ceil(7.0 * d * 0.55 * math.pi * rc**2 / v_sphere))
             raise InputError(
-                f"n_spheres = {p.n_spheres} makes a bed of about {bed_guess * 1e3:.0f} mm, under the "
-                f"7 diameters ({7e3 * d:.0f} mm) the porosity measurement needs (two at the floor, "
-                f"two at the surface); allowed: n_spheres >= {need} for these sizes.")
+                f"n_spheres = {p.n_spheres} makes a bed of about {bed_guess * 1e3:.0f} mm, "
+                f"under the 7 diameters ({7e3 * d:.0f} mm) the porosity measurement needs "
+                f"(two at the floor, two at the surface); allowed: n_spheres >= {need} for "
+                "these sizes.")
         insert_lo = bed_guess + 2.0 * d
         insert_hi = insert_lo + p.n_spheres * v_sphere / (p.insert_fraction * a_ins) + d
         fall_speed = math.sqrt(2.0 * G * insert_hi)

@@ -177,9 +177,9 @@ class SpecimenScene(CompactionScene):
         rho_mortar = (fines + binder) / (n_mortar * v_sphere)
         counts = np.bincount(fr.body[fr.body >= 0], minlength=len(d.placed))
         mass = np.array([x.mass_kg for x in d.placed])
+        body = np.maximum(fr.body, 0)
         density = np.where(fr.body < 0, rho_mortar,
-                           mass[np.maximum(fr.body, 0)] / np.maximum(counts[np.maximum(fr.body, 0)], 1)
-                           / v_sphere)
+                           mass[body] / np.maximum(counts[body], 1) / v_sphere)
         rc = p.specimen_diameter_m / 2
         m = 2 * dia
         box = ((-rc - m, rc + m), (-rc - m, rc + m), (-m, p.specimen_height_m + m))
@@ -250,7 +250,8 @@ def _cut_figure(fr, rc: float, h: float, d: float, title: str) -> Any:
 
     sites = lattice_sites(fr.stats["lattice"], d, rc, h)
     band = np.abs(sites[:, 1]) < d / 2
-    kept = {tuple(np.round(x / (1e-3 * d)).astype(int)) for x in fr.xyz[np.abs(fr.xyz[:, 1]) < d / 2]}
+    kept = {tuple(np.round(x / (1e-3 * d)).astype(int))
+            for x in fr.xyz[np.abs(fr.xyz[:, 1]) < d / 2]}
     voids = [x for x in sites[band] if tuple(np.round(x / (1e-3 * d)).astype(int)) not in kept]
     sel = np.abs(fr.xyz[:, 1]) < d / 2
     xyz, body = fr.xyz[sel], fr.body[sel]

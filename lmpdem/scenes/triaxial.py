@@ -161,7 +161,8 @@ class TriaxialScene(Scene):
             phi = float(pk.sphere_volume_in_cylinder(xyz, r, rm, z_lo, z_hi).sum() / v_region)
             method = "exact sphere volume in the measurement cylinder (caps, lens quadrature)"
         ids, cen = pk.body_centres(xyz, mol, col["mass"])
-        in_region = ids[(np.hypot(cen[:, 0], cen[:, 1]) < rm) & (cen[:, 2] > z_lo) & (cen[:, 2] < z_hi)]
+        in_region = ids[(np.hypot(cen[:, 0], cen[:, 1]) < rm)
+                        & (cen[:, 2] > z_lo) & (cen[:, 2] < z_hi)]
         pairs, ov = pk.body_contacts(xyz, r, mol)
         z_mean, rattlers = pk.coordination(pairs, in_region)
         union = prepared.derived["template_union_over_solid"]

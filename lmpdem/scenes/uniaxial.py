@@ -70,7 +70,8 @@ class UniaxialParams(Params):
                                hi=900_000_000)
     materials: str = param("", doc="parameter set in potentials/ (empty: mortar_20C.toml)")
     platen_speed_lab_m_s: float = param(LAB_RATE_M_S, unit="m/s", doc="laboratory loading "
-                                        "rate (the method's 2 mm/min)", lo=0.0, lo_open=True, hi=1.0)
+                                        "rate (the method's 2 mm/min)", lo=0.0, lo_open=True,
+                                        hi=1.0)
     rate_speedup: float = param(300.0, doc="factor on the loading rate (viscosities divided "
                                 "by it); 300 keeps the peak within 5 % on 50 mm specimens; on "
                                 "the 100 mm AC-20 specimen 1000 is within 0.1 % of 300 and 3x "
@@ -176,7 +177,8 @@ class UniaxialScene(Scene):
             "z_top_m": float(meta["z_top_m"]), "z_bottom_m": float(meta["z_bottom_m"]),
             "platen_groups": groups,
             # spheres farther from a platen than this cannot reach it before strain_max
-            "platen_band_m": 3.0 * d + p.strain_max * H, "area_m2": math.pi * D**2 / 4.0, "height_m": H,
+            "platen_band_m": 3.0 * d + p.strain_max * H, "area_m2": math.pi * D**2 / 4.0,
+            "height_m": H,
             "intact_bond_sum": intact, "thermo_every": p.thermo_every,
             "print_every": chunk // p.curve_points_per_check,
             "curve_file": curve_file((resume or {}).get("segment", 0)), "curve_mode": "file",
@@ -210,8 +212,8 @@ class UniaxialScene(Scene):
             rigid = run_dir / f"{restart_file}.rigid"
             found = rigid_file_step(rigid)
             if found != step:
-                raise RunFolderError(f"{rigid} is {'missing' if found is None else f'of step {found}'}"
-                                     f", not of the restart's step {step}.")
+                state = "missing" if found is None else f"of step {found}"
+                raise RunFolderError(f"{rigid} is {state}, not of the restart's step {step}.")
             point["rigid_file"] = rigid.name
         curve = joined_curve(run_dir, upto_step=step)
         point["peak_Pa"] = float(curve[:, 2].max()) if len(curve) else 0.0
@@ -230,7 +232,8 @@ class UniaxialScene(Scene):
         d = float(meta["fill_diameter_m"])
         rho = mortar_density(meta) * p.mass_scale
         rate = prepared.derived["strain_rate_1_s"]
-        inertial = rate * d * math.sqrt(rho / res["peak_stress_Pa"]) if res["peak_stress_Pa"] > 0 else math.inf
+        inertial = (rate * d * math.sqrt(rho / res["peak_stress_Pa"])
+                    if res["peak_stress_Pa"] > 0 else math.inf)
         res.update({
             "inertial_number": inertial,
             "quasi_static": inertial <= p.inertial_number_max,
