@@ -36,6 +36,7 @@ def golden():
         path = GOLDEN / name
         if os.environ.get("LMPDEM_REGEN_GOLDEN"):
             path.write_text(text)
-        assert text == path.read_text(), f"{name} differs from {path}; LMPDEM_REGEN_GOLDEN=1 rewrites it"
+        assert text == path.read_text(), (f"{name} differs from {path}; "
+                                          "LMPDEM_REGEN_GOLDEN=1 rewrites it")
 
     return check

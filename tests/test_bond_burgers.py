@@ -154,7 +154,8 @@ def test_creep_limits_kelvin_and_maxwell(tmp_path):
     kelvin = dict(TABLE3_N, Cm=1e30)  # C_m -> infinity: Kelvin body plus spring
     t, u, _ = creep_run(tmp_path, kelvin, "x", t_end=1.0, F0=F0)
     keep = t > 0.02
-    err_k = np.max(np.abs(u[keep] - creep_exact(t[keep], F0, **kelvin)) / creep_exact(t[keep], F0, **kelvin))
+    exact_k = creep_exact(t[keep], F0, **kelvin)
+    err_k = np.max(np.abs(u[keep] - exact_k) / exact_k)
     maxwell = dict(TABLE3_N, Kk=1e30, Ck=1e-30)  # K_k -> inf, C_k -> 0: Maxwell body
     t, u, _ = creep_run(tmp_path, maxwell, "x", t_end=1.0, F0=F0)
     exact_m = F0 * (1 / maxwell["Km"] + t[keep] / maxwell["Cm"])
@@ -339,7 +340,8 @@ timestep {default_dt(vals)}
 thermo_style custom step ke
 thermo 1000
 run {steps}
-write_dump all custom final.txt id x y z vx vy vz omegax omegay omegaz modify sort id format float %.17g
+write_dump all custom final.txt id x y z vx vy vz omegax omegay omegaz &
+  modify sort id format float %.17g
 """)
     return "\n".join(lines)
 
@@ -521,7 +523,8 @@ thermo 500
 FINAL_DUMPS = """\
 variable nbr equal f_BURGERS_STATE
 print "broken ${nbr}" file broken.txt screen no
-write_dump all custom final.txt id xu yu zu vx vy vz omegax omegay omegaz modify sort id format float %.17g
+write_dump all custom final.txt id xu yu zu vx vy vz omegax omegay omegaz &
+  modify sort id format float %.17g
 dump dl all local 1 bonds.txt c_pl[1] c_pl[2] c_bl[2] c_bl[3]
 dump_modify dl format float %.17g
 run 0

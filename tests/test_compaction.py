@@ -28,7 +28,8 @@ def _rounded(text: str) -> str:
 
 def test_golden_small_deck(golden):
     deck = get_scene("compaction").prepare(CompactionParams(**SMALL)).deck
-    golden("compaction_small.lmp", _rounded(deck))  # rounded: decks differ in the last digits across builds
+    # rounded: decks differ in the last digits across builds
+    golden("compaction_small.lmp", _rounded(deck))
     for absent in ("bond_style", "fix pour", "plugin", "{{", "{%"):
         assert absent not in deck
     assert "rigid/small molecule infile bodies.rigid" in deck and "halt_settled all halt" in deck

@@ -25,7 +25,8 @@ velocity all create 1.0 4928459 loop geom
 pair_style granular
 pair_coeff * * hertz/material 1e7 0.5 0.3 tangential mindlin NULL 1.0 0.5 damping tsuji
 fix grav all gravity 9.81 vector 0 0 -1
-fix floor all wall/gran granular hertz/material 1e7 0.5 0.3 tangential mindlin NULL 1.0 0.5 damping tsuji zplane 0.0 0.2
+fix floor all wall/gran granular hertz/material 1e7 0.5 0.3 tangential mindlin NULL 1.0 0.5 &
+  damping tsuji zplane 0.0 0.2
 fix nve all nve/sphere
 timestep 2e-5
 thermo_style custom step atoms ke

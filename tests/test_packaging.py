@@ -26,8 +26,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_pyproject_lists_every_package_of_lmpdem():
-    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
-    on_disk = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "lmpdem").rglob("__init__.py")}
+    pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    listed = set(pyproject["tool"]["setuptools"]["packages"])
+    on_disk = {".".join(p.parent.relative_to(ROOT).parts)
+               for p in (ROOT / "lmpdem").rglob("__init__.py")}
     assert on_disk - listed == set(), "add these packages to [tool.setuptools] packages"
     data = {f"lmpdem.{name}" for name in resources.DATA_PACKAGES}
     assert data <= listed
@@ -68,7 +70,8 @@ def wheel_env(tmp_path_factory):
     inst = subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index",
                            str(whl)], capture_output=True, text=True, timeout=300)
     assert inst.returncode == 0, inst.stderr
-    purelib = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+    purelib = subprocess.run([str(py), "-c",
+                              "import sysconfig; print(sysconfig.get_path('purelib'))"],
                              capture_output=True, text=True, check=True).stdout.strip()
     (Path(purelib) / "_test_deps.pth").write_text("\n".join(site.getsitepackages()) + "\n")
     return venv, tmp

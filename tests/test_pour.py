@@ -30,7 +30,8 @@ def test_golden_default_deck(golden):
 
 
 def test_render_fails_on_missing_value():
-    with pytest.raises(RenderError, match="pour.lmp.j2 needs a value that was not given: 'box_lo_m'"):
+    with pytest.raises(RenderError,
+                       match="pour.lmp.j2 needs a value that was not given: 'box_lo_m'"):
         render("pour.lmp.j2", {"scene": "pour", "title": "t", "lmpdem_version": "0"})
 
 
