@@ -31,6 +31,11 @@ from ..timestep import TimestepChoice
 Results = dict[str, Any]
 MAIN = "main"
 
+#: what a scene's methods take: any :class:`~lmpdem.params.Params` (``Scene.params()`` turns it
+#: into the scene's own class). Inside a scene's class body ``Params`` is that own class (the
+#: class attribute), so the methods' annotations use this name for the base class.
+AnyParams = Params
+
 
 @dataclass
 class Outcome:
@@ -92,15 +97,15 @@ class Scene:
     #: thermo column shown beside the progress bar
     progress_key: ClassVar[str | None] = None
 
-    def params(self, params: Params) -> Any:
+    def params(self, params: AnyParams) -> Any:
         """``params`` as this scene's own parameter class (validated again if it was another)."""
         return params if isinstance(params, self.Params) else self.Params(**params.to_dict())
 
-    def prepare(self, params: Params) -> Prepared:  # pragma: no cover - abstract
+    def prepare(self, params: AnyParams) -> Prepared:  # pragma: no cover - abstract
         raise NotImplementedError
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:  # pragma: no cover - abstract
+                params: AnyParams) -> Outcome:  # pragma: no cover - abstract
         """Values, tables and figures of a finished run; reads the run folder, writes nothing.
         ``results[MAIN]`` is the main deck's :class:`~lmpdem.engine.RunOutput`."""
         raise NotImplementedError

@@ -62,7 +62,7 @@ from ..specimen.delivery import Delivery, check_capacity, deliver
 from ..specimen.gradation import Gradation, get_gradation, mass_targets
 from ..specimen.skeleton import read_poses, skeleton_files
 from ..timestep import Limit, propose
-from .base import Outcome, Prepared, Results, Scene, main_output
+from .base import AnyParams, Outcome, Prepared, Results, Scene, main_output
 
 log = logging.getLogger(__name__)
 
@@ -208,7 +208,7 @@ class CompactionScene(Scene):
     progress_key = "v_ke_ratio"
 
     # ---------------------------------------------------------------- prepare
-    def prepare(self, params: Params) -> SkeletonPrepared:
+    def prepare(self, params: AnyParams) -> SkeletonPrepared:
         p = self.params(params)
         stages: dict[str, float] = {}
         t0 = time.perf_counter()
@@ -296,7 +296,7 @@ class CompactionScene(Scene):
 
     # ---------------------------------------------------------------- analyze
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, CompactionParams) and isinstance(prepared, SkeletonPrepared)
         return self.skeleton_outcome(run_dir, main_output(results), prepared, p)

@@ -34,7 +34,7 @@ from ..logparse import read_dump_frames
 from ..measure import overlaps, slab_packing_fraction
 from ..params import Params, param
 from ..timestep import hertz_limit, propose, rayleigh_limit
-from .base import Outcome, Prepared, Results, Scene, main_output
+from .base import AnyParams, Outcome, Prepared, Results, Scene, main_output
 
 G = 9.81
 INSERT_MARGIN = 1.0  # diameters between the wall and the insertion region
@@ -77,7 +77,7 @@ class PourScene(Scene):
     Params = PourParams
     progress_key = "v_ke_ratio"
 
-    def prepare(self, params: Params) -> Prepared:
+    def prepare(self, params: AnyParams) -> Prepared:
         p = self.params(params)
         d, rc = p.diameter_m, p.cylinder_diameter_m / 2.0
         if d > p.cylinder_diameter_m / 4.0:
@@ -128,7 +128,7 @@ class PourScene(Scene):
         return Prepared(deck=deck, timestep=ts, derived=derived)
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, PourParams)
         output = main_output(results)

@@ -41,13 +41,13 @@ from .. import __version__
 from ..deck import render
 from ..engine import RunOutput
 from ..errors import EngineError, InputError
-from ..params import Params, param
+from ..params import param
 from ..plugin import is_built
 from ..specimen.datafile import data_text
 from ..specimen.fill import check_fill_size, fill
 from ..specimen.folder import DATA, DENSITY_KEY, FILL_DIR, INFILE, META, RESTART, SpecimenFiles
 from ..specimen.gradation import COARSE_LIMIT_MM
-from .base import Deck, Outcome, Prepared, Results, Step, main_output
+from .base import AnyParams, Deck, Outcome, Prepared, Results, Step, main_output
 from .compaction import CompactionParams, CompactionScene, SkeletonPrepared
 
 log = logging.getLogger(__name__)
@@ -76,7 +76,7 @@ class SpecimenScene(CompactionScene):
     summary = "graded asphalt specimen: skeleton compacted, mortar fill, voids, bonds"
     Params = SpecimenParams
 
-    def prepare(self, params: Params) -> SkeletonPrepared:
+    def prepare(self, params: AnyParams) -> SkeletonPrepared:
         p = self.params(params)
         rc, h, d = p.specimen_diameter_m / 2, p.specimen_height_m, p.fill_diameter_m
         if 4 * d > min(2 * rc, h):
@@ -98,7 +98,7 @@ class SpecimenScene(CompactionScene):
         return prepared
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, SpecimenParams) and isinstance(prepared, SkeletonPrepared)
         made = results["fill"]

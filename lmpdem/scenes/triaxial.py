@@ -43,9 +43,9 @@ from .. import __version__
 from ..deck import render
 from ..errors import InputError
 from ..logparse import read_dump_frames
-from ..params import Params, param
+from ..params import param
 from . import packing as pk
-from .base import Outcome, Prepared, Results, Scene, main_output
+from .base import AnyParams, Outcome, Prepared, Results, Scene, main_output
 
 log = logging.getLogger(__name__)
 
@@ -67,7 +67,7 @@ class TriaxialScene(Scene):
     Params = TriaxialParams
     progress_key = "v_sigma_r"
 
-    def prepare(self, params: Params) -> Prepared:
+    def prepare(self, params: AnyParams) -> Prepared:
         p = self.params(params)
         classes = pk.size_classes(p.gradation, p.diameter_m)
         tpl = pk.templates_3d(p.particle, p.sar, classes, p.density_kg_m3)
@@ -129,7 +129,7 @@ class TriaxialScene(Scene):
         return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, TriaxialParams)
         output = main_output(results)

@@ -42,7 +42,7 @@ from ..specimen.datafile import largest_body_extent_m
 from ..specimen.folder import INFILE, SpecimenFiles, load_specimen, mortar_density
 from ..specimen.mortar import mortar_cylinder
 from ..timestep import hertz_limit, propose, rayleigh_limit
-from .base import Outcome, Prepared, Results, Scene
+from .base import AnyParams, Outcome, Prepared, Results, Scene
 
 log = logging.getLogger(__name__)
 
@@ -115,7 +115,7 @@ class UniaxialScene(Scene):
     Params = UniaxialParams
     progress_key = "v_stress"
 
-    def prepare(self, params: Params, resume: dict[str, Any] | None = None) -> Prepared:
+    def prepare(self, params: AnyParams, resume: dict[str, Any] | None = None) -> Prepared:
         p = self.params(params)
         spec = _specimen(p)
         meta = spec.meta
@@ -220,7 +220,7 @@ class UniaxialScene(Scene):
         return point
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, UniaxialParams)
         curve = joined_curve(run_dir)
