@@ -83,8 +83,8 @@ class BiaxialScene(Scene):
                              rng.uniform(-max(yw - rb, 0), max(yw - rb, 0)), 0.0])
 
         placed = pk.random_assembly(tpl, counts, inside=inside, sample=sample, dim=2, seed=p.seed)
-        files, include, rigid = pk.body_files(tpl, placed, p.seed)
-        files["bodies.lmp"] = include
+        molecules, include, rigid = pk.body_files(tpl, placed, p.seed)
+        files: dict[str, str | bytes] = {**molecules, "bodies.lmp": include}
         if rigid is not None:
             files["bodies_rigid.txt"] = rigid
         ts = pk.packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(xw, yw))

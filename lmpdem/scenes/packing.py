@@ -29,7 +29,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import defaultdict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -421,7 +421,7 @@ def disk_area_in_rect(xy: np.ndarray, r: np.ndarray, x_lo: float, x_hi: float, y
 
 
 def union_fraction(xyz: np.ndarray, r: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                   region: Callable[[list[np.ndarray]], np.ndarray], h: float) -> float:
+                   region: Callable[[Sequence[np.ndarray]], np.ndarray], h: float) -> float:
     """Share of a region covered by the union of spheres (3D) or disks (2D, ``len(lo) == 2``)
     on a grid of spacing ``h``: each grid point covered by one or more spheres counts once.
 

@@ -90,8 +90,8 @@ class TriaxialScene(Scene):
             return np.array([rr * math.cos(a), rr * math.sin(a), rng.uniform(rb, max(rb, h0 - rb))])
 
         placed = pk.random_assembly(tpl, counts, inside=inside, sample=sample, dim=3, seed=p.seed)
-        files, include, rigid = pk.body_files(tpl, placed, p.seed)
-        files["bodies.lmp"] = include
+        molecules, include, rigid = pk.body_files(tpl, placed, p.seed)
+        files: dict[str, str | bytes] = {**molecules, "bodies.lmp": include}
         if rigid is not None:
             files["bodies_rigid.txt"] = rigid
         ts = pk.packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(r0, h0))

@@ -125,9 +125,9 @@ class UniaxialScene(Scene):
         rho = mortar_density(meta) * p.mass_scale
         H, D = float(meta["height_m"]), float(meta["diameter_m"])
         has_bodies = spec.infile is not None
-        files = spec.files()
+        files: dict[str, str | bytes] = {**spec.files()}
         cutoff = 2.5 * d
-        if has_bodies:
+        if spec.infile is not None:  # has_bodies, written out so mypy knows infile is a str
             # ghost atoms must reach across the largest rigid body (docs/engine.md)
             cutoff = max(cutoff, largest_body_extent_m(spec.data) + 2.0 * d)
             if p.mass_scale != 1.0:
