@@ -19,6 +19,7 @@ import re
 import shutil
 import subprocess
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -90,7 +91,7 @@ class FollowUp:
     sets: tuple[str, ...] = ()
 
 
-def render_job(spec: JobSpec, run_dirs: list[str | Path], *, lmpdem: str | None = None,
+def render_job(spec: JobSpec, run_dirs: Sequence[str | Path], *, lmpdem: str | None = None,
                log_pattern: str | None = None, followup: FollowUp | None = None) -> str:
     """The batch script for ``run_dirs`` (one folder: a job; several: a job array). Pure."""
     if not run_dirs:
@@ -108,7 +109,7 @@ def render_job(spec: JobSpec, run_dirs: list[str | Path], *, lmpdem: str | None 
     return render(f"batch/{spec.scheduler}.sh.j2", ctx)
 
 
-def write_job(spec: JobSpec, run_dirs: list[str | Path], script_dir: str | Path,
+def write_job(spec: JobSpec, run_dirs: Sequence[str | Path], script_dir: str | Path,
               **kw: Any) -> Path:
     """Write the script into ``script_dir`` (atomically) and return its path."""
     path = Path(script_dir) / SCRIPT_NAME[spec.scheduler]

@@ -19,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 import tomllib
 from pathlib import Path
-from typing import Any, TypeVar, get_type_hints
+from typing import Any, ClassVar, TypeVar, get_type_hints
 
 from .checks import check_choice, check_number
 from .errors import ConfigError, InputError
@@ -39,15 +39,19 @@ def param(default: Any, *, doc: str, unit: str = "", lo: float | None = None,
 class Params:
     """Base of every parameter set: checks each field against its metadata on creation."""
 
+    # every subclass is a dataclass; declared (not set) so type checkers take the classes and
+    # their instances for dataclasses (``dataclasses.fields``, ``replace``, ``asdict``)
+    __dataclass_fields__: ClassVar[dict[str, dataclasses.Field[Any]]]
+
     def __post_init__(self) -> None:
         hints = get_type_hints(type(self))
-        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+        for f in dataclasses.fields(self):
             _check_field(f, hints[f.name], getattr(self, f.name), type(self).__name__)
 
     @classmethod
     def from_mapping(cls: type[T], data: dict[str, Any], source: str | None = None) -> T:
         """Build from a mapping (e.g. a TOML table); unknown keys are errors."""
-        names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - names)
         if unknown:
             where = f" in {source}" if source else ""
@@ -63,17 +67,17 @@ class Params:
 
     def replace(self: T, **changes: Any) -> T:
         """A copy with some values changed (validated again)."""
-        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+        return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values, for the manifest."""
-        return dataclasses.asdict(self)  # type: ignore[call-overload]
+        return dataclasses.asdict(self)
 
     @classmethod
     def describe(cls) -> str:
         """One line per parameter: name, unit, default, allowed range, description."""
         rows = []
-        for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        for f in dataclasses.fields(cls):
             m = f.metadata
             rng = _range_text(m, "|") or "any"
             unit = f" [{m['unit']}]" if m.get("unit") else ""
@@ -96,7 +100,7 @@ def toml_template(cls: type[Params], title: str = "") -> str:
     """A TOML config with every parameter, its description, unit and range as comments and its
     default as the value (parameters whose default is 'none' are left commented out)."""
     lines = [f"# {title}" if title else f"# {cls.__name__}", ""]
-    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+    for f in dataclasses.fields(cls):
         m = f.metadata
         unit = f" [{m['unit']}]" if m.get("unit") else ""
         rng = _range_text(m, ", ")

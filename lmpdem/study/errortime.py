@@ -49,7 +49,8 @@ class ErrorTimeStudy:
     tolerance: float
     points: list[Point]
     references: dict[str, str] = field(default_factory=dict)  # ladder key -> folder
-    deviations: dict[str, dict[str, float]] = field(default_factory=dict)  # folder -> metric
+    # "ladder:folder" -> metric -> relative deviation (None: not comparable)
+    deviations: dict[str, dict[str, float | None]] = field(default_factory=dict)
     recommended: dict[str, Any] = field(default_factory=dict)
     recommended_estimate: dict[str, float] = field(default_factory=dict)
     verification: dict[str, Any] = field(default_factory=dict)

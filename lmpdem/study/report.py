@@ -125,9 +125,9 @@ def errortime_table(st: ErrorTimeStudy) -> str:
         lines.append(f"  summed deviations of the chosen points: {est}")
     if st.verification:
         v = st.verification
-        dev = ", ".join(f"{m} {100 * d:+.2f} %" if d is not None else f"{m} -"
-                        for m, d in v["deviation"].items())
-        lines.append(f"  verification run {v['folder']} ({v['status']}): {dev} against "
+        devs = ", ".join(f"{m} {100 * d:+.2f} %" if d is not None else f"{m} -"
+                         for m, d in v["deviation"].items())
+        lines.append(f"  verification run {v['folder']} ({v['status']}): {devs} against "
                      f"{v['reference_folder']}; {_num(v['wall_s'])} s, "
                      f"{_num(v['speedup_vs_reference'])}x fewer atom-steps")
     lines += [f"note: {n}" for n in st.notes]

@@ -153,7 +153,7 @@ def summarize_groups(points: Sequence[Point], keys: Sequence[str]) -> list[dict[
     for sig, pts in groups.items():
         done = [p for p in pts if p.status == COMPLETE]
         names = sorted({k for p in done for k, v in p.values.items() if _is_num(v)})
-        stats = {k: replicate_stats([p.values.get(k) for p in done if _is_num(p.values.get(k))])
+        stats = {k: replicate_stats([p.values[k] for p in done if _is_num(p.values.get(k))])
                  for k in names}
         stats["wall_s"] = replicate_stats([p.wall_s for p in done])
         out.append({"setting": dict(zip(keys, json.loads(sig), strict=False)), "runs": len(pts),
