@@ -12,7 +12,7 @@ install: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip "setuptools>=77"
-	$(PY) -m pip install -e .
+	$(PY) -m pip install -e ".[dev]"
 	touch $(STAMP)
 
 # the main job (lmpdem/demo.py): published shape statistics -> clumps -> graded specimen ->
@@ -22,8 +22,11 @@ DEMO_SIZE ?= small
 demo: install
 	$(VENV)/bin/lmpdem demo --out runs/demo --size $(DEMO_SIZE)
 
+# ruff and mypy first (config in pyproject.toml): any finding fails the target.
 # pytest exits 5 when it collects no test: that is a failure here, like any non-zero code.
 test: install
+	$(VENV)/bin/ruff check lmpdem tests bench
+	$(VENV)/bin/mypy lmpdem
 	$(PY) -m pytest -q
 
 # benchmarks (not tests): about 30 minutes; writes bench/results.json and prints a table
