@@ -19,6 +19,7 @@ import re
 import shutil
 import subprocess
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -44,7 +45,8 @@ class JobSpec(Params):
     scheduler: str = param("slurm", doc="batch system", choices=("slurm", "pbs"))
     job_name: str = param("lmpdem", doc="job name shown by the scheduler")
     nodes: int = param(1, doc="nodes", lo=1, hi=100_000)
-    ntasks: int = param(1, doc="MPI ranks in all (LAMMPS domain decomposition)", lo=1, hi=10_000_000)
+    ntasks: int = param(1, doc="MPI ranks in all (LAMMPS domain decomposition)", lo=1,
+                        hi=10_000_000)
     walltime: str = param("01:00:00", doc="wall-clock limit, HH:MM:SS or D-HH:MM:SS")
     partition: str = param("", doc="partition (SLURM) or queue (PBS); empty: the default")
     account: str = param("", doc="account or project to charge; empty: none")
@@ -102,7 +104,7 @@ class FollowUp:
     sets: tuple[str, ...] = ()
 
 
-def render_job(spec: JobSpec, run_dirs: list[str | Path], *, lmpdem: str | None = None,
+def render_job(spec: JobSpec, run_dirs: Sequence[str | Path], *, lmpdem: str | None = None,
                log_pattern: str | None = None, followup: FollowUp | None = None) -> str:
     """The batch script for ``run_dirs`` (one folder: a job; several: a job array). Pure."""
     if not run_dirs:
@@ -120,7 +122,7 @@ def render_job(spec: JobSpec, run_dirs: list[str | Path], *, lmpdem: str | None 
     return render(f"batch/{spec.scheduler}.sh.j2", ctx)
 
 
-def write_job(spec: JobSpec, run_dirs: list[str | Path], script_dir: str | Path,
+def write_job(spec: JobSpec, run_dirs: Sequence[str | Path], script_dir: str | Path,
               **kw: Any) -> Path:
     """Write the script into ``script_dir`` (atomically) and return its path."""
     path = Path(script_dir) / SCRIPT_NAME[spec.scheduler]

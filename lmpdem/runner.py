@@ -22,11 +22,10 @@ from .errors import EngineError, InputError, RunFolderError
 from .logparse import parse_log
 from .params import Params, load_toml
 from .runfolder import COMPLETE, DECK, FAILED, HEARTBEAT, INTERRUPTED, RUNNING, RunFolder
-
-LOG = "log.lammps"
 from .scenes import Prepared, Scene, get_scene
 from .scenes.base import MAIN, Outcome, Results, Stage, Step
 
+LOG = "log.lammps"
 log = logging.getLogger(__name__)
 
 
@@ -198,8 +197,9 @@ def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
             log.warning("passing over %s: %s", f.name, exc)
     if point is None:
         raise RunFolderError(
-            f"{rf.path} has no readable restart file ({RESTART_GLOB}) it can resume from; the run wrote none "
-            "before it stopped (set restart_every) — rerun it into a new folder."
+            f"{rf.path} has no readable restart file ({RESTART_GLOB}) it can resume from; "
+            "the run wrote none before it stopped (set restart_every) — rerun it into a new "
+            "folder."
             + (f" Passed over: {'; '.join(skipped)}" if skipped else ""))
     prepared = sc.prepare(p, resume=point)  # type: ignore[call-arg]
     deck, log_name = segment_files(segment)
@@ -214,7 +214,8 @@ def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
 
 def _mode(np: int, mode: str | None) -> str:
     if isinstance(np, bool) or not isinstance(np, int) or np < 1:
-        raise InputError(f"np = {np!r} MPI ranks is outside the allowed range [1, cores]; give 1 or more.")
+        raise InputError(f"np = {np!r} MPI ranks is outside the allowed range [1, cores]; "
+                         "give 1 or more.")
     return mode or ("inprocess" if np == 1 else "mpiexec")
 
 
@@ -292,7 +293,8 @@ def _segment_times(rf: RunFolder) -> list[dict[str, Any]]:
         start = (rf.manifest.get("process") or {}).get("started")
         seconds = None
         if beat.exists() and start:
-            seconds = beat.stat().st_mtime - time.mktime(time.strptime(start, "%Y-%m-%dT%H:%M:%S%z"))
+            started = time.mktime(time.strptime(start, "%Y-%m-%dT%H:%M:%S%z"))
+            seconds = beat.stat().st_mtime - started
         segments.append({"deck": run["deck"], "lammps_s": max(0.0, seconds or 0.0),
                          "killed": True, "estimate": "process start to last heartbeat"})
     return segments
@@ -373,7 +375,8 @@ class Result:
         broken_bonds, step); an error for scenes that write none."""
         path = self.run_dir / "stress_strain.csv"
         if not path.exists():
-            raise RunFolderError(f"{self.run_dir} holds no stress-strain curve (scene {self.scene!r}).")
+            raise RunFolderError(f"{self.run_dir} holds no stress-strain curve "
+                                 f"(scene {self.scene!r}).")
         data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
         return {"step": data[:, 0], "strain": data[:, 1], "stress_Pa": data[:, 2],
                 "broken_bonds": data[:, 3]}

@@ -36,9 +36,9 @@ from .. import __version__
 from ..deck import render
 from ..errors import InputError
 from ..logparse import read_dump_frames
-from ..params import Params, param
+from ..params import param
 from . import packing as pk
-from .base import Outcome, Prepared, Results, Scene, main_output
+from .base import AnyParams, Outcome, Prepared, Results, Scene, main_output
 
 log = logging.getLogger(__name__)
 
@@ -61,7 +61,7 @@ class BiaxialScene(Scene):
     Params = BiaxialParams
     progress_key = "v_sigma_x"
 
-    def prepare(self, params: Params) -> Prepared:
+    def prepare(self, params: AnyParams) -> Prepared:
         p = self.params(params)
         classes = pk.size_classes(p.gradation, p.diameter_m)
         tpl = pk.templates_2d(p.particle, p.pgf, classes, p.density_kg_m3)
@@ -75,15 +75,16 @@ class BiaxialScene(Scene):
                              "larger bodies or a smaller specimen.")
 
         def inside(pts: np.ndarray, rad: np.ndarray) -> bool:
-            return bool((np.abs(pts[:, 0]) + rad < xw).all() and (np.abs(pts[:, 1]) + rad < yw).all())
+            return bool((np.abs(pts[:, 0]) + rad < xw).all()
+                        and (np.abs(pts[:, 1]) + rad < yw).all())
 
         def sample(rng: np.random.Generator, rb: float) -> np.ndarray:
             return np.array([rng.uniform(-max(xw - rb, 0), max(xw - rb, 0)),
                              rng.uniform(-max(yw - rb, 0), max(yw - rb, 0)), 0.0])
 
         placed = pk.random_assembly(tpl, counts, inside=inside, sample=sample, dim=2, seed=p.seed)
-        files, include, rigid = pk.body_files(tpl, placed, p.seed)
-        files["bodies.lmp"] = include
+        molecules, include, rigid = pk.body_files(tpl, placed, p.seed)
+        files: dict[str, str | bytes] = {**molecules, "bodies.lmp": include}
         if rigid is not None:
             files["bodies_rigid.txt"] = rigid
         ts = pk.packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(xw, yw))
@@ -123,7 +124,7 @@ class BiaxialScene(Scene):
         return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, BiaxialParams)
         output = main_output(results)

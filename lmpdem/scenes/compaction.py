@@ -62,7 +62,7 @@ from ..specimen.delivery import Delivery, check_capacity, deliver
 from ..specimen.gradation import Gradation, get_gradation, mass_targets
 from ..specimen.skeleton import read_poses, skeleton_files
 from ..timestep import Limit, propose
-from .base import Outcome, Prepared, Results, Scene, main_output
+from .base import AnyParams, Outcome, Prepared, Results, Scene, main_output
 
 log = logging.getLogger(__name__)
 
@@ -199,8 +199,8 @@ def shape_statistics(p: CompactionParams) -> dict:
     for k, st in table.items():
         pgf = st.pgf if p.pgf_xc is None else dataclasses.replace(st.pgf, xc=float(p.pgf_xc))
         sar = st.sar if p.sar_xc is None else dataclasses.replace(st.sar, xc=float(p.sar_xc))
-        note = "".join(f"; {n} centre set to {v:g}" for n, v in (("PGF", p.pgf_xc), ("SAR", p.sar_xc))
-                       if v is not None)
+        note = "".join(f"; {n} centre set to {v:g}"
+                       for n, v in (("PGF", p.pgf_xc), ("SAR", p.sar_xc)) if v is not None)
         out[k] = dataclasses.replace(st, pgf=pgf, sar=sar, source=st.source + note)
     return out
 
@@ -212,7 +212,7 @@ class CompactionScene(Scene):
     progress_key = "v_ke_ratio"
 
     # ---------------------------------------------------------------- prepare
-    def prepare(self, params: Params) -> SkeletonPrepared:
+    def prepare(self, params: AnyParams) -> SkeletonPrepared:
         p = self.params(params)
         stages: dict[str, float] = {}
         t0 = time.perf_counter()
@@ -308,7 +308,7 @@ class CompactionScene(Scene):
 
     # ---------------------------------------------------------------- analyze
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, CompactionParams) and isinstance(prepared, SkeletonPrepared)
         return self.skeleton_outcome(run_dir, main_output(results), prepared, p)

@@ -34,7 +34,7 @@ from ..logparse import read_dump_frames
 from ..measure import overlaps, slab_packing_fraction
 from ..params import Params, param
 from ..timestep import hertz_limit, propose, rayleigh_limit
-from .base import Outcome, Prepared, Results, Scene, main_output
+from .base import AnyParams, Outcome, Prepared, Results, Scene, main_output
 
 G = 9.81
 INSERT_MARGIN = 1.0  # diameters between the wall and the insertion region
@@ -77,7 +77,7 @@ class PourScene(Scene):
     Params = PourParams
     progress_key = "v_ke_ratio"
 
-    def prepare(self, params: Params) -> Prepared:
+    def prepare(self, params: AnyParams) -> Prepared:
         p = self.params(params)
         d, rc = p.diameter_m, p.cylinder_diameter_m / 2.0
         if d > p.cylinder_diameter_m / 4.0:
@@ -91,9 +91,10 @@ class PourScene(Scene):
         if bed_guess < 7.0 * d:
             need = int(math.ceil(7.0 * d * 0.55 * math.pi * rc**2 / v_sphere))
             raise InputError(
-                f"n_spheres = {p.n_spheres} makes a bed of about {bed_guess * 1e3:.0f} mm, under the "
-                f"7 diameters ({7e3 * d:.0f} mm) the porosity measurement needs (two at the floor, "
-                f"two at the surface); allowed: n_spheres >= {need} for these sizes.")
+                f"n_spheres = {p.n_spheres} makes a bed of about {bed_guess * 1e3:.0f} mm, "
+                f"under the 7 diameters ({7e3 * d:.0f} mm) the porosity measurement needs "
+                f"(two at the floor, two at the surface); allowed: n_spheres >= {need} for "
+                "these sizes.")
         insert_lo = bed_guess + 2.0 * d
         insert_hi = insert_lo + p.n_spheres * v_sphere / (p.insert_fraction * a_ins) + d
         fall_speed = math.sqrt(2.0 * G * insert_hi)
@@ -127,7 +128,7 @@ class PourScene(Scene):
         return Prepared(deck=deck, timestep=ts, derived=derived)
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, PourParams)
         output = main_output(results)

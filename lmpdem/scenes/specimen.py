@@ -41,13 +41,13 @@ from .. import __version__
 from ..deck import render
 from ..engine import RunOutput
 from ..errors import EngineError, InputError
-from ..params import Params, param
+from ..params import param
 from ..plugin import is_built
 from ..specimen.datafile import data_text
 from ..specimen.fill import check_fill_size, fill
 from ..specimen.folder import DATA, DENSITY_KEY, FILL_DIR, INFILE, META, RESTART, SpecimenFiles
 from ..specimen.gradation import COARSE_LIMIT_MM
-from .base import Deck, Outcome, Prepared, Results, Step, main_output
+from .base import AnyParams, Deck, Outcome, Prepared, Results, Step, main_output
 from .compaction import CompactionParams, CompactionScene, SkeletonPrepared
 
 log = logging.getLogger(__name__)
@@ -76,7 +76,7 @@ class SpecimenScene(CompactionScene):
     summary = "graded asphalt specimen: skeleton compacted, mortar fill, voids, bonds"
     Params = SpecimenParams
 
-    def prepare(self, params: Params) -> SkeletonPrepared:
+    def prepare(self, params: AnyParams) -> SkeletonPrepared:
         p = self.params(params)
         rc, h, d = p.specimen_diameter_m / 2, p.specimen_height_m, p.fill_diameter_m
         if 4 * d > min(2 * rc, h):
@@ -98,7 +98,7 @@ class SpecimenScene(CompactionScene):
         return prepared
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, SpecimenParams) and isinstance(prepared, SkeletonPrepared)
         made = results["fill"]
@@ -177,9 +177,9 @@ class SpecimenScene(CompactionScene):
         rho_mortar = (fines + binder) / (n_mortar * v_sphere)
         counts = np.bincount(fr.body[fr.body >= 0], minlength=len(d.placed))
         mass = np.array([x.mass_kg for x in d.placed])
+        body = np.maximum(fr.body, 0)
         density = np.where(fr.body < 0, rho_mortar,
-                           mass[np.maximum(fr.body, 0)] / np.maximum(counts[np.maximum(fr.body, 0)], 1)
-                           / v_sphere)
+                           mass[body] / np.maximum(counts[body], 1) / v_sphere)
         rc = p.specimen_diameter_m / 2
         m = 2 * dia
         box = ((-rc - m, rc + m), (-rc - m, rc + m), (-m, p.specimen_height_m + m))
@@ -250,7 +250,8 @@ def _cut_figure(fr, rc: float, h: float, d: float, title: str) -> Any:
 
     sites = lattice_sites(fr.stats["lattice"], d, rc, h)
     band = np.abs(sites[:, 1]) < d / 2
-    kept = {tuple(np.round(x / (1e-3 * d)).astype(int)) for x in fr.xyz[np.abs(fr.xyz[:, 1]) < d / 2]}
+    kept = {tuple(np.round(x / (1e-3 * d)).astype(int))
+            for x in fr.xyz[np.abs(fr.xyz[:, 1]) < d / 2]}
     voids = [x for x in sites[band] if tuple(np.round(x / (1e-3 * d)).astype(int)) not in kept]
     sel = np.abs(fr.xyz[:, 1]) < d / 2
     xyz, body = fr.xyz[sel], fr.body[sel]

@@ -43,9 +43,9 @@ from .. import __version__
 from ..deck import render
 from ..errors import InputError
 from ..logparse import read_dump_frames
-from ..params import Params, param
+from ..params import param
 from . import packing as pk
-from .base import Outcome, Prepared, Results, Scene, main_output
+from .base import AnyParams, Outcome, Prepared, Results, Scene, main_output
 
 log = logging.getLogger(__name__)
 
@@ -67,7 +67,7 @@ class TriaxialScene(Scene):
     Params = TriaxialParams
     progress_key = "v_sigma_r"
 
-    def prepare(self, params: Params) -> Prepared:
+    def prepare(self, params: AnyParams) -> Prepared:
         p = self.params(params)
         classes = pk.size_classes(p.gradation, p.diameter_m)
         tpl = pk.templates_3d(p.particle, p.sar, classes, p.density_kg_m3)
@@ -90,8 +90,8 @@ class TriaxialScene(Scene):
             return np.array([rr * math.cos(a), rr * math.sin(a), rng.uniform(rb, max(rb, h0 - rb))])
 
         placed = pk.random_assembly(tpl, counts, inside=inside, sample=sample, dim=3, seed=p.seed)
-        files, include, rigid = pk.body_files(tpl, placed, p.seed)
-        files["bodies.lmp"] = include
+        molecules, include, rigid = pk.body_files(tpl, placed, p.seed)
+        files: dict[str, str | bytes] = {**molecules, "bodies.lmp": include}
         if rigid is not None:
             files["bodies_rigid.txt"] = rigid
         ts = pk.packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(r0, h0))
@@ -129,7 +129,7 @@ class TriaxialScene(Scene):
         return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, TriaxialParams)
         output = main_output(results)
@@ -161,7 +161,8 @@ class TriaxialScene(Scene):
             phi = float(pk.sphere_volume_in_cylinder(xyz, r, rm, z_lo, z_hi).sum() / v_region)
             method = "exact sphere volume in the measurement cylinder (caps, lens quadrature)"
         ids, cen = pk.body_centres(xyz, mol, col["mass"])
-        in_region = ids[(np.hypot(cen[:, 0], cen[:, 1]) < rm) & (cen[:, 2] > z_lo) & (cen[:, 2] < z_hi)]
+        in_region = ids[(np.hypot(cen[:, 0], cen[:, 1]) < rm)
+                        & (cen[:, 2] > z_lo) & (cen[:, 2] < z_hi)]
         pairs, ov = pk.body_contacts(xyz, r, mol)
         z_mean, rattlers = pk.coordination(pairs, in_region)
         union = prepared.derived["template_union_over_solid"]
@@ -169,9 +170,10 @@ class TriaxialScene(Scene):
         steps = int(last["Step"][-1])
         equilibrated = steps < prepared.derived["max_steps"]
         dt = prepared.timestep.dt_s
-        solid_global = sum(u * s for u, s in zip(
-            union, [n * (math.pi / 6 * d**3) for n, d in zip(prepared.derived["bodies_per_class"],
-                                                            prepared.derived["size_classes_m"])]))
+        class_solid = [n * (math.pi / 6 * d**3)
+                       for n, d in zip(prepared.derived["bodies_per_class"],
+                                       prepared.derived["size_classes_m"], strict=True)]
+        solid_global = sum(u * s for u, s in zip(union, class_solid, strict=True))
         result = {
             "n_bodies": int(len(ids)),
             "n_spheres": int(len(r)),

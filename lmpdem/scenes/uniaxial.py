@@ -31,18 +31,18 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..clumps.lammps_io import scale_infile_masses
 from ..deck import render
 from ..engine import STOP_NAME
 from ..errors import InputError, RunFolderError
-from ..clumps.lammps_io import scale_infile_masses
-from ..specimen.datafile import largest_body_extent_m
-from ..specimen.folder import INFILE, SpecimenFiles, load_specimen, mortar_density
-from ..specimen.mortar import mortar_cylinder
 from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
 from ..params import Params, param
 from ..plugin import burgers_timestep_limit
+from ..specimen.datafile import largest_body_extent_m
+from ..specimen.folder import INFILE, SpecimenFiles, load_specimen, mortar_density
+from ..specimen.mortar import mortar_cylinder
 from ..timestep import hertz_limit, propose, rayleigh_limit
-from .base import Outcome, Prepared, Results, Scene
+from .base import AnyParams, Outcome, Prepared, Results, Scene
 
 log = logging.getLogger(__name__)
 
@@ -70,7 +70,8 @@ class UniaxialParams(Params):
                                hi=900_000_000)
     materials: str = param("", doc="parameter set in potentials/ (empty: mortar_20C.toml)")
     platen_speed_lab_m_s: float = param(LAB_RATE_M_S, unit="m/s", doc="laboratory loading "
-                                        "rate (the method's 2 mm/min)", lo=0.0, lo_open=True, hi=1.0)
+                                        "rate (the method's 2 mm/min)", lo=0.0, lo_open=True,
+                                        hi=1.0)
     rate_speedup: float = param(300.0, doc="factor on the loading rate (viscosities divided "
                                 "by it); 300 keeps the peak within 5 % on 50 mm specimens; on "
                                 "the 100 mm AC-20 specimen 1000 is within 0.1 % of 300 and 3x "
@@ -114,7 +115,7 @@ class UniaxialScene(Scene):
     Params = UniaxialParams
     progress_key = "v_stress"
 
-    def prepare(self, params: Params, resume: dict[str, Any] | None = None) -> Prepared:
+    def prepare(self, params: AnyParams, resume: dict[str, Any] | None = None) -> Prepared:
         p = self.params(params)
         spec = _specimen(p)
         meta = spec.meta
@@ -124,9 +125,9 @@ class UniaxialScene(Scene):
         rho = mortar_density(meta) * p.mass_scale
         H, D = float(meta["height_m"]), float(meta["diameter_m"])
         has_bodies = spec.infile is not None
-        files = spec.files()
+        files: dict[str, str | bytes] = {**spec.files()}
         cutoff = 2.5 * d
-        if has_bodies:
+        if spec.infile is not None:  # has_bodies, written out so mypy knows infile is a str
             # ghost atoms must reach across the largest rigid body (docs/engine.md)
             cutoff = max(cutoff, largest_body_extent_m(spec.data) + 2.0 * d)
             if p.mass_scale != 1.0:
@@ -176,7 +177,8 @@ class UniaxialScene(Scene):
             "z_top_m": float(meta["z_top_m"]), "z_bottom_m": float(meta["z_bottom_m"]),
             "platen_groups": groups,
             # spheres farther from a platen than this cannot reach it before strain_max
-            "platen_band_m": 3.0 * d + p.strain_max * H, "area_m2": math.pi * D**2 / 4.0, "height_m": H,
+            "platen_band_m": 3.0 * d + p.strain_max * H, "area_m2": math.pi * D**2 / 4.0,
+            "height_m": H,
             "intact_bond_sum": intact, "thermo_every": p.thermo_every,
             "print_every": chunk // p.curve_points_per_check,
             "curve_file": curve_file((resume or {}).get("segment", 0)), "curve_mode": "file",
@@ -210,15 +212,15 @@ class UniaxialScene(Scene):
             rigid = run_dir / f"{restart_file}.rigid"
             found = rigid_file_step(rigid)
             if found != step:
-                raise RunFolderError(f"{rigid} is {'missing' if found is None else f'of step {found}'}"
-                                     f", not of the restart's step {step}.")
+                state = "missing" if found is None else f"of step {found}"
+                raise RunFolderError(f"{rigid} is {state}, not of the restart's step {step}.")
             point["rigid_file"] = rigid.name
         curve = joined_curve(run_dir, upto_step=step)
         point["peak_Pa"] = float(curve[:, 2].max()) if len(curve) else 0.0
         return point
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
-                params: Params) -> Outcome:
+                params: AnyParams) -> Outcome:
         p = params
         assert isinstance(p, UniaxialParams)
         curve = joined_curve(run_dir)
@@ -230,7 +232,8 @@ class UniaxialScene(Scene):
         d = float(meta["fill_diameter_m"])
         rho = mortar_density(meta) * p.mass_scale
         rate = prepared.derived["strain_rate_1_s"]
-        inertial = rate * d * math.sqrt(rho / res["peak_stress_Pa"]) if res["peak_stress_Pa"] > 0 else math.inf
+        inertial = (rate * d * math.sqrt(rho / res["peak_stress_Pa"])
+                    if res["peak_stress_Pa"] > 0 else math.inf)
         res.update({
             "inertial_number": inertial,
             "quasi_static": inertial <= p.inertial_number_max,
