@@ -63,8 +63,11 @@ def test_shape_synth_writes_photos_per_sieve_and_refuses_a_full_folder(tmp_path)
     r = subprocess.run([*LMPDEM, "shape", "synth", str(out), "--sieve", "9.5", "13.2",
                         "--photos", "1", "--particles", "4"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["13.2", "9.5"]
+    assert sorted(p.name for p in out.iterdir()) == ["13.2", "9.5", "thickness.csv"]
     assert (out / "9.5" / "photo1.png").stat().st_size > 0
+    rows = (out / "thickness.csv").read_text().splitlines()
+    assert rows[0] == "image,particle,thickness_mm" and len(rows) == 1 + 2 * 4  # every particle
+    assert {r.split(",")[0] for r in rows[1:]} == {"9.5/photo1.png", "13.2/photo1.png"}
     again = subprocess.run([*LMPDEM, "shape", "synth", str(out)], capture_output=True, text=True)
     assert again.returncode == 2 and "not empty" in again.stdout + again.stderr
 

@@ -129,8 +129,8 @@ def test_cli(photos, tmp_path, capsys):
     assert rc == 0 and "27 particles" in capsys.readouterr().out
     rc = cli.run(ap.parse_args(["shape", "analyze", str(photos), "--pixel-size", "-1",
                                 "--out", str(tmp_path / "s.json")]))
-    out = capsys.readouterr().out
-    assert rc == 2 and "pixel size = -1" in out
+    err = capsys.readouterr().err  # errors go to stderr
+    assert rc == 2 and "pixel size = -1" in err
     rc = cli.run(ap.parse_args(["shape", "published"]))
     out = capsys.readouterr().out
     assert rc == 0 and "5.577" in out and "filled" in out

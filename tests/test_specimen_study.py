@@ -52,7 +52,8 @@ def test_runs_builds_tests_and_summarises(tmp_path):
     # read back: the same numbers, nothing rerun; by default the capped tests are left out
     again = ss.run(vary, 2, SMALL, "uniaxial", FAST, out=tmp_path / "s", summarize_only=True)
     assert [p.values["peak_stress_Pa"] for p in again.points] == peaks
-    assert again.groups[0]["in_statistics"] == 0 and "peak_stress_Pa" not in again.groups[0]["stats"]
+    left = again.groups[0]
+    assert left["in_statistics"] == 0 and "peak_stress_Pa" not in left["stats"]
     assert "2 at strain cap" in study.sweep_table(again, ["peak_stress_Pa"])
     paths = study.write_sweep(again, tmp_path / "s", metrics=["peak_stress_Pa"])
     assert paths["png"].stat().st_size > 0 and "gradation" in paths["csv"].read_text()

@@ -172,7 +172,7 @@ def grid_photo(
     edges: tuple[int, int] = (3, 10),
     regular_fraction: float = 0.5,
     margin: float = 1.25,
-    edge_counts: Sequence[int] | None = None,
+    edge_counts: Sequence[int] | np.ndarray | None = None,
     **finish: Unpack[FinishOptions],
 ) -> tuple[np.ndarray, list[SyntheticParticle]]:
     """A photo of ``n_particles`` random convex polygons laid out on a grid, none touching;
