@@ -17,11 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from .engine import RunOutput, run_deck
+from .engine import run_deck
 from .errors import EngineError, InputError, RunFolderError
 from .logparse import parse_log
 from .params import Params, load_toml
 from .runfolder import COMPLETE, DECK, FAILED, HEARTBEAT, INTERRUPTED, RUNNING, RunFolder
+from .runlog import RunOutput
 from .scenes import Prepared, Scene, get_scene
 from .scenes.base import MAIN, Outcome, Results, Stage, Step
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from lmpdem import runner
+from lmpdem import measure, runner
 from lmpdem.errors import InputError
 from lmpdem.scenes import get_scene
 from lmpdem.scenes import packing as pk
@@ -69,11 +69,11 @@ def test_exact_sphere_volume_agrees_with_voxel_union():
     r = rng.uniform(0.002, 0.004, 60)
     rm, z_lo, z_hi = 0.015, 0.01, 0.03
     # the union counts overlaps once, the per-sphere sum twice: compare without overlaps
-    pairs, _ = pk.body_contacts(xyz, r, np.arange(60))
+    pairs, _ = measure.body_contacts(xyz, r, np.arange(60))
     keep = np.setdiff1d(np.arange(60), pairs.ravel())
-    exact = pk.sphere_volume_in_cylinder(xyz[keep], r[keep], rm, z_lo, z_hi).sum() / (
+    exact = measure.sphere_volume_in_cylinder(xyz[keep], r[keep], rm, z_lo, z_hi).sum() / (
         math.pi * rm**2 * 0.02)
-    vox = pk.union_fraction(xyz[keep], r[keep], np.array([-rm, -rm, z_lo]),
+    vox = measure.union_fraction(xyz[keep], r[keep], np.array([-rm, -rm, z_lo]),
                             np.array([rm, rm, z_hi]), lambda a: a[0]**2 + a[1]**2 < rm * rm,
                             2e-4)
     assert exact > 0.02 and vox == pytest.approx(exact, rel=0.02)
@@ -83,10 +83,10 @@ def test_exact_disk_area_agrees_with_pixel_union():
     rng = np.random.default_rng(2)
     xy = rng.uniform(-0.02, 0.02, (40, 2))
     r = np.full(40, 0.0015)
-    pairs, _ = pk.body_contacts(np.column_stack([xy, np.zeros(40)]), r, np.arange(40))
+    pairs, _ = measure.body_contacts(np.column_stack([xy, np.zeros(40)]), r, np.arange(40))
     keep = np.setdiff1d(np.arange(40), pairs.ravel())
-    exact = pk.disk_area_in_rect(xy[keep], r[keep], -0.015, 0.015, -0.01, 0.01).sum() / 6e-4
-    pix = pk.union_fraction(xy[keep], r[keep], np.array([-0.015, -0.01]),
+    exact = measure.disk_area_in_rect(xy[keep], r[keep], -0.015, 0.015, -0.01, 0.01).sum() / 6e-4
+    pix = measure.union_fraction(xy[keep], r[keep], np.array([-0.015, -0.01]),
                             np.array([0.015, 0.01]), lambda a: np.ones((1, 1), bool), 2e-5)
     assert exact > 0.05 and pix == pytest.approx(exact, rel=0.01)
 
@@ -94,11 +94,11 @@ def test_exact_disk_area_agrees_with_pixel_union():
 def test_clump_overlaps_count_once_and_contacts_are_between_bodies():
     t = pk.templates_3d("ellipsoid", 2.0, [(0.01, 1.0)], 2700.0)[0]
     c = t.clump
-    union = pk.union_fraction(c.centres, c.radii, np.array([-0.02] * 3), np.array([0.02] * 3),
+    union = measure.union_fraction(c.centres, c.radii, np.array([-0.02] * 3), np.array([0.02] * 3),
                               lambda a: np.ones((1, 1, 1), bool), 1e-4) * 0.04**3
     assert union == pytest.approx(c.union_volume(), rel=0.03)
     assert union < (4 / 3 * np.pi * c.radii**3).sum()  # own overlaps not counted twice
-    pairs, _ = pk.body_contacts(c.centres, c.radii, np.ones(c.n_spheres, int))
+    pairs, _ = measure.body_contacts(c.centres, c.radii, np.ones(c.n_spheres, int))
     assert len(pairs) == 0
 
 

@@ -22,8 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
-from ..engine import RunOutput
 from ..params import Params
+from ..runlog import RunOutput
 from ..timestep import TimestepChoice
 
 #: the results of the stages run so far, by stage name (the main deck is ``"main"``): a

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, measure
 from ..deck import render
 from ..errors import InputError
 from ..logparse import read_dump_frames
@@ -145,20 +145,20 @@ class BiaxialScene(Scene):
         rigid = bool((np.bincount(mol) > 1).any())
         if rigid:
             h = float(r.min()) / 10.0
-            phi = pk.union_fraction(xy, r, np.array([-ax, -ay]), np.array([ax, ay]),
+            phi = measure.union_fraction(xy, r, np.array([-ax, -ay]), np.array([ax, ay]),
                                     lambda g: np.ones((1, 1), bool), h)
             method = (f"pixel union of the clump disks (spacing {h:.3g} m) in the measurement "
                       "rectangle; own overlaps counted once")
         else:
-            phi = float(pk.disk_area_in_rect(xy, r, -ax, ax, -ay, ay).sum() / (4 * ax * ay))
+            phi = float(measure.disk_area_in_rect(xy, r, -ax, ax, -ay, ay).sum() / (4 * ax * ay))
             method = "exact disk area in the measurement rectangle (chord quadrature at the sides)"
-        ids, cen = pk.body_centres(np.column_stack([xy, np.zeros(len(r))]), mol, col["mass"])
+        ids, cen = measure.body_centres(np.column_stack([xy, np.zeros(len(r))]), mol, col["mass"])
         inside = (np.abs(cen[:, 0]) < ax) & (np.abs(cen[:, 1]) < ay)
         in_region = ids[inside]
         areas = np.array(prepared.derived["template_solid_area_m2"])
         solid_area = areas[0] * inside.sum() if len(areas) == 1 else float("nan")
-        pairs, ov = pk.body_contacts(np.column_stack([xy, np.zeros(len(r))]), r, mol)
-        z_mean, rattlers = pk.coordination(pairs, in_region)
+        pairs, ov = measure.body_contacts(np.column_stack([xy, np.zeros(len(r))]), r, mol)
+        z_mean, rattlers = measure.coordination(pairs, in_region)
         steps = int(last["Step"][-1])
         equilibrated = steps < prepared.derived["max_steps"]
         sx, sy = float(last["f_window[1]"][-1]), float(last["f_window[2]"][-1])

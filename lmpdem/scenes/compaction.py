@@ -52,11 +52,11 @@ import numpy as np
 
 from .. import __version__
 from ..deck import render
-from ..engine import RunOutput
 from ..errors import InputError
 from ..logparse import read_dump_frames
 from ..measure import overlaps
 from ..params import Params, param
+from ..runlog import RunOutput
 from ..specimen.check import check_figure, check_table, gradation_check
 from ..specimen.delivery import Delivery, check_capacity, deliver
 from ..specimen.gradation import Gradation, get_gradation, mass_targets

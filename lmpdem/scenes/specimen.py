@@ -39,10 +39,10 @@ import numpy as np
 
 from .. import __version__
 from ..deck import render
-from ..engine import RunOutput
 from ..errors import EngineError, InputError
 from ..params import param
 from ..plugin import is_built
+from ..runlog import RunOutput
 from ..specimen.datafile import data_text
 from ..specimen.fill import check_fill_size, fill
 from ..specimen.folder import DATA, DENSITY_KEY, FILL_DIR, INFILE, META, RESTART, SpecimenFiles

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, measure
 from ..deck import render
 from ..errors import InputError
 from ..logparse import read_dump_frames
@@ -153,18 +153,18 @@ class TriaxialScene(Scene):
             h = float(r.min()) / 5.0
             lo = np.array([-rm, -rm, z_lo])
             hi = np.array([rm, rm, z_hi])
-            phi = pk.union_fraction(xyz, r, lo, hi,
+            phi = measure.union_fraction(xyz, r, lo, hi,
                                     lambda ax: ax[0] ** 2 + ax[1] ** 2 < rm * rm, h)
             method = (f"voxel union of the clump spheres (spacing {h:.3g} m) in the measurement "
                       "cylinder; own overlaps counted once")
         else:
-            phi = float(pk.sphere_volume_in_cylinder(xyz, r, rm, z_lo, z_hi).sum() / v_region)
+            phi = float(measure.sphere_volume_in_cylinder(xyz, r, rm, z_lo, z_hi).sum() / v_region)
             method = "exact sphere volume in the measurement cylinder (caps, lens quadrature)"
-        ids, cen = pk.body_centres(xyz, mol, col["mass"])
+        ids, cen = measure.body_centres(xyz, mol, col["mass"])
         in_region = ids[(np.hypot(cen[:, 0], cen[:, 1]) < rm)
                         & (cen[:, 2] > z_lo) & (cen[:, 2] < z_hi)]
-        pairs, ov = pk.body_contacts(xyz, r, mol)
-        z_mean, rattlers = pk.coordination(pairs, in_region)
+        pairs, ov = measure.body_contacts(xyz, r, mol)
+        z_mean, rattlers = measure.coordination(pairs, in_region)
         union = prepared.derived["template_union_over_solid"]
         sr, sz = float(last["f_window[1]"][-1]), float(last["f_window[2]"][-1])
         steps = int(last["Step"][-1])
