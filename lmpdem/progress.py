@@ -4,7 +4,8 @@ Works the same for in-process, ``lmp`` and ``mpiexec`` runs because it only tail
 On a terminal a bar (tqdm) shows step, percent, time left and one chosen thermo value. Off a
 terminal (a log file, a batch job) the same goes out as a log line every ``every_s`` seconds
 (``LMPDEM_PROGRESS_S``, default 60): ``step 12000 of 45000 (27 %), about 3.1 min left,
-v_stress=1.2e+06``. ``progress=False`` silences both.
+v_stress=1.2e+06``; for a ``run N upto`` (a test that stops on its own criterion) N is said to
+be a cap. ``progress=False`` silences both.
 
 Example:
     >>> line = _line(12000, 0, 45000, 30.0, "v_stress", "1.2e+06")
@@ -29,13 +30,16 @@ _RUN = re.compile(r"^\s*run\s+(\d+)(\s+upto)?")
 
 
 def _line(step: int, start: int, total: int, elapsed_s: float, key: str | None,
-          value: str | None) -> str:
+          value: str | None, at_most: bool = False) -> str:
     done = max(step - start, 0)
     left = total - start
     pct = 100.0 * done / left if left > 0 else 100.0
     eta = elapsed_s * (left - done) / done if done > 0 else float("nan")
     when = f"about {eta / 60:.1f} min left" if eta == eta else "time left unknown yet"
     tail = f", {key}={value}" if key and value is not None else ""
+    if at_most:  # `run N upto` with a stop criterion: N is a cap, the run may end before it
+        when = f"{when.replace('left', 'left at most')}"
+        return f"LAMMPS step {step} of at most {total} ({pct:.0f} % of the cap), {when}{tail}"
     return f"LAMMPS step {step} of {total} ({pct:.0f} %), {when}{tail}"
 
 
@@ -153,7 +157,8 @@ class _Lines:
                 self.total += step
         if now - self.last >= self.every_s:
             self.last = now
-            log.info("%s", _line(step, self.start, self.total, now - self.t0, key, value))
+            log.info("%s", _line(step, self.start, self.total, now - self.t0, key, value,
+                                 at_most=self.upto))
 
     def close(self) -> None:
         pass
