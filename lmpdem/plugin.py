@@ -230,11 +230,11 @@ def build(force: bool = False) -> Path:
         raise PluginError(
             f"building the Burger's bond plugin failed (exit {res.returncode}).\n"
             f"command: {' '.join(cmd)}\n{res.stdout}{res.stderr}")
+    from .runfolder import write_atomic
+
     tmp.chmod(0o755)
-    os.replace(tmp, so)
-    stamp_tmp = so.parent / f".{STAMP_NAME}.{os.getpid()}"
-    stamp_tmp.write_text(digest + "\n")
-    os.replace(stamp_tmp, so.parent / STAMP_NAME)
+    os.replace(tmp, so)  # the compiler's output put in place whole
+    write_atomic(so.parent / STAMP_NAME, digest + "\n")
     return so
 
 
