@@ -309,22 +309,22 @@ def _run_inprocess(args: list[str], workdir: Path, stop: Path) -> tuple[str | No
         os.chdir(here)
 
 
-def _ignore_sigint() -> None:  # pragma: no cover - runs in the child before exec
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _run_subprocess(args: list[str], workdir: Path, mode: str, np: int,
                     launcher: list[str] | None, stop: Path) -> str | None:
-    """Run ``lmp`` (or the MPI launcher) as a child. The child ignores SIGINT, so a Ctrl-C at
-    the terminal reaches only lmpdem, which (like on SIGTERM) writes the stop file and waits
-    up to :data:`STOP_GRACE_S` for the deck to stop and write its restart, then re-raises."""
+    """Run ``lmp`` (or the MPI launcher) as a child in lmpdem's own process group, so a kill of
+    the group ends both. A SIGTERM to lmpdem alone (``kill PID``, a supervisor) makes it write
+    the stop file and wait up to :data:`STOP_GRACE_S` for the deck to stop and write its
+    restart, then re-raise; if it does not, the launcher is asked to terminate (mpiexec passes
+    that on to its ranks), then killed. A Ctrl-C at a terminal reaches the whole foreground
+    group, so ``lmp`` stops at once there: resume from its last periodic restart (the
+    in-process mode, the default on one rank, stops gracefully on Ctrl-C)."""
     cmd = [_bin("lmp"), *args]
     if mode == "mpiexec":
         cmd = [*(launcher or [_bin("mpiexec"), "-n", str(np)]), *cmd]
     log.debug("running %s in %s", " ".join(cmd), workdir)
     with open(workdir / SCREEN_NAME, "wb") as screen:
         proc = subprocess.Popen(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT,
-                                env=_environment(), preexec_fn=_ignore_sigint)
+                                env=_environment())
         try:
             proc.wait()
         except KeyboardInterrupt:
@@ -332,8 +332,12 @@ def _run_subprocess(args: list[str], workdir: Path, mode: str, np: int,
             try:
                 proc.wait(timeout=STOP_GRACE_S)
             except (subprocess.TimeoutExpired, KeyboardInterrupt):
-                proc.kill()
-                proc.wait()
+                proc.terminate()  # mpiexec forwards SIGTERM to its ranks
+                try:
+                    proc.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
             raise
     if proc.returncode == 0:
         return None

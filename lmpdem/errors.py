@@ -40,6 +40,10 @@ class RunFolderError(LmpdemError, RuntimeError):
     """A run folder exists and may not be overwritten, or is missing or incomplete."""
 
 
+class NoRestartError(RunFolderError):
+    """A run to resume has no restart file it can resume from."""
+
+
 class EngineError(LmpdemError, RuntimeError):
     """LAMMPS failed while running a deck.
 

@@ -116,7 +116,10 @@ def plugin_dir() -> str:
     try:
         return str(build_dir())
     except Exception:  # noqa: BLE001 - an entry point must not break `import lammps`
-        return str(cache_root())
+        try:
+            return str(cache_root())
+        except Exception:  # noqa: BLE001 - no HOME and no passwd entry
+            return tempfile.gettempdir()
 
 
 def plugin_path() -> Path:

@@ -40,10 +40,14 @@ HEARTBEAT = ".heartbeat"
 HEARTBEAT_S, STALE_S = 15.0, 120.0
 
 
-def _umask() -> int:
+def _read_umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+#: read once at import (setting it to read it is not thread-safe later, with LAMMPS running)
+_UMASK = _read_umask()
 
 
 def write_atomic(path: str | Path, data: str | bytes) -> None:
@@ -57,7 +61,7 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        os.fchmod(fd, 0o666 & ~_umask())
+        os.fchmod(fd, 0o666 & ~_UMASK)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data.encode() if isinstance(data, str) else data)
             fh.flush()
@@ -228,6 +232,8 @@ class RunFolder:
 
 
 def _alive(pid: int) -> bool:
+    if pid == os.getpid():  # a requeued job may get the dead run's pid: that is us, not it
+        return False
     try:
         os.kill(pid, 0)
     except ProcessLookupError:

@@ -10,7 +10,10 @@ Example:
 from __future__ import annotations
 
 import logging
+import os
+import socket
 import time
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from .engine import run_deck
-from .errors import EngineError, InputError, RunFolderError
+from .errors import EngineError, InputError, NoRestartError, RunFolderError
 from .logparse import parse_log
 from .params import Params, load_toml
 from .runfolder import COMPLETE, DECK, FAILED, HEARTBEAT, INTERRUPTED, RUNNING, RunFolder
@@ -104,7 +107,17 @@ def execute(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
         return Result.load(rf.path)
     if resume_ok and rf.manifest.get("run") and \
             hasattr(get_scene(str(rf.manifest.get("scene"))), "resume_point"):
-        return resume(rf.path, np=np, mode=mode, launcher=launcher, progress=progress)
+        try:
+            return resume(rf.path, np=np, mode=mode, launcher=launcher, progress=progress)
+        except NoRestartError:
+            if rf.manifest.get("resumed"):
+                raise
+            log.warning("%s stopped before its first restart: running it again from the start",
+                        rf.path)
+            rf = RunFolder.open(run_dir)
+    elif rf.manifest.get("resumed"):
+        raise RunFolderError(f"run in {rf.path} has resumed segments; carry on with "
+                             "`--resume`, or write a new folder to run it again from the start.")
     if rf.manifest.get("status") == COMPLETE:
         raise RunFolderError(f"run in {rf.path} is already complete; write a new folder to rerun.")
     sc, p, prepared = _prepared_again(rf)
@@ -167,8 +180,6 @@ def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
     not restart bit for bit (docs/engine.md), so a resumed result matches an uninterrupted one
     within a tolerance, not exactly.
     """
-    from .engine import restart_step
-
     mode = _mode(np, mode if launcher is None else "mpiexec")
     rf = RunFolder.open(run_dir)
     if rf.manifest.get("status") == COMPLETE:
@@ -183,34 +194,52 @@ def resume(run_dir: str | Path, *, np: int = 1, mode: str | None = None,
         raise RunFolderError(f"scene {sc.name!r} cannot resume; rerun it into a new folder.")
     p = sc.Params.from_mapping(rf.manifest.get("parameters", {}),
                                source=str(rf.path / "manifest.json"))
+    # claim the folder at once, before the slow look at its restarts: a second resume now sees
+    # a live process and refuses
+    segments = _segment_times(rf)  # the killed segment's time, from its own process record
+    if segments:
+        rf.update(timings_s={**rf.manifest.get("timings_s", {}), "segments": segments})
+    before = {"status": rf.manifest.get("status"), "process": rf.manifest.get("process")}
+    rf.update(process={"host": socket.gethostname(), "pid": os.getpid(), "claimed": True},
+              status=RUNNING)
+    try:
+        point, segment, skipped = _resume_point(sc, rf)
+    except BaseException:
+        rf.update(**before)  # nothing ran: the folder is as it was
+        raise
+    prepared = sc.prepare(p, resume=point)  # type: ignore[call-arg]
+    deck, log_name = segment_files(segment)
+    rf.write_inputs({deck: prepared.deck})
+    history = list(rf.manifest.get("resumed", []))
+    history.append({"segment": segment, "restart_file": point["restart_file"],
+                    "step": point["step"], "deck": deck, "log": log_name,
+                    "previous_status": before["status"], "passed_over": skipped})
+    rf.update(resumed=history)
+    return _execute(sc, p, prepared, rf, np=np, mode=mode, progress=progress, launcher=launcher,
+                    deck=deck, log_name=log_name)
+
+
+def _resume_point(sc: Scene, rf: RunFolder) -> tuple[dict[str, Any], int, list[str]]:
+    """The newest restart the scene can resume from, the segment number, restarts passed over."""
+    from .engine import restart_step
+
     history = list(rf.manifest.get("resumed", []))
     segment = len(history) + 1
     found = [(f, restart_step(f)) for f in rf.path.glob(RESTART_GLOB)]
     usable = sorted(((st, f.stat().st_mtime, f) for f, st in found if st is not None),
                     reverse=True)
-    point, skipped = None, []
+    skipped: list[str] = []
     for step, _, f in usable:
         try:
             point = sc.resume_point(rf.path, f.name, step, segment)  # type: ignore[attr-defined]
-            break
+            return point, segment, skipped
         except RunFolderError as exc:
             skipped.append(str(exc))
             log.warning("passing over %s: %s", f.name, exc)
-    if point is None:
-        raise RunFolderError(
-            f"{rf.path} has no readable restart file ({RESTART_GLOB}) it can resume from; "
-            "the run wrote none before it stopped (set restart_every) — rerun it into a new "
-            "folder."
-            + (f" Passed over: {'; '.join(skipped)}" if skipped else ""))
-    prepared = sc.prepare(p, resume=point)  # type: ignore[call-arg]
-    deck, log_name = segment_files(segment)
-    rf.write_inputs({deck: prepared.deck})
-    history.append({"segment": segment, "restart_file": point["restart_file"],
-                    "step": point["step"], "deck": deck, "log": log_name,
-                    "previous_status": rf.live_status(), "passed_over": skipped})
-    rf.update(resumed=history)
-    return _execute(sc, p, prepared, rf, np=np, mode=mode, progress=progress, launcher=launcher,
-                    deck=deck, log_name=log_name)
+    raise NoRestartError(
+        f"{rf.path} has no readable restart file ({RESTART_GLOB}) it can resume from; the run "
+        "wrote none before it stopped (set restart_every) — rerun it into a new folder."
+        + (f" Passed over: {'; '.join(skipped)}" if skipped else ""))
 
 
 def _mode(np: int, mode: str | None) -> str:
@@ -227,21 +256,24 @@ def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int
     deck's or step's files first and after), then ``analyze``; write what it returns and
     ``result.json``. Each stage's wall time goes into the manifest's ``timings_s``."""
     segments = _segment_times(rf)  # before the manifest says who runs now
+    alive = ExitStack()
+    alive.enter_context(rf.heartbeat())  # the whole run, stages and analysis too
     timings = dict(rf.manifest.get("timings_s", {}))
     if segments:  # saved now: a kill of this segment must not lose the earlier ones
         timings["segments"] = segments
     rf.mark(RUNNING, run={"mode": mode, "np": np, "launcher": launcher, "deck": deck},
             timings_s=timings)
     stage_times: dict[str, float] = {}
+    deck_done = False
     try:
         t0 = time.perf_counter()
         if ran is not None:  # the deck ran outside lmpdem (plain `lmp -in`): its log is there
             output = ran
         else:
-            with rf.heartbeat():
-                output = run_deck(deck, rf.path, mode=mode, np=np, progress=progress,
-                                  progress_key=sc.progress_key, launcher=launcher,
-                                  log_name=log_name)
+            output = run_deck(deck, rf.path, mode=mode, np=np, progress=progress,
+                              progress_key=sc.progress_key, launcher=launcher,
+                              log_name=log_name)
+        deck_done = True
         segments.append({"deck": deck, "log": log_name,
                          "lammps_s": output.wall_time_s if ran else time.perf_counter() - t0,
                          "lammps_loop_s": output.loop_time_s})
@@ -263,8 +295,9 @@ def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int
         rf.mark(FAILED, error=str(exc))
         raise
     except KeyboardInterrupt:
-        segments.append({"deck": deck, "log": log_name, "lammps_s": time.perf_counter() - t0,
-                         "interrupted": True})
+        if not deck_done:  # a finished deck is in `segments` already
+            segments.append({"deck": deck, "log": log_name,
+                             "lammps_s": time.perf_counter() - t0, "interrupted": True})
         timings.update(lammps=sum(s["lammps_s"] for s in segments), segments=segments)
         rf.mark(INTERRUPTED, error="interrupted (SIGINT/SIGTERM); resume with --resume",
                 timings_s=timings)
@@ -272,6 +305,8 @@ def _execute(sc: Scene, p: Params, prepared: Prepared, rf: RunFolder, *, np: int
     except Exception as exc:
         rf.mark(FAILED, error=f"{type(exc).__name__}: {exc}")
         raise
+    finally:
+        alive.close()
     if stage_times:
         timings["stages"] = stage_times
     rf.manifest["versions"]["lammps"] = output.lammps_version

@@ -172,3 +172,33 @@ def test_sigterm_ends_a_run_with_a_restart_and_marks_it_interrupted(tmp_path):
     res = runner.resume(out, progress=False)
     assert res.manifest["resumed"][0]["restart_file"] == "restart.stop.bin"
     assert res["post_peak_reached"]
+
+
+def test_joined_curve_skips_a_missing_segment_and_never_doubles_the_restart_step(tmp_path):
+    from lmpdem.scenes.uniaxial import joined_curve
+
+    head = "# step strain stress_Pa broken_bonds"
+    rows = lambda steps: "".join(f"{s} {s * 1e-6} {s * 1.0} 0\n" for s in steps)  # noqa: E731
+    (tmp_path / "stress_strain.txt").write_text(f"{head}\n" + rows(range(0, 50, 10)))
+    # segment 1 was killed before it printed: no file; segment 2 resumed from step 30 and, the
+    # step falling on its print interval, printed it again
+    (tmp_path / "stress_strain.2.txt").write_text(
+        f"{head} (segment 2, from step 30)\n" + rows(range(30, 80, 10)))
+    steps = joined_curve(tmp_path)[:, 0]
+    assert steps.tolist() == [0, 10, 20, 30, 40, 50, 60, 70]
+    assert joined_curve(tmp_path, upto_step=30)[:, 0].tolist() == [0, 10, 20, 30]
+
+
+@pytest.mark.engine
+def test_execute_resume_reruns_a_task_killed_before_its_first_restart(tmp_path):
+    """A requeued batch task that was pre-empted before any restart starts again from step 0;
+    a folder with resumed segments is not silently rerun by a plain execute."""
+    rf = runner.write_deck("uniaxial", {**CYLINDER, "restart_every": 0}, out=tmp_path / "t")
+    rf.update(status="running", run={"deck": "in.lmp"},
+              process={"host": "elsewhere", "pid": 1, "started": "2026-01-01T00:00:00+0000"})
+    res = runner.execute(rf.path, resume_ok=True, progress=False)
+    assert res["peak_stress_Pa"] > 0 and res.manifest["status"] == "complete"
+    again = runner.write_deck("uniaxial", CYLINDER, out=tmp_path / "r")
+    again.update(resumed=[{"segment": 1, "step": 2000}])
+    with pytest.raises(Exception, match="resumed segments"):
+        runner.execute(again.path)

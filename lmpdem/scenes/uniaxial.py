@@ -279,22 +279,26 @@ _FROM = re.compile(r"\(segment \d+, from step (\d+)\)")
 
 
 def joined_curve(run_dir: Path, upto_step: int | None = None) -> np.ndarray:
-    """The curve of all segments joined: each segment's points up to the restart step the next
+    """The curve of all segments joined: each segment's points before the restart step the next
     one resumed from (its header says which: a killed segment ran on past its last restart,
     and those points are replaced by the next segment's), then the last segment whole;
     ``upto_step`` cuts the end. No point is doubled and none is missing."""
+    numbered = sorted(int(m.group(1)) for f in run_dir.glob("stress_strain.*.txt")
+                      if (m := re.fullmatch(r"stress_strain\.(\d+)\.txt", f.name)))
     segments, starts = [], []
-    k = 0
-    while (run_dir / curve_file(k)).is_file():
+    for k in [0, *numbered]:  # a segment killed before it printed has no file: skip it
         path = run_dir / curve_file(k)
+        if not path.is_file():
+            continue
         segments.append(read_curve(path))
         m = _FROM.search(path.read_text().split("\n", 1)[0])
         starts.append(int(m.group(1)) if m else 0)
-        k += 1
     parts = []
     for j, seg in enumerate(segments):
-        later = starts[j + 1:]  # a segment counts up to the earliest restart resumed after it
-        parts.append(seg[seg[:, 0] <= min(later)] if later else seg)
+        # a segment counts up to (not including) the earliest restart resumed after it: the
+        # resumed one prints that step itself when it falls on its print interval
+        later = starts[j + 1:]
+        parts.append(seg[seg[:, 0] < min(later)] if later else seg)
     curve = np.concatenate(parts) if parts else np.zeros((0, 4))
     if upto_step is not None:
         curve = curve[curve[:, 0] <= upto_step]
