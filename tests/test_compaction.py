@@ -84,3 +84,19 @@ def test_specimen_small_end_to_end(built):
         assert (d / name).is_file(), name
     meta = json.loads((d / "specimen.json").read_text())
     assert meta["n_bodies"] == v["clumps"] and meta["atom_types"]["2"] == "aggregate"
+
+
+@pytest.mark.engine
+def test_interior_aggregate_spheres_can_be_left_out(built, tmp_path):
+    """interior_spheres=drop: the same specimen less the spheres nothing can touch; the same
+    bonds, every aggregate still one rigid body with its solid's mass (from the infile)."""
+    drop = runner.run("specimen", {**SMALL, "interior_spheres": "drop"}, out=tmp_path / "d",
+                      progress=False)
+    keep_f, drop_f = built.values["fill"], drop.values["fill"]
+    n = drop_f["interior_spheres_dropped"]
+    assert n > 0 and drop_f["spheres"] == keep_f["spheres"] - n
+    assert drop_f["bonds"] == keep_f["bonds"]
+    chk = drop.values["lammps_check"]
+    assert chk["every_aggregate_one_body"] and chk["atoms_in_lammps"] == drop_f["spheres"]
+    infile = "bodies.infile"
+    assert (drop.run_dir / infile).read_text() == (built.run_dir / infile).read_text()

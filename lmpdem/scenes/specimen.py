@@ -69,6 +69,10 @@ class SpecimenParams(CompactionParams):
                                   hi_open=True)
     materials_file: str = param("", doc="Burger's/parallel-bond parameter set (default "
                                 "potentials/mortar_20C.toml)")
+    interior_spheres: str = param("keep", doc="aggregate spheres whose every lattice "
+                                  "neighbour within sqrt(3) d is of the same aggregate: keep, or "
+                                  "drop (fewer atoms; the bodies keep their solids' mass, centre "
+                                  "and inertia)", choices=("keep", "drop"))
 
 
 class SpecimenScene(CompactionScene):
@@ -119,7 +123,8 @@ class SpecimenScene(CompactionScene):
         assert d is not None
         rc, h, dia = p.specimen_diameter_m / 2, p.specimen_height_m, p.fill_diameter_m
         fr = fill(d.placed, radius_m=rc, height_m=h, fill_diameter_m=dia, lattice=p.lattice,
-                  rule=p.fill_rule, void_fraction=p.air_voids_pct / 100, seed=p.seed)
+                  rule=p.fill_rule, void_fraction=p.air_voids_pct / 100, seed=p.seed,
+                  interior=p.interior_spheres)
         spec = self._specimen(fr, prepared, p)
         files = {**skeleton.files, DATA: spec.data}
         if spec.infile is not None:
@@ -250,11 +255,14 @@ def _cut_figure(fr, rc: float, h: float, d: float, title: str) -> Any:
 
     sites = lattice_sites(fr.stats["lattice"], d, rc, h)
     band = np.abs(sites[:, 1]) < d / 2
+    # interior aggregate spheres left out of the LAMMPS system are still aggregate here
+    all_xyz = np.concatenate([fr.xyz, fr.interior_xyz])
+    all_body = np.concatenate([fr.body, fr.interior_body])
     kept = {tuple(np.round(x / (1e-3 * d)).astype(int))
-            for x in fr.xyz[np.abs(fr.xyz[:, 1]) < d / 2]}
+            for x in all_xyz[np.abs(all_xyz[:, 1]) < d / 2]}
     voids = [x for x in sites[band] if tuple(np.round(x / (1e-3 * d)).astype(int)) not in kept]
-    sel = np.abs(fr.xyz[:, 1]) < d / 2
-    xyz, body = fr.xyz[sel], fr.body[sel]
+    sel = np.abs(all_xyz[:, 1]) < d / 2
+    xyz, body = all_xyz[sel], all_body[sel]
     cmap = plt.get_cmap("tab20")
     fig, ax = plt.subplots(figsize=(5, 5 * h / (2 * rc) + 0.5))
     colours = ["0.75" if b < 0 else cmap(b % 20) for b in body]

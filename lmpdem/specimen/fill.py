@@ -39,7 +39,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -158,6 +158,9 @@ class FillResult:
     bonds: np.ndarray
     bond_types: np.ndarray
     stats: dict[str, Any]
+    #: aggregate spheres left out as interior (``interior="drop"``): centres and bodies
+    interior_xyz: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    interior_body: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
 
 
 def _hull_equations(p: PlacedClump) -> np.ndarray:
@@ -180,8 +183,16 @@ def fill(
     void_fraction: float = 0.04,
     seed: int = 1,
     bond_factor: float = 1.001,
+    interior: str = "keep",
 ) -> FillResult:
-    """Fill the cylinder, assign spheres to aggregates or mortar, remove voids, find bonds."""
+    """Fill the cylinder, assign spheres to aggregates or mortar, remove voids, find bonds.
+
+    ``interior="drop"`` leaves out every aggregate sphere whose lattice sites within
+    ``sqrt(3) d`` all belong to the same aggregate (and that lies that far inside the
+    cylinder): nothing can touch it before a neighbour body has moved about ``0.7 d`` into its
+    aggregate, and the body keeps its solid's mass, centre and inertia from the infile, so the
+    test loses atoms, not physics. At least two spheres per body stay.
+    """
     d = check_positive("fill_diameter_m", fill_diameter_m, unit="m")
     check_choice("rule", rule, RULES)
     vf = check_number("void_fraction", void_fraction, lo=0.0, hi=0.5, hi_open=True)
@@ -230,6 +241,15 @@ def fill(
     removed = rng.choice(mortar, n_remove, replace=False) if n_remove else np.zeros(0, int)
     keep = np.ones(n, bool)
     keep[removed] = False
+    check_choice("interior", interior, ("keep", "drop"))
+    inner = _interior_sites(sites, owner, d, radius_m, height_m) if interior == "drop" \
+        else np.zeros(n, bool)
+    inner &= keep
+    left = np.bincount(owner[keep & ~inner & (owner >= 0)], minlength=len(placed))
+    for k in np.nonzero(left < MIN_BODY_SPHERES)[0].tolist():  # keep two per body
+        inner[np.nonzero(inner & (owner == k))[0][: MIN_BODY_SPHERES - int(left[k])]] = False
+    interior_xyz, interior_body = sites[inner], owner[inner]
+    keep &= ~inner
     xyz, body = sites[keep], owner[keep]
     pairs = cKDTree(xyz).query_pairs(bond_factor * d, output_type="ndarray")
     ba, bb = body[pairs[:, 0]], body[pairs[:, 1]]
@@ -256,7 +276,25 @@ def fill(
         "bonds_aggregate_mortar": int((btype == 2).sum()),
         "bonds_per_sphere": 2.0 * len(pairs) / max(1, len(xyz)),
         "bond_factor": bond_factor,
+        "interior": interior, "interior_spheres_dropped": int(inner.sum()),
     }
     log.info("fill: %d sites, %d aggregate, %d mortar, %d removed, %d bonds", n, n_agg,
              stats["mortar_spheres"], n_remove, len(pairs))
-    return FillResult(xyz, body, pairs, btype, stats)
+    return FillResult(xyz, body, pairs, btype, stats, interior_xyz, interior_body)
+
+
+def _interior_sites(sites: np.ndarray, owner: np.ndarray, d: float, radius_m: float,
+                    height_m: float) -> np.ndarray:
+    """Aggregate sites whose every site within ``sqrt(3) d`` has the same owner, at least that
+    far from the cylinder's side, bottom and top (so no neighbour site is missing)."""
+    reach = math.sqrt(3.0) * d * 1.001
+    agg = np.nonzero(owner >= 0)[0]
+    rr = np.hypot(sites[agg, 0], sites[agg, 1])
+    z = sites[agg, 2]
+    deep = (rr < radius_m - reach) & (z > reach) & (z < height_m - reach)
+    out = np.zeros(len(sites), bool)
+    tree = cKDTree(sites)
+    for i in agg[deep]:
+        near = tree.query_ball_point(sites[i], reach)
+        out[i] = bool((owner[near] == owner[i]).all())
+    return out
