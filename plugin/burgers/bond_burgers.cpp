@@ -41,24 +41,37 @@ enum { KMN, CMN, KKN, CKN, KMS, CMS, KKS, CKS, PBKN, PBKS, SIGC, TAUC, LAMBDA };
 namespace LAMMPS_NS {
 // constants of the incremental Burger's update for one direction at one time step
 struct BurgersStep {
-  double A, B, C, D, g;    // g = dt / (2 Ck)
-  double E;                // 1 - B/A, the same double as evaluated inline
+  double E, D, invC, BA, gA;    // E = 1 - B/A, 1/C, B/A, g/A with g = dt / (2 Ck)
   void set(double km, double cm, double kk, double ck, double dt)
   {
-    g = dt / (2.0 * ck);
-    A = 1.0 + kk * g;
-    B = 1.0 - kk * g;
-    C = g / A + 1.0 / km + dt / (2.0 * cm);
+    const double g = dt / (2.0 * ck);
+    const double A = 1.0 + kk * g;
+    const double B = 1.0 - kk * g;
+    const double C = g / A + 1.0 / km + dt / (2.0 * cm);
     D = g / A - 1.0 / km + dt / (2.0 * cm);
     E = 1.0 - B / A;
+    invC = 1.0 / C;
+    BA = B / A;
+    gA = g / A;
   }
-  // advance force f and Kelvin displacement uk by the displacement increment du
+  // advance force f and Kelvin displacement uk by the displacement increment du:
+  // f_new = (du + (1 - B/A) uk - D f) / C, uk_new = (B uk + g (f_new + f)) / A
   inline void advance(double du, double &f, double &uk) const
   {
-    const double fnew = (du + E * uk - D * f) / C;
-    uk = (B * uk + g * (fnew + f)) / A;
+    const double fnew = (du + E * uk - D * f) * invC;
+    uk = BA * uk + gA * (fnew + f);
     f = fnew;
   }
+};
+
+// everything compute() needs of one bond type, computed once per run (and when dt changes)
+struct BurgersType {
+  BurgersStep n, s;          // Burger's bodies, normal and shear
+  double lambda;             // disc radius factor
+  double pbkn, pbks;         // parallel-bond stiffnesses per area
+  double sigc, tauc;         // strengths (0 = never breaks in that mode)
+  int pb;                    // parallel bond present (pb_kn > 0 or pb_ks > 0)
+  int brk;                   // may break (sigma_c > 0 or tau_c > 0)
 };
 
 }    // namespace LAMMPS_NS
@@ -77,24 +90,77 @@ inline void cross3(const double *a, const double *b, double *c)
   c[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-// rotate w by the minimal rotation that maps unit vector a onto unit vector b (c = a.b, k = a x b)
-inline void rotate_min(double *w, const double *k, double c)
+#if defined(__GNUC__)
+#define LMPDEM_INLINE inline __attribute__((always_inline))
+#else
+#define LMPDEM_INLINE inline
+#endif
+
+struct V3 {
+  double x, y, z;
+};
+LMPDEM_INLINE V3 load3(const double *p) { return {p[0], p[1], p[2]}; }
+LMPDEM_INLINE void store3(double *p, const V3 &a)
 {
-  double kw[3];
-  cross3(k, w, kw);
-  const double s = dot3(k, w) / (1.0 + c);
-  for (int d = 0; d < 3; d++) w[d] = w[d] * c + kw[d] + k[d] * s;
+  p[0] = a.x;
+  p[1] = a.y;
+  p[2] = a.z;
+}
+LMPDEM_INLINE V3 operator+(const V3 &a, const V3 &b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+LMPDEM_INLINE V3 operator-(const V3 &a, const V3 &b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+LMPDEM_INLINE V3 operator*(const V3 &a, double s) { return {a.x * s, a.y * s, a.z * s}; }
+LMPDEM_INLINE double dot(const V3 &a, const V3 &b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+LMPDEM_INLINE V3 cross(const V3 &a, const V3 &b)
+{
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 
-// rotate w (perpendicular to unit n) about n by the angle whose cosine/sine are cs/sn,
-// then remove any component along n left by round-off
-inline void spin_about(double *w, const double *n, double cs, double sn)
+// the rotation carrying a stored vector from the bond's previous frame into the new one, as
+// one matrix M = P S R built once per bond and step and applied to the four stored vectors:
+// R the minimal rotation taking the previous axis np onto n (R w = c w + k x w + k (k.w)/(1+c),
+// k = np x n, c = np . n; the identity when the axis flipped), S the spin about n by the
+// angle of cosine cs and sine sn (S w = cs w + sn n x w, for w normal to n) and P = I - n n^T,
+// which removes any component along n left by round-off.
+struct FrameCarry {
+  V3 r0, r1, r2;    // rows of M
+  LMPDEM_INLINE void set(const V3 &np, const V3 &n, double cs, double sn)
+  {
+    // P S = cs (I - n n^T) + sn [n]x
+    const V3 cn = n * cs, sv = n * sn;
+    const V3 p0 = {cs - cn.x * n.x, -cn.x * n.y - sv.z, -cn.x * n.z + sv.y};
+    const V3 p1 = {-cn.y * n.x + sv.z, cs - cn.y * n.y, -cn.y * n.z - sv.x};
+    const V3 p2 = {-cn.z * n.x - sv.y, -cn.z * n.y + sv.x, cs - cn.z * n.z};
+    const double c = dot(np, n);
+    if (c > -0.999999) {
+      const V3 k = cross(np, n);
+      const V3 kk = k * (1.0 / (1.0 + c));
+      const V3 q0 = {c + k.x * kk.x, -k.z + k.x * kk.y, k.y + k.x * kk.z};
+      const V3 q1 = {k.z + k.y * kk.x, c + k.y * kk.y, -k.x + k.y * kk.z};
+      const V3 q2 = {-k.y + k.z * kk.x, k.x + k.z * kk.y, c + k.z * kk.z};
+      r0 = q0 * p0.x + q1 * p0.y + q2 * p0.z;
+      r1 = q0 * p1.x + q1 * p1.y + q2 * p1.z;
+      r2 = q0 * p2.x + q1 * p2.y + q2 * p2.z;
+    } else {
+      r0 = p0;
+      r1 = p1;
+      r2 = p2;
+    }
+  }
+  LMPDEM_INLINE V3 apply(const V3 &w) const { return {dot(r0, w), dot(r1, w), dot(r2, w)}; }
+};
+
+// cos and sin; the per-step spin angle is tiny, where the Taylor polynomials are exact to
+// round-off (the first omitted terms are below 1e-18 relative for |phi| < 4e-3)
+inline void cos_sin(double phi, double &cs, double &sn)
 {
-  double nw[3];
-  cross3(n, w, nw);
-  for (int d = 0; d < 3; d++) w[d] = w[d] * cs + nw[d] * sn;
-  const double wn = dot3(w, n);
-  for (int d = 0; d < 3; d++) w[d] -= wn * n[d];
+  if (fabs(phi) < 4.0e-3) {
+    const double p2 = phi * phi;
+    sn = phi * (1.0 - p2 * (1.0 / 6.0) * (1.0 - p2 * (1.0 / 20.0)));
+    cs = 1.0 - p2 * 0.5 * (1.0 - p2 * (1.0 / 12.0) * (1.0 - p2 * (1.0 / 30.0)));
+  } else {
+    cs = cos(phi);
+    sn = sin(phi);
+  }
 }
 
 }    // namespace
@@ -102,7 +168,7 @@ inline void spin_about(double *w, const double *n, double cs, double sn)
 /* ---------------------------------------------------------------------- */
 
 BondBurgers::BondBurgers(LAMMPS *lmp) :
-    Bond(lmp), store(nullptr), stn_(nullptr), sts_(nullptr), nstep_(0)
+    Bond(lmp), store(nullptr), tc_(nullptr), ntc_(0), tc_dt_(-1.0)
 {
   for (auto &c : coeff_) c = nullptr;
   partial_flag = 1;    // broken bonds get type 0
@@ -116,8 +182,7 @@ BondBurgers::~BondBurgers()
 {
   delete[] svector;
   svector = nullptr;
-  delete[] stn_;
-  delete[] sts_;
+  delete[] tc_;
   if (allocated) {
     memory->destroy(setflag);
     for (auto &c : coeff_) memory->destroy(c);
@@ -178,6 +243,7 @@ void BondBurgers::coeff(int narg, char **arg)
     setflag[i] = 1;
     count++;
   }
+  tc_dt_ = -1.0;    // the per-type constants are stale
   if (count == 0) error->all(FLERR, "Incorrect args for bond coefficients: no bond type matched '{}'", arg[0]);
 }
 
@@ -208,6 +274,31 @@ void BondBurgers::init_style()
     error->all(FLERR, "Bond style burgers: bonds per atom grew from {} to {} after the bond "
                "state was created; set extra/bond/per/atom large enough from the start",
                store->maxbond, atom->bond_per_atom);
+  set_type_constants(update->dt);
+}
+
+// the per-type constants of the step, for time step dt
+void BondBurgers::set_type_constants(double dt)
+{
+  const int ntypes = atom->nbondtypes;
+  if (ntypes + 1 > ntc_) {
+    delete[] tc_;
+    ntc_ = ntypes + 1;
+    tc_ = new BurgersType[ntc_];
+  }
+  for (int t = 1; t <= ntypes; t++) {
+    BurgersType &tp = tc_[t];
+    tp.n.set(coeff_[KMN][t], coeff_[CMN][t], coeff_[KKN][t], coeff_[CKN][t], dt);
+    tp.s.set(coeff_[KMS][t], coeff_[CMS][t], coeff_[KKS][t], coeff_[CKS][t], dt);
+    tp.lambda = coeff_[LAMBDA][t];
+    tp.pbkn = coeff_[PBKN][t];
+    tp.pbks = coeff_[PBKS][t];
+    tp.sigc = coeff_[SIGC][t];
+    tp.tauc = coeff_[TAUC][t];
+    tp.pb = (tp.pbkn > 0.0 || tp.pbks > 0.0) ? 1 : 0;
+    tp.brk = (tp.sigc > 0.0 || tp.tauc > 0.0) ? 1 : 0;
+  }
+  tc_dt_ = dt;
 }
 
 double BondBurgers::equilibrium_distance(int /*type*/)
@@ -233,6 +324,11 @@ double BondBurgers::bond_energy(int type, const double *s, double area, double i
 
 /* ---------------------------------------------------------------------- */
 
+#if defined(__GNUC__) && !defined(__clang__)
+// GCC's basic-block vectorizer pairs spilled scalars into 16-byte loads that miss the
+// store-forwarding path (measured: about 10 % of the kernel's time); scalar code is faster
+__attribute__((optimize("no-tree-slp-vectorize")))
+#endif
 void BondBurgers::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
@@ -241,167 +337,165 @@ void BondBurgers::compute(int eflag, int vflag)
   // rebuilt (or at the first call of a run)
   store->ensure_current();
 
-  double **x = atom->x;
-  double **v = atom->v;
-  double **omega = atom->omega;
-  double **f = atom->f;
-  double **torque = atom->torque;
-  const double *radius = atom->radius;
+  const int nbondlist = neighbor->nbondlist;
+  if (nbondlist == 0) return;
+  const double dt = update->dt;
+  if (dt != tc_dt_) set_type_constants(dt);    // fix dt/reset, or coefficients changed
+
+  // per-atom arrays as flat xyz triples (LAMMPS allocates them contiguously)
+  const double *const __restrict x = atom->x[0];
+  const double *const __restrict v = atom->v[0];
+  const double *const __restrict omega = atom->omega[0];
+  double *const __restrict f = atom->f[0];
+  double *const __restrict torque = atom->torque[0];
+  const double *const __restrict radius = atom->radius;
   const int nlocal = atom->nlocal;
   const int newton_bond = force->newton_bond;
   int **bondlist = neighbor->bondlist;
-  const int nbondlist = neighbor->nbondlist;
-  const double dt = update->dt;
   const bool advance = !update->setupflag;
   double *const bstate = store->bstate;
   const BurgersBondRef *const bref = store->bref;
-
-  // step constants per bond type
-  const int ntypes = atom->nbondtypes;
-  if (ntypes + 1 > nstep_) {
-    delete[] stn_;
-    delete[] sts_;
-    nstep_ = ntypes + 1;
-    stn_ = new BurgersStep[nstep_];
-    sts_ = new BurgersStep[nstep_];
-  }
-  BurgersStep *const stn = stn_;
-  BurgersStep *const sts = sts_;
-  for (int t = 1; t <= ntypes; t++) {
-    stn[t].set(coeff_[KMN][t], coeff_[CMN][t], coeff_[KKN][t], coeff_[CKN][t], dt);
-    sts[t].set(coeff_[KMS][t], coeff_[CMS][t], coeff_[KKS][t], coeff_[CKS][t], dt);
-  }
+  const BurgersType *const tc = tc_;
 
   for (int nb = 0; nb < nbondlist; nb++) {
     const int type = bondlist[nb][2];
     if (type <= 0) continue;
+    const BurgersType &tp = tc[type];
     const BurgersBondRef &ref = bref[nb];
     const int ia = ref.ia, ib = ref.ib;    // a = lower atom ID: same arithmetic on every rank
-    double *const s = bstate + static_cast<bigint>(nb) * NB;
+    double *const __restrict s = bstate + static_cast<bigint>(nb) * NB;
 
-    double del[3] = {x[ia][0] - x[ib][0], x[ia][1] - x[ib][1], x[ia][2] - x[ib][2]};
-    const double r = sqrt(dot3(del, del));
+    const V3 del = load3(x + 3 * ia) - load3(x + 3 * ib);
+    const double r = sqrt(dot(del, del));
     if (r <= 0.0) error->one(FLERR, "Bond style burgers: atoms {} and {} coincide", ref.ta, ref.tb);
-    const double n[3] = {del[0] / r, del[1] / r, del[2] / r};
+    const V3 n = del * (1.0 / r);
 
     const double rada = radius[ia], radb = radius[ib];
-    const double R = coeff_[LAMBDA][type] * ((rada < radb) ? rada : radb);
+    const double R = tp.lambda * ((rada < radb) ? rada : radb);
     const double area = M_PI * R * R;
     const double inertia = 0.25 * M_PI * R * R * R * R;    // I; J = 2 I
     const double la = r * rada / (rada + radb), lb = r - la;
 
-    if (s[STATUS] == 0.0) {
+    const double status = s[STATUS];
+    if (status == 0.0) {
       // fresh bond (or the bond list changed under its slot): start from zero load
       memset(s, 0, sizeof(double) * NB);
       s[STATUS] = 1.0;
       s[RPREV] = r;
-      for (int d = 0; d < 3; d++) s[NPREV + d] = n[d];
-    } else if (s[STATUS] == 2.0) {
+      store3(s + NPREV, n);
+    } else if (status == 2.0) {
       bondlist[nb][2] = 0;
       continue;
-    } else if (advance) {
+    }
+    // the state in registers: Burger's normal force and Kelvin displacement, shear force
+    // and Kelvin displacement vectors, parallel-bond forces and moments
+    double fnb = s[FNB], ukn = s[UKN], fnp = s[FNP], mt = s[MT];
+    V3 fsb = load3(s + FSB), uks = load3(s + UKS), fsp = load3(s + FSP), mb = load3(s + MB);
+
+    const V3 wa = load3(omega + 3 * ia), wb = load3(omega + 3 * ib);
+    if (status != 0.0 && advance) {
       // 1. carry the stored vectors into the bond's new frame
-      double *np = s + NPREV;
-      const double c = dot3(np, n);
-      double k[3];
-      cross3(np, n, k);
-      const double phi = 0.5 * (dot3(omega[ia], n) + dot3(omega[ib], n)) * dt;
-      const double cs = cos(phi), sn = sin(phi);
-      double *vecs[4] = {s + FSB, s + UKS, s + FSP, s + MB};
-      for (double *w : vecs) {
-        if (c > -0.999999) rotate_min(w, k, c);
-        spin_about(w, n, cs, sn);
+      const double wan = dot(wa, n), wbn = dot(wb, n);
+      double cs, sn;
+      cos_sin(0.5 * (wan + wbn) * dt, cs, sn);
+      FrameCarry fc;
+      fc.set(load3(s + NPREV), n, cs, sn);
+      fsb = fc.apply(fsb);
+      uks = fc.apply(uks);
+      if (tp.pb) {    // without a parallel bond its forces and moments stay zero
+        fsp = fc.apply(fsp);
+        mb = fc.apply(mb);
       }
 
       // 2. increments over the step: normal (approach > 0), shear at the contact point,
       //    relative rotation
       const double dun = s[RPREV] - r;
-      double wsum[3], wxn[3], vrel[3];
-      for (int d = 0; d < 3; d++) wsum[d] = la * omega[ia][d] + lb * omega[ib][d];
-      cross3(wsum, n, wxn);
-      for (int d = 0; d < 3; d++) vrel[d] = v[ia][d] - v[ib][d] - wxn[d];
-      const double vn = dot3(vrel, n);
-      double dus[3];
-      for (int d = 0; d < 3; d++) dus[d] = (vrel[d] - vn * n[d]) * dt;
-      double dth[3];
-      for (int d = 0; d < 3; d++) dth[d] = (omega[ia][d] - omega[ib][d]) * dt;
-      const double dtt = dot3(dth, n);
+      const V3 wxn = cross(wa * la + wb * lb, n);
+      const V3 vrel = load3(v + 3 * ia) - load3(v + 3 * ib) - wxn;
+      const double vn = dot(vrel, n);
+      const V3 dus = (vrel - n * vn) * dt;
 
-      if (fabs(dun) > 0.5 * r || sqrt(dot3(dus, dus)) > 0.5 * r)
+      if (fabs(dun) > 0.5 * r || dot(dus, dus) > 0.25 * r * r)
         error->one(FLERR, "Bond style burgers: bond {}-{} changed by more than half its length "
                    "in one step (step {}); the time step {} s is too large for this bond's "
                    "stiffness (see lmpdem.plugin.burgers_critical_timestep_s)",
                    ref.ta, ref.tb, update->ntimestep, dt);
 
       // 3. Burger's bodies
-      stn[type].advance(dun, s[FNB], s[UKN]);
-      for (int d = 0; d < 3; d++) sts[type].advance(dus[d], s[FSB + d], s[UKS + d]);
+      tp.n.advance(dun, fnb, ukn);
+      tp.s.advance(dus.x, fsb.x, uks.x);
+      tp.s.advance(dus.y, fsb.y, uks.y);
+      tp.s.advance(dus.z, fsb.z, uks.z);
 
       // 4. parallel bond
-      const double kna = coeff_[PBKN][type] * area, ksa = coeff_[PBKS][type] * area;
-      const double kni = coeff_[PBKN][type] * inertia, ksj = coeff_[PBKS][type] * 2.0 * inertia;
-      s[FNP] += kna * dun;
-      for (int d = 0; d < 3; d++) {
-        s[FSP + d] += ksa * dus[d];
-        s[MB + d] += kni * (dth[d] - dtt * n[d]);
+      if (tp.pb) {
+        const V3 dth = (wa - wb) * dt;
+        const double dtt = (wan - wbn) * dt;
+        const double kna = tp.pbkn * area, ksa = tp.pbks * area;
+        const double kni = tp.pbkn * inertia, ksj = tp.pbks * 2.0 * inertia;
+        fnp += kna * dun;
+        fsp = fsp + dus * ksa;
+        mb = mb + (dth - n * dtt) * kni;
+        mt += ksj * dtt;
       }
-      s[MT] += ksj * dtt;
 
       s[RPREV] = r;
-      for (int d = 0; d < 3; d++) np[d] = n[d];
-      if (!std::isfinite(s[FNB] + s[FNP] + s[FSB] + s[FSB + 1] + s[FSB + 2] + s[MB] + s[MT]))
+      store3(s + NPREV, n);
+      s[FNB] = fnb;
+      s[UKN] = ukn;
+      store3(s + FSB, fsb);
+      store3(s + UKS, uks);
+      s[FNP] = fnp;
+      store3(s + FSP, fsp);
+      store3(s + MB, mb);
+      s[MT] = mt;
+      if (!std::isfinite(fnb + fnp + fsb.x + fsb.y + fsb.z + mb.x + mt))
         error->one(FLERR, "Bond style burgers: force of bond {}-{} is not finite at step {}; "
                    "the time step {} s is too large for this bond's stiffness (see "
                    "lmpdem.plugin.burgers_critical_timestep_s)", ref.ta, ref.tb,
                    update->ntimestep, dt);
 
-      // 5. breakage on the whole bond's forces and moments
-      const double fn = s[FNB] + s[FNP];
-      double fs[3];
-      for (int d = 0; d < 3; d++) fs[d] = s[FSB + d] + s[FSP + d];
-      const double sig = -fn / area + sqrt(dot3(s + MB, s + MB)) * R / inertia;
-      const double tau = sqrt(dot3(fs, fs)) / area + fabs(s[MT]) * R / (2.0 * inertia);
-      const double sigc = coeff_[SIGC][type], tauc = coeff_[TAUC][type];
-      if ((sigc > 0.0 && sig > sigc) || (tauc > 0.0 && tau > tauc)) {
-        s[STATUS] = 2.0;
-        bondlist[nb][2] = 0;
-        break_in_lists(ref);
-        // write through: a rebuilt bond list may leave the broken bond out
-        if (ia < nlocal) store->gather_atom(ia);
-        if (ib < nlocal) store->gather_atom(ib);
-        if (ia < nlocal) store->nbroken += 1.0;    // counted once, by the lower ID's owner
-        continue;
+      // 5. breakage on the whole bond's forces and moments:
+      //    sigma = -F_n/A + |M_b| R/I, tau = |F_s|/A + |M_t| R/J, with R/I = 4/(A R), J = 2 I
+      if (tp.brk) {
+        const double q = 1.0 / (area * R);
+        const double iarea = q * R;
+        const V3 fs = fsb + fsp;
+        const double sig = -(fnb + fnp) * iarea + sqrt(dot(mb, mb)) * (4.0 * q);
+        const double tau = sqrt(dot(fs, fs)) * iarea + fabs(mt) * (2.0 * q);
+        if ((tp.sigc > 0.0 && sig > tp.sigc) || (tp.tauc > 0.0 && tau > tp.tauc)) {
+          s[STATUS] = 2.0;
+          bondlist[nb][2] = 0;
+          break_in_lists(ref);
+          // write through: a rebuilt bond list may leave the broken bond out
+          if (ia < nlocal) store->gather_atom(ia);
+          if (ib < nlocal) store->gather_atom(ib);
+          if (ia < nlocal) store->nbroken += 1.0;    // counted once, by the lower ID's owner
+          continue;
+        }
       }
     }
 
     // forces and torques: on a, normal push along n, shear opposite the resistance vector
-    const double fn = s[FNB] + s[FNP];
-    double fa[3], fsv[3];
-    for (int d = 0; d < 3; d++) {
-      fsv[d] = s[FSB + d] + s[FSP + d];
-      fa[d] = fn * n[d] - fsv[d];
-    }
-    double nxf[3];
-    cross3(n, fsv, nxf);
-    double ma[3];
-    for (int d = 0; d < 3; d++) ma[d] = s[MB + d] + s[MT] * n[d];
+    const V3 fsv = fsb + fsp;
+    const V3 fa = n * (fnb + fnp) - fsv;
+    const V3 nxf = cross(n, fsv);
+    const V3 ma = mb + n * mt;
 
     if (newton_bond || ia < nlocal) {
-      for (int d = 0; d < 3; d++) {
-        f[ia][d] += fa[d];
-        torque[ia][d] += la * nxf[d] - ma[d];
-      }
+      double *const fi = f + 3 * ia, *const ti = torque + 3 * ia;
+      store3(fi, load3(fi) + fa);
+      store3(ti, load3(ti) + (nxf * la - ma));
     }
     if (newton_bond || ib < nlocal) {
-      for (int d = 0; d < 3; d++) {
-        f[ib][d] -= fa[d];
-        torque[ib][d] += lb * nxf[d] + ma[d];
-      }
+      double *const fi = f + 3 * ib, *const ti = torque + 3 * ib;
+      store3(fi, load3(fi) - fa);
+      store3(ti, load3(ti) + (nxf * lb + ma));
     }
 
     if (evflag) {
       const double e = eflag ? bond_energy(type, s, area, inertia) : 0.0;
-      ev_tally_xyz(ia, ib, nlocal, newton_bond, e, fa[0], fa[1], fa[2], del[0], del[1], del[2]);
+      ev_tally_xyz(ia, ib, nlocal, newton_bond, e, fa.x, fa.y, fa.z, del.x, del.y, del.z);
     }
   }
 }

@@ -11,7 +11,7 @@ namespace LAMMPS_NS {
 
 class FixBurgersState;
 struct BurgersBondRef;
-struct BurgersStep;
+struct BurgersType;
 
 class BondBurgers : public Bond {
  public:
@@ -36,8 +36,10 @@ class BondBurgers : public Bond {
   FixBurgersState *store;
 
   void allocate();
-  BurgersStep *stn_, *sts_;    // per-type step constants (normal, shear)
-  int nstep_;
+  BurgersType *tc_;    // per-type constants of the step, see set_type_constants()
+  int ntc_;            // entries of tc_
+  double tc_dt_;       // time step tc_ was computed for (< 0: stale)
+  void set_type_constants(double dt);
   void break_in_lists(const BurgersBondRef &);
   double bond_energy(int type, const double *s, double area, double inertia) const;
 };
