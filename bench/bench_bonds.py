@@ -7,8 +7,11 @@ is recorded as well). The pair of runs is repeated ``--repeat`` times (the order
 styles alternates) and every repeat's ratio is kept: the machine is shared, so only ratios
 measured side by side mean anything. ``--rebuild`` adds one pair of runs that rebuild the
 bond list every step (``neigh_modify every 1 delay 0 check no``), the worst case for the
-per-rebuild work of both styles' per-bond history. Writes ``bench/bonds.json`` and prints one
-line per measurement.
+per-rebuild work of both styles' per-bond history. The machine's memory bandwidth is measured
+crudely (numpy: best of 5 in-place scalings of a 256 MB array, bytes read plus bytes written
+per second) and turned into the bound it sets on ``burgers`` (``BYTES_PER_BOND_STEP``), so the
+ratio of the measured rate to that limit is on record. Writes ``bench/bonds.json`` and prints
+one line per measurement.
 
     .venv/bin/python bench/bench_bonds.py [--steps 200] [--n 37] [--repeat 2] [--rebuild]
 """
@@ -16,11 +19,15 @@ line per measurement.
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import platform
 import re
 import tempfile
+import time
 from pathlib import Path
+
+import numpy as np
 
 from lmpdem import plugin
 from lmpdem.engine import run_deck  # noqa: E402
@@ -58,6 +65,53 @@ BURGERS = ("bond_style burgers\n"
            "2.52e11 9.0e10 1.21e6 0.49e6 1.0")
 BPM = ("bond_style bpm/rotational break no smooth no\n"
        "bond_coeff 1 1.2e6 4.4e5 1e-2 1e-2 1e9 1e9 1e9 1e9 0 0 0 0")
+
+
+#: bytes the burgers kernel moves per bond and step (plugin/burgers/bond_burgers.cpp, compute()):
+#: the bond's record of 21 doubles read and written back, its bond-list entry (3 ints) and its
+#: reference (6 ints), and of both atoms x, v, omega (3 doubles each) and the radius read, f and
+#: torque (3 doubles each) read and written
+BYTES_PER_BOND_STEP = {
+    "bond_record_read_write": 2 * 21 * 8,
+    "bondlist_and_ref_read": 3 * 4 + 6 * 4,
+    "atoms_x_v_omega_radius_read": 2 * (3 * 3 + 1) * 8,
+    "atoms_f_torque_read_write": 2 * 2 * 2 * 3 * 8,
+}
+
+
+def stream_bandwidth_GB_s(mb: int = 256, repeat: int = 5) -> float:
+    """Best of ``repeat`` in-place scalings of an ``mb`` MB float64 array, (read + write)/s."""
+    a = np.ones(mb * 1024 * 1024 // 8)
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        np.multiply(a, 1.0000001, out=a)
+        best = min(best, time.perf_counter() - t)
+    return 2 * a.nbytes / best / 1e9
+
+
+def memory_bound(rate: float) -> dict:
+    """The bandwidth bound on bond-steps/s for three counts of the bytes per bond-step, and the
+    measured ``rate`` as a share of each."""
+    bw = stream_bandwidth_GB_s()
+    b = BYTES_PER_BOND_STEP
+    counts = {
+        "all": sum(b.values()),
+        "x_v_omega_and_bond_state": 2 * 3 * 3 * 8 + b["bond_record_read_write"],
+        "streamed_only": b["bond_record_read_write"] + b["bondlist_and_ref_read"],
+    }
+    return {"stream_GB_per_s": bw,
+            "stream_how": "numpy in-place scaling of a 256 MB float64 array, best of 5, "
+                          "(bytes read + bytes written) / s, one core",
+            "bytes_per_bond_step": b,
+            "bound_bond_steps_per_s": {k: bw * 1e9 / v for k, v in counts.items()},
+            "bytes_counted": counts,
+            "burgers_share_of_bound": {k: rate / (bw * 1e9 / v) for k, v in counts.items()},
+            "note": ("burgers_share_of_bound uses the best repeat's rate; all: every byte "
+                     "from memory; x_v_omega_and_bond_state: both atoms' x, v, omega and the "
+                     "bond's record; streamed_only: what a large system must stream (the "
+                     "record, bond-list entry and reference; each atom serves several "
+                     "neighbouring bonds, so its data mostly comes from cache)")}
 
 
 def bond_time(log: Path) -> tuple[float, int, float]:
@@ -119,6 +173,7 @@ def main() -> None:
         report(f"bonds (repeat {k + 1})", repeats[-1], args)
     ratios = [r["ratio_burgers_over_bpm"] for r in repeats]
     record = {"atoms": args.n**3, "ranks": 1, "machine": platform.processor() or platform.machine(),
+              "date": datetime.date.today().isoformat(),
               "styles": repeats[-1]["styles"],
               "ratio_burgers_over_bpm": min(ratios),
               "ratios_per_repeat": ratios,
@@ -129,6 +184,12 @@ def main() -> None:
               "note": ("ratio_burgers_over_bpm is the lowest repeat (wall-clock Bond times); the "
                        "machine is shared (2 cores): cpu_use_percent below 100 means the run "
                        "lost its core part of the time, ratio_cpu_normalised corrects for it")}
+    best = max(r["styles"]["burgers"]["bond_steps_per_s"] for r in repeats)
+    record["memory_bound"] = memory_bound(best)
+    mbd = record["memory_bound"]
+    shares = ", ".join(f"{v:.2f} of the {k} bound"
+                       for k, v in mbd["burgers_share_of_bound"].items())
+    print(f"memory: {mbd['stream_GB_per_s']:.1f} GB/s; burgers at its best repeat is {shares}")
     if args.rebuild:
         rec = run_pair(args, ("burgers", "bpm/rotational"),
                        neigh="neigh_modify every 1 delay 0 check no")

@@ -324,11 +324,6 @@ double BondBurgers::bond_energy(int type, const double *s, double area, double i
 
 /* ---------------------------------------------------------------------- */
 
-#if defined(__GNUC__) && !defined(__clang__)
-// GCC's basic-block vectorizer pairs spilled scalars into 16-byte loads that miss the
-// store-forwarding path (measured: about 10 % of the kernel's time); scalar code is faster
-__attribute__((optimize("no-tree-slp-vectorize")))
-#endif
 void BondBurgers::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
