@@ -1,5 +1,11 @@
 """The Python API: parameters -> deck in a run folder -> LAMMPS -> result, one call each.
 
+One concept, kept whole although it is past 400 lines: how a scene's recipe runs in a run
+folder. The entry points (``write_deck``, ``run``, ``execute``, ``resume``, ``finish``) all go
+through the one stage executor (``_execute``), and a resume is a segment of that same
+execution (its numbering, restart choice and timings); split apart, the segment bookkeeping
+would be shared across modules.
+
 Example:
     >>> import lmpdem.runner as lr                                   # doctest: +SKIP
     >>> res = lr.run("pour", {"n_spheres": 500}, out="runs/p500")    # doctest: +SKIP
