@@ -218,11 +218,10 @@ def plot_sweep(st: SweepStudy, path: Path, metric: str) -> None:
         lows.append(min(ci, m) if m >= 0 else ci)
         highs.append(ci)
         ns.append(s["n"])
+        shown_apart = not g.get("unfinished_included")  # else they are in the mean already
         left_out.append([p.values.get(metric) for p in st.points
-                         if p.status == COMPLETE and not reached_stop(p)
-                         and p.seed in (g.get("unfinished_seeds") or [])
-                         and all(p.changes.get(k) == v for k, v in g["setting"].items())
-                         and not g.get("unfinished_included")])
+                         if shown_apart and p.status == COMPLETE and not reached_stop(p)
+                         and all(p.changes.get(k) == v for k, v in g["setting"].items())])
     fig, ax = plt.subplots(figsize=(max(4.0, 0.9 * len(labels) + 2), 3.8))
     ax.errorbar(range(len(means)), means, yerr=[lows, highs], fmt="o", color="k", capsize=4,
                 label="mean, 95 % CI")
