@@ -339,6 +339,33 @@ def burgers_timestep_limit(coeffs: Mapping[str, float] | Sequence[float], mass_k
                  f"min(2 sqrt(m/k), 2 sqrt(I/k_rot))/sqrt({bonds_per_sphere}) x {SPRING_SHARE}")
 
 
+def burgers_lattice_limit(coeffs: Mapping[str, float] | Sequence[float], mass_kg: float,
+                          radius_m: float, lattice: str, *, contact_kn: float = 0.0,
+                          contact_ks: float = 0.0, damping_ratio: float = 0.0):
+    """The critical step of a whole lattice of equal spheres joined by ``burgers`` bonds
+    (:func:`lmpdem.timestep.lattice_limit`): normal ``Kmn + pb_kn A``, shear ``Kms + pb_ks A``
+    (the Burger's body's tangent never exceeds its Maxwell spring), bending ``pb_kn I``, twisting
+    ``pb_ks J``, lever arm ``radius_m``; ``contact_kn``/``contact_ks`` add a contact's tangent
+    stiffness in parallel (the pair style acts between bonded spheres too).
+
+    >>> c = [1e4, 1e4, 3e3, 1e4, 4e3, 3e3, 1e3, 4e3, 0, 0, 0, 0, 1]
+    >>> lim = burgers_lattice_limit(c, 1.96e-5, 1.25e-3, "sc")
+    >>> round(lim.bound_s * 1e5, 2)
+    3.13
+    """
+    from .timestep import lattice_limit
+
+    c = _coeff_dict(coeffs)
+    radius = c["lambda"] * radius_m
+    area, inertia = math.pi * radius**2, math.pi * radius**4 / 4.0
+    return lattice_limit("bond burgers lattice", lattice,
+                         c["Kmn"] + c["pb_kn"] * area + contact_kn,
+                         c["Kms"] + c["pb_ks"] * area + contact_ks,
+                         c["pb_kn"] * inertia, c["pb_ks"] * 2.0 * inertia,
+                         mass_kg, 0.4 * mass_kg * radius_m**2, radius_m,
+                         damping_ratio=damping_ratio)
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m lmpdem.plugin build [--force] | path``."""
     import argparse

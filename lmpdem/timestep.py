@@ -9,6 +9,13 @@ smallest limit and the manifest records which one was binding.
   largest expected impact speed; about 20 steps per collision resolve it.
 - Springs and bonds (linear): the central-difference critical step ``2 sqrt(m/k)``; with
   a safety share.
+- Bonded lattices: ``2 / omega_max`` of the whole lattice of bonded spheres (every sphere's
+  three translations and three rotations, normal, shear, bending and twisting springs to its
+  nearest neighbours), from the eigenvalues of the lattice's dynamical matrix over the
+  Brillouin zone (:func:`lattice_omega_max`), shortened for damping; with a safety share.
+  Voids, free surfaces and heavier neighbours (rigid bodies) can only lower ``omega_max`` (a
+  bond removed takes a positive semi-definite term out of the stiffness matrix), so the
+  infinite lattice bounds the specimen.
 
 Example:
     >>> lims = [rayleigh_limit(0.0025, 2700, 1e8, 0.3), spring_limit(1e-3, 1e5, name="bond")]
@@ -23,6 +30,8 @@ import logging
 import math
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+
 from .checks import check_number, check_positive
 
 log = logging.getLogger(__name__)
@@ -30,6 +39,21 @@ log = logging.getLogger(__name__)
 RAYLEIGH_SHARE = 0.2
 HERTZ_STEPS_PER_COLLISION = 20.0
 SPRING_SHARE = 0.2
+#: share of the bonded lattice's critical step: on the method's 100 mm specimen the test blew up
+#: between 0.63 and 0.69 of it (bench/timestep_limit.json), so 0.4 leaves a margin of 1.6
+LATTICE_SHARE = 0.4
+
+#: overlap (share of the sphere diameter) at which contact stiffness is added to the bonds
+CONTACT_OVERLAP_SHARE = 0.05
+
+#: nearest-neighbour directions (unit vectors) and the cubic cell edge in neighbour distances
+LATTICES: dict[str, tuple[np.ndarray, float]] = {
+    "sc": (np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1]], float), 1.0),
+    "bcc": (np.array([[1, 1, 1], [1, 1, -1], [1, -1, 1], [-1, 1, 1]], float) / math.sqrt(3.0),
+            2.0 / math.sqrt(3.0)),
+    "fcc": (np.array([[1, 1, 0], [1, -1, 0], [1, 0, 1], [1, 0, -1], [0, 1, 1], [0, 1, -1]],
+                     float) / math.sqrt(2.0), math.sqrt(2.0)),
+}
 
 
 @dataclass(frozen=True)
@@ -93,6 +117,109 @@ def spring_limit(mass_kg: float, stiffness_N_m: float, *, name: str = "spring",
     k = check_positive("stiffness_N_m", stiffness_N_m, unit="N/m")
     bound = 2.0 * math.sqrt(m / k)
     return Limit(name, share * bound, bound, f"2 sqrt(m/k) x {share}")
+
+
+def hertz_mindlin_tangent(e_eff_Pa: float, g_eff_Pa: float, r_eff_m: float,
+                          overlap_m: float) -> tuple[float, float]:
+    """Tangent stiffnesses (N/m) of a Hertz normal contact ``dF/d(delta) = 2 E* sqrt(R* delta)``
+    and its Mindlin tangential spring ``8 G* sqrt(R* delta)`` at ``overlap_m``.
+
+    >>> hertz_mindlin_tangent(1e9, 4e8, 1e-3, 1e-5)
+    (200000.0, 320000.0)
+    """
+    a = math.sqrt(check_positive("r_eff_m", r_eff_m, unit="m")
+                  * check_positive("overlap_m", overlap_m, unit="m"))
+    return 2.0 * e_eff_Pa * a, 8.0 * g_eff_Pa * a
+
+
+def tsuji_damping_ratio(restitution: float, k_contact: float, k_total: float) -> float:
+    """Damping ratio a Tsuji-damped contact of stiffness ``k_contact`` gives a mode of stiffness
+    ``k_total``: the dashpot is ``alpha(e) sqrt(m k_contact)`` (Tsuji et al. 1992's polynomial
+    in the restitution ``e``), the ratio ``alpha/2 sqrt(k_contact/k_total)``.
+
+    >>> round(tsuji_damping_ratio(0.5, 1.0, 1.0), 4)
+    0.1704
+    """
+    e = check_number("restitution", restitution, lo=0.0, hi=1.0)
+    alpha = (1.2728 - 4.2783 * e + 11.087 * e**2 - 22.348 * e**3 + 27.467 * e**4
+             - 18.022 * e**5 + 4.8218 * e**6)
+    return 0.5 * alpha * math.sqrt(k_contact / k_total)
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def bond_stiffness_matrix(n: np.ndarray, kn: float, ks: float, kb: float, kt: float,
+                          lever_a: float, lever_b: float) -> np.ndarray:
+    """12 x 12 stiffness of one bond along unit vector ``n`` (from sphere a to b), on
+    ``[u_a, theta_a, u_b, theta_b]``: normal spring ``kn`` on ``n.(u_b - u_a)``, shear spring ``ks``
+    on the tangential displacement of the contact point (lever arms ``lever_a``, ``lever_b``),
+    bending ``kb`` and twisting ``kt`` springs on the relative rotation."""
+    n = np.asarray(n, float)
+    tang = np.eye(3) - np.outer(n, n)
+    zero, one = np.zeros((3, 3)), np.eye(3)
+    normal = np.concatenate([-n, np.zeros(3), n, np.zeros(3)])[None, :]
+    # contact points: a at +lever_a n, b at -lever_b n; theta x (l n) = -l [n]x theta
+    shear = tang @ np.hstack([-one, lever_a * _skew(n), one, lever_b * _skew(n)])
+    rot = np.hstack([zero, -one, zero, one])
+    bend, twist = tang @ rot, n[None, :] @ rot
+    return (kn * normal.T @ normal + ks * shear.T @ shear + kb * bend.T @ bend
+            + kt * twist.T @ twist)
+
+
+def lattice_omega_max(lattice: str, kn: float, ks: float, kb: float, kt: float, mass: float,
+                      inertia: float, lever: float, grid: int = 17) -> float:
+    """Highest angular frequency (rad/s) of an infinite lattice of equal bonded spheres.
+
+    Bloch waves ``u_j = U exp(i q.R_j)``: the 6 x 6 dynamical matrix ``sum_e (K_aa + K_ab
+    exp(i q.a_e))`` over the neighbour vectors ``a_e``, scaled by mass and moment of inertia,
+    has eigenvalues ``omega**2``; ``q`` runs over a ``grid``-point cube that holds the Brillouin
+    zone and its corner and face points.
+
+    >>> w = lattice_omega_max("sc", 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.5)
+    >>> round(w, 6)  # a chain per axis: omega_max = 2 sqrt(k/m)
+    2.0
+    """
+    if lattice not in LATTICES:
+        raise ValueError(f"lattice = {lattice!r} is not one of: {', '.join(LATTICES)}")
+    dirs, cell = LATTICES[lattice]
+    kaa = np.zeros((6, 6))
+    terms = []
+    for sign in (1.0, -1.0):
+        for n in dirs:
+            k = bond_stiffness_matrix(sign * n, kn, ks, kb, kt, lever, lever)
+            kaa += k[:6, :6]
+            terms.append((sign * n, k[:6, 6:]))
+    axis = np.linspace(-2.0 * math.pi / cell, 2.0 * math.pi / cell, grid)
+    q = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1).reshape(-1, 3)
+    dyn = np.broadcast_to(kaa.astype(complex), (len(q), 6, 6)).copy()
+    for a, kab in terms:
+        dyn += np.exp(1j * (q @ a))[:, None, None] * kab
+    scale = 1.0 / np.sqrt(np.array([mass] * 3 + [inertia] * 3))
+    dyn *= scale[None, :, None] * scale[None, None, :]
+    return float(math.sqrt(max(np.linalg.eigvalsh(dyn).max(), 0.0)))
+
+
+def lattice_limit(name: str, lattice: str, kn: float, ks: float, kb: float, kt: float,
+                  mass: float, inertia: float, lever: float, *, damping_ratio: float = 0.0,
+                  share: float = LATTICE_SHARE) -> Limit:
+    """The bonded lattice's critical step ``2 / omega_max`` (:func:`lattice_omega_max`), times
+    ``sqrt(1 + zeta**2) - zeta`` for a damping ratio ``zeta`` (the central-difference bound of
+    a damped oscillator), times ``share``.
+
+    >>> lim = lattice_limit("bond", "sc", 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.5, share=0.5)
+    >>> lim.bound_s, lim.dt_s
+    (1.0, 0.5)
+    """
+    check_number("damping_ratio", damping_ratio, lo=0.0)
+    w = lattice_omega_max(lattice, kn, ks, kb, kt, mass, inertia, lever)
+    if w <= 0.0:
+        raise ValueError("the lattice has no stiffness: give kn > 0")
+    bound = 2.0 / w * (math.sqrt(1.0 + damping_ratio**2) - damping_ratio)
+    return Limit(name, share * bound, bound,
+                 f"2/omega_max of the {lattice} bonded lattice x (sqrt(1+z^2)-z), z = "
+                 f"{damping_ratio:.3g}, x {share}")
 
 
 def propose(limits: list[Limit], user_dt_s: float | None = None) -> TimestepChoice:

@@ -19,7 +19,7 @@ from lmpdem import runner
 from lmpdem.logparse import parse_log
 from lmpdem.runfolder import RunFolder
 
-CYLINDER = {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 1000.0, "restart_every": 2000}
+CYLINDER = {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 500.0, "restart_every": 2000}
 SPECIMEN = {"gradation": "AC-16", "specimen_diameter_m": 0.03, "specimen_height_m": 0.03,
             "column_height_m": 0.06, "hold_max_time_s": 0.01, "seed": 2}
 
@@ -142,7 +142,7 @@ def test_mortar_cylinder_killed_twice_resumes_to_the_uninterrupted_peak(tmp_path
 @pytest.mark.engine
 def test_specimen_with_aggregates_resumes_its_rigid_bodies(tmp_path):
     spec = runner.run("specimen", SPECIMEN, out=tmp_path / "spec", progress=False)
-    params = {"specimen": str(spec.run_dir), "rate_speedup": 1000.0, "restart_every": 2000}
+    params = {"specimen": str(spec.run_dir), "rate_speedup": 1000.0, "restart_every": 1000}
     ref = runner.run("uniaxial", params, out=tmp_path / "ref", progress=False)
     sets = [x for k, v in params.items() for x in ("--set", f"{k}={v}")]
     man = _kill_resume_twice(tmp_path / "killed", sets)

@@ -56,7 +56,7 @@ def test_case_runs_stably(outcomes, name):
 
 def test_stiff_burgers_springs_lower_the_step(outcomes):
     assert outcomes["stiff_burgers_x1e3"]["timestep_s"] < outcomes["reference"]["timestep_s"]
-    assert outcomes["stiff_burgers_x1e3"]["binding_limit"] == "bond burgers"
+    assert outcomes["stiff_burgers_x1e3"]["binding_limit"] == "bond burgers lattice"
 
 
 def test_highest_rate_is_flagged_not_quasi_static(outcomes):

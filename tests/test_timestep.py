@@ -38,3 +38,51 @@ def test_binding_limit_recorded_and_user_warning(caplog):
 def test_zero_timestep_rejected():
     with pytest.raises(InputError, match="timestep_s = 0"):
         propose([spring_limit(1.0, 1.0)], user_dt_s=0.0)
+
+
+def _periodic_sc_omega_max(n, kn, ks, kb, kt, m, inertia, lever):
+    """Highest frequency of an n x n x n periodic sc lattice, assembled bond by bond."""
+    import itertools
+
+    import numpy as np
+
+    from lmpdem.timestep import bond_stiffness_matrix
+
+    index = {c: i for i, c in enumerate(itertools.product(range(n), repeat=3))}
+    k = np.zeros((6 * len(index),) * 2)
+    for c, i in index.items():
+        for axis in range(3):
+            nb = list(c)
+            nb[axis] = (nb[axis] + 1) % n
+            dofs = [*range(6 * i, 6 * i + 6), *range(6 * index[tuple(nb)],
+                                                     6 * index[tuple(nb)] + 6)]
+            k[np.ix_(dofs, dofs)] += bond_stiffness_matrix(np.eye(3)[axis], kn, ks, kb, kt,
+                                                           lever, lever)
+    s = 1.0 / np.sqrt(np.tile([m] * 3 + [inertia] * 3, len(index)))
+    return math.sqrt(np.linalg.eigvalsh(k * s[:, None] * s[None, :]).max())
+
+
+@pytest.mark.parametrize("springs", [(1.3, 0.45, 0.2, 0.1), (1.0, 0.36, 0.0, 0.0),
+                                     (1.0, 0.0, 0.5, 0.5)])
+def test_lattice_bound_equals_an_assembled_periodic_lattice(springs):
+    # the Bloch-wave maximum over the zone is the largest eigenvalue of the whole stiffness
+    # matrix of a periodic lattice assembled from the same 12 x 12 bond matrices
+    from lmpdem.timestep import lattice_omega_max
+
+    args = (*springs, 1.0, 0.1, 0.5)
+    assert lattice_omega_max("sc", *args) == pytest.approx(_periodic_sc_omega_max(4, *args),
+                                                           rel=1e-9)
+
+
+def test_lattice_bound_orders_and_damping():
+    from lmpdem.timestep import lattice_limit, lattice_omega_max
+
+    args = (1.0, 0.4, 0.05, 0.05, 1.0, 0.1, 0.5)
+    # more neighbours, higher frequency: sc (6) < bcc (8) < fcc (12)
+    w = [lattice_omega_max(lat, *args) for lat in ("sc", "bcc", "fcc")]
+    assert w[0] < w[1] < w[2]
+    undamped = lattice_limit("b", "sc", *args, share=1.0)
+    damped = lattice_limit("b", "sc", *args, damping_ratio=0.3, share=1.0)
+    assert damped.bound_s / undamped.bound_s == pytest.approx(math.sqrt(1.09) - 0.3)
+    with pytest.raises(ValueError, match="lattice"):
+        lattice_omega_max("hcp", *args)

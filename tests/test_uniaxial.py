@@ -61,11 +61,11 @@ def test_resume_deck_sets_up_what_the_first_segment_had(specimen, tmp_path):
     only_fresh = [c for c in fresh if c not in resumed]
     only_resumed = [c for c in resumed if c not in fresh]
     segment = ("fix curve", "variable peak ")  # its own curve file; the running peak so far
-    assert all(c.startswith(restored) for c in only_fresh if "rigid/small" not in c
+    assert all(c.startswith(restored) for c in only_fresh if "fix bodies" not in c
                and not c.startswith(segment)), only_fresh
     assert only_resumed[0] == "read_restart restart.a.bin"
     assert [c for c in only_resumed[1:] if not c.startswith(segment)] == (
-        ["fix bodies aggregate rigid/small molecule infile restart.a.bin.rigid"]
+        ["fix bodies aggregate rigid molecule reinit no infile restart.a.bin.rigid"]
         if specimen == "bodies" else [])
     assert "stress_strain.2.txt" in next(c for c in only_resumed if c.startswith("fix curve"))
     for must in ("pair_style granular", "comm_modify vel yes", "neighbor", "neigh_modify",

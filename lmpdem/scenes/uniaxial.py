@@ -37,11 +37,18 @@ from ..engine import STOP_NAME
 from ..errors import InputError, RunFolderError
 from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
 from ..params import Params, param
-from ..plugin import burgers_timestep_limit
-from ..specimen.datafile import largest_body_extent_m
+from ..plugin import burgers_lattice_limit
 from ..specimen.folder import INFILE, SpecimenFiles, load_specimen, mortar_density
 from ..specimen.mortar import mortar_cylinder
-from ..timestep import hertz_limit, propose, rayleigh_limit
+from ..timestep import (
+    CONTACT_OVERLAP_SHARE,
+    Limit,
+    hertz_limit,
+    hertz_mindlin_tangent,
+    propose,
+    rayleigh_limit,
+    tsuji_damping_ratio,
+)
 from .base import AnyParams, Outcome, Prepared, Results, Scene
 
 log = logging.getLogger(__name__)
@@ -101,6 +108,26 @@ class UniaxialParams(Params):
     thermo_every: int = param(1000, doc="steps between thermo lines", lo=1)
 
 
+def bond_lattice_limit(coeffs: dict[str, float], mats: Any, mass_kg: float, radius_m: float,
+                       lattice: str, restitution: float) -> Limit:
+    """The critical step of the specimen's bonded mortar lattice (docs/engine.md, time step):
+    the ``burgers`` bonds of every sphere to its lattice neighbours, with the Hertz-Mindlin
+    contact that acts beside each bond added at an overlap of ``CONTACT_OVERLAP_SHARE`` of the
+    diameter (the stiffer of mortar-mortar and mortar-aggregate) and its Tsuji damping."""
+    m, a = mats.mortar, mats.limestone
+    e_mm = 1.0 / (2.0 * (1.0 - m.nu**2) / m.E)
+    e_ma = 1.0 / ((1.0 - m.nu**2) / m.E + (1.0 - a.nu**2) / a.E)
+    g = {"mortar": m.E / (2.0 * (1.0 + m.nu)), "aggregate": a.E / (2.0 * (1.0 + a.nu))}
+    g_mm = 1.0 / (2.0 * 2.0 * (2.0 - m.nu) / g["mortar"])
+    g_ma = 1.0 / (2.0 * (2.0 - m.nu) / g["mortar"] + 2.0 * (2.0 - a.nu) / g["aggregate"])
+    kn, ks = hertz_mindlin_tangent(max(e_mm, e_ma), max(g_mm, g_ma), radius_m / 2.0,
+                                   CONTACT_OVERLAP_SHARE * 2.0 * radius_m)
+    bond_kn = coeffs["Kmn"] + coeffs["pb_kn"] * math.pi * (coeffs["lambda"] * radius_m) ** 2
+    zeta = tsuji_damping_ratio(restitution, kn, kn + bond_kn)
+    return burgers_lattice_limit(coeffs, mass_kg, radius_m, lattice, contact_kn=kn,
+                                 contact_ks=ks, damping_ratio=zeta)
+
+
 def _specimen(p: UniaxialParams) -> SpecimenFiles:
     if p.specimen:
         return load_specimen(p.specimen)
@@ -126,10 +153,10 @@ class UniaxialScene(Scene):
         H, D = float(meta["height_m"]), float(meta["diameter_m"])
         has_bodies = spec.infile is not None
         files: dict[str, str | bytes] = {**spec.files()}
+        # ghosts as far as contacts and bonds reach: the bodies are `fix rigid` (global sums),
+        # which needs no ghost of a whole body (docs/scaling.md)
         cutoff = 2.5 * d
         if spec.infile is not None:  # has_bodies, written out so mypy knows infile is a str
-            # ghost atoms must reach across the largest rigid body (docs/engine.md)
-            cutoff = max(cutoff, largest_body_extent_m(spec.data) + 2.0 * d)
             if p.mass_scale != 1.0:
                 files[INFILE] = scale_infile_masses(spec.infile, p.mass_scale)
         v = p.platen_speed_lab_m_s * p.rate_speedup
@@ -137,7 +164,8 @@ class UniaxialScene(Scene):
         for k in ("Cmn", "Ckn", "Cms", "Cks"):
             coeffs[k] = coeffs[k] / p.rate_speedup
         m_sphere = rho * 4.0 / 3.0 * math.pi * r**3
-        limits = [burgers_timestep_limit(coeffs, m_sphere, r, r, bonds_per_sphere=12),
+        limits = [bond_lattice_limit(coeffs, mats, m_sphere, r, str(meta.get("lattice", "fcc")),
+                                     p.restitution),
                   rayleigh_limit(r, rho, mats.mortar.E, mats.mortar.nu),
                   hertz_limit(r, rho, mats.mortar.E, mats.mortar.nu, max(v, 1e-6))]
         ts = propose(limits, p.timestep_s)
@@ -306,7 +334,7 @@ def joined_curve(run_dir: Path, upto_step: int | None = None) -> np.ndarray:
 
 
 def rigid_file_step(path: Path) -> int | None:
-    """The time step in the header of a ``fix rigid/small`` state file (None if unreadable)."""
+    """The time step in the header of a ``fix rigid`` state file (None if unreadable)."""
     try:
         with open(path) as fh:
             head = fh.readline()

@@ -17,7 +17,7 @@ from io import StringIO
 
 import numpy as np
 
-__all__ = ["data_text", "atoms_table", "largest_body_extent_m"]
+__all__ = ["data_text", "atoms_table"]
 
 
 def data_text(
@@ -69,17 +69,3 @@ def atoms_table(data: str) -> np.ndarray:
     end = body.find("\n\n", 1)
     block = body[: end if end > 0 else None].strip()
     return np.array(block.split(), dtype=float).reshape(-1, 8)
-
-
-def largest_body_extent_m(data: str) -> float:
-    """The largest distance between two sphere surfaces of one rigid body (0 without bodies):
-    LAMMPS needs a ghost cut-off above it."""
-    t = atoms_table(data)
-    mol = t[:, 1].astype(int)
-    best = 0.0
-    for m in np.unique(mol[mol > 0]):
-        pts = t[mol == m, 5:8]
-        c = pts.mean(axis=0)
-        reach = np.linalg.norm(pts - c, axis=1).max()
-        best = max(best, 2.0 * reach + t[mol == m, 3].max())
-    return float(best)
