@@ -4,14 +4,39 @@ Each ladder varies one setting (e.g. ``rate_speedup``) while the others stay at 
 values; the reference of a ladder is its most expensive point (most atom-steps) unless one is
 named. For every point: wall time of the LAMMPS run, atom-steps and atom-steps per second, and
 the relative deviation of each metric (peak stress for ``uniaxial``, porosity for packing
-scenes) from the ladder's reference. The recommended value of a ladder is the cheapest one for
-which it *and every more expensive point* stay within the tolerance (5 %); the recommended
-setting combines the ladders' recommendations, is run once more and compared to the most
-expensive run of the whole study (:func:`errortime`, verification).
+scenes) from the ladder's reference.
+
+Noise floor. A granular test is chaotic: a perturbation of no physical meaning moves its
+result. After the ladder, the reference of every ladder is run ``noise_runs`` more times
+(default 2) with its ``timestep_factor`` multiplied by ``1 + k 1e-5``, k = +1, -1, +2, -2, ...
+(folders ``noise_<the reference's changes>_timestep_factor-<value>``, reused like every other
+point; a scene without ``timestep_factor``, or a point whose ``timestep_s`` is set, perturbs
+``timestep_s`` the same way, and a scene with neither is refused before any run). Per metric
+the noise floor is the largest ``|relative deviation|`` of those runs from the reference
+(:func:`noise_floor`; also the standard deviation over the reference and its noise runs).
+
+Recommendation. The rule: a point whose deviation is within the noise floor
+(``|dev| <= floor``) is indistinguishable from the reference. A point is acceptable when on
+every metric its deviation is within the tolerance (5 %) *or* within the noise floor, and it
+is quasi-static when the scene reports it; the recommended value of a ladder is the cheapest
+one for which it *and every more expensive point* are acceptable. (Within-noise acceptance
+matters only when the floor exceeds the tolerance: then the tolerance cannot be resolved by
+this test and a note says so.) The recommended setting combines the ladders'
+recommendations, is run once more and compared with the most expensive run of the whole
+study by the same rule (:func:`errortime`, verification).
+
+Zero limit (Richardson). For a ladder over ``rate_speedup`` (or ``timestep_factor``) each
+metric is fitted with ``f(r) = f0 + c r^p`` through the three smallest values of the ladder
+(``p`` solved from the two differences, any spacing), or, with only two points, a straight
+line (``p = 1`` assumed); the estimate ``f0`` of the r -> 0 limit gives the reference's own
+error ``(f_ref - f0) / f0`` (:func:`zero_limit`). It is "not resolved" (with the reason, no
+number) when a difference between neighbouring points is within the noise floor, the points
+are not monotone, ``p`` falls outside [0.25, 4] or ``f0`` changes sign.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -33,9 +58,45 @@ from .points import (
 )
 
 TOLERANCE = 0.05
+NOISE_RUNS = 2           # extra runs of each ladder's reference (0: no noise floor)
+MAX_NOISE_RUNS = 20
+NOISE_STEP = 1e-5        # the noise runs' time step factor x (1 + k NOISE_STEP)
+ZERO_LIMIT_KEYS = ("rate_speedup", "timestep_factor")  # ladders whose -> 0 limit is exact
+P_RANGE = (0.25, 4.0)    # powers p believed in a zero-limit fit (viscous 1, inertial 2)
 DEFAULT_METRICS = {"uniaxial": ("peak_stress_Pa",), "triaxial": ("porosity",),
                    "biaxial": ("porosity",)}
 FALLBACK_METRICS = ("peak_stress_Pa", "porosity")
+
+
+@dataclass
+class NoiseFloor:
+    """The noise runs of one reference point and, per metric, the spread they show."""
+
+    reference: str                       # the reference's folder
+    key: str                             # the perturbed parameter
+    runs: list[Point]
+    floor: dict[str, float | None] = field(default_factory=dict)  # max |rel. deviation|
+    std: dict[str, float | None] = field(default_factory=dict)    # rel. std incl. reference
+    deviations: dict[str, dict[str, float | None]] = field(default_factory=dict)  # per run
+
+    def measure(self, ref: Point, metrics: Sequence[str]) -> None:
+        """Fill ``floor``, ``std`` and ``deviations`` from the finished runs."""
+        done = [p for p in self.runs if p.status == COMPLETE]
+        for p in done:
+            self.deviations[p.name] = {m: _rel(p.values.get(m), ref.values.get(m))
+                                       for m in metrics}
+        for m in metrics:
+            self.floor[m], self.std[m] = noise_floor(ref.values.get(m),
+                                                     [p.values.get(m) for p in done])
+
+    def to_dict(self, metrics: Sequence[str]) -> dict[str, Any]:
+        return {"reference": self.reference, "perturbed": self.key, "step": NOISE_STEP,
+                "complete": sum(p.status == COMPLETE for p in self.runs),
+                "floor": self.floor, "std": self.std,
+                "runs": [{"folder": p.name, "k": p.value, self.key: p.params[self.key],
+                          "status": p.status, "wall_s": p.wall_s,
+                          "values": {m: p.values.get(m) for m in metrics},
+                          "deviation": self.deviations.get(p.name)} for p in self.runs]}
 
 
 @dataclass
@@ -56,6 +117,27 @@ class ErrorTimeStudy:
     verification: dict[str, Any] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     require_quasi_static: bool = True
+    noise_runs: int = 0
+    noise: dict[str, NoiseFloor] = field(default_factory=dict)  # ladder key -> its reference's
+    # ladder key -> metric -> zero_limit() record (ladders over ZERO_LIMIT_KEYS)
+    zero_limits: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
+
+    def floor_of(self, key: str, metric: str) -> float | None:
+        """The noise floor of ``metric`` on ladder ``key`` (None: not measured)."""
+        nf = self.noise.get(key)
+        return nf.floor.get(metric) if nf is not None else None
+
+    def within_noise(self, key: str, name: str, metric: str) -> bool | None:
+        """``|deviation| <= noise floor`` of point ``name`` on ladder ``key`` (None: unknown)."""
+        d = self.deviations.get(f"{key}:{name}", {}).get(metric)
+        f = self.floor_of(key, metric)
+        return None if d is None or f is None else abs(d) <= f
+
+    def deviation_over_noise(self, key: str, name: str, metric: str) -> float | None:
+        """``|deviation| / noise floor`` (None: unknown, or a floor of 0)."""
+        d = self.deviations.get(f"{key}:{name}", {}).get(metric)
+        f = self.floor_of(key, metric)
+        return None if d is None or not f else abs(d) / f
 
     def to_dict(self) -> dict[str, Any]:
         rows = []
@@ -66,12 +148,20 @@ class ErrorTimeStudy:
                 r = p.row(self.metrics)
                 r.update(ladder=key, value=value, reference=(self.references.get(key) == name),
                          deviation={m: self.deviations.get(f"{key}:{name}", {}).get(m)
-                                    for m in self.metrics})
+                                    for m in self.metrics},
+                         noise_floor={m: self.floor_of(key, m) for m in self.metrics},
+                         deviation_over_noise={m: self.deviation_over_noise(key, name, m)
+                                               for m in self.metrics},
+                         within_noise={m: self.within_noise(key, name, m)
+                                       for m in self.metrics})
                 rows.append(r)
         return {"scene": self.scene, "base": self.base, "metrics": list(self.metrics),
                 "tolerance": self.tolerance,
                 "ladders": [{"key": lad.key, "values": list(lad.values)} for lad in self.ladders],
                 "references": self.references, "rows": rows,
+                "noise_runs": self.noise_runs,
+                "noise": {k: nf.to_dict(self.metrics) for k, nf in self.noise.items()},
+                "zero_limit": self.zero_limits,
                 "recommended": self.recommended,
                 "recommended_estimated_deviation": self.recommended_estimate,
                 "verification": self.verification, "notes": self.notes}
@@ -87,6 +177,180 @@ class ErrorTimeStudy:
     _ladder_values: dict[str, list[Any]] = field(default_factory=dict, repr=False)
     _order: dict[str, list[Any]] = field(default_factory=dict, repr=False)  # costliest first
 
+
+# ----------------------------------------------------------------------------- noise floor
+
+def noise_ks(n: int) -> list[int]:
+    """The k of ``n`` noise runs: +1, -1, +2, -2, ...
+
+    >>> noise_ks(3)
+    [1, -1, 2]
+    """
+    return [(i // 2 + 1) * (1 if i % 2 == 0 else -1) for i in range(n)]
+
+
+def noise_key(scene: Any, full: dict[str, Any]) -> str:
+    """The parameter the noise runs of a point perturb: ``timestep_factor``, or ``timestep_s``
+    when the point sets the step itself (then the factor is not used) or the scene has no
+    factor. A :class:`ConfigError` naming ``--noise-runs`` when the scene has neither."""
+    known = {f.name for f in dataclasses.fields(scene.Params)}
+    if "timestep_factor" in known and full.get("timestep_s") is None:
+        return "timestep_factor"
+    if "timestep_s" in known and full.get("timestep_s") is not None:
+        return "timestep_s"
+    how = ("set its time step (--set timestep_s=S, e.g. the `timestep` line of a run's in.lmp) "
+           "so the noise runs perturb that" if "timestep_s" in known else
+           "it has no time-step parameter either")
+    raise ConfigError(f"--noise-runs: the noise runs multiply the reference's timestep_factor by "
+                      f"(1 + k {NOISE_STEP:g}), a perturbation of no physical meaning; scene "
+                      f"{scene.name!r} has no timestep_factor: {how}, or give --noise-runs 0.")
+
+
+def plan_noise(scene: str, ref: Point, n: int) -> list[Point]:
+    """The ``n`` noise runs of ``ref``: its parameters with the time step factor (or the
+    step, :func:`noise_key`) x (1 + k 1e-5), k from :func:`noise_ks`; each run's folder is
+    ``noise_`` + the usual name of its changes, its ``value`` is k. Checked against the
+    parameter ranges.
+
+    >>> [p.name for p in plan_noise("uniaxial", Point("base", {}, {}), 2)]
+    ['noise_timestep_factor-1.00001', 'noise_timestep_factor-0.99999']
+    """
+    from ..scenes import get_scene
+
+    sc = get_scene(scene)
+    key = noise_key(sc, resolved_params(sc, ref.params, ref.name))
+    v0 = float(resolved_params(sc, ref.params, ref.name)[key])
+    pts = []
+    for k in noise_ks(n):
+        v = v0 * (1.0 + k * NOISE_STEP)
+        params, changes = {**ref.params, key: v}, {**ref.changes, key: v}
+        pt = Point("noise_" + folder_name(changes), params, changes, "noise", k)
+        resolved_params(sc, params, f"noise run {pt.name}")  # in range (e.g. factor <= 10)
+        pts.append(pt)
+    if len({p.name for p in pts}) != len(pts):
+        raise ConfigError(f"--noise-runs {n}: the perturbed values of {key} around {v0!r} give "
+                          "the same folder name twice; give fewer noise runs.")
+    return pts
+
+
+def noise_floor(ref_value: Any, noise_values: Sequence[Any]) -> tuple[float | None,
+                                                                      float | None]:
+    """``(floor, std)`` of one metric: the largest ``|relative deviation|`` of the noise runs
+    from the reference, and the sample standard deviation of the reference and the noise runs
+    over ``|reference|``; ``(None, None)`` without a comparable value.
+
+    >>> f, s = noise_floor(100.0, [101.0, 98.0]); round(f, 6), round(s, 6)
+    (0.02, 0.015275)
+    """
+    devs = [d for d in (_rel(v, ref_value) for v in noise_values) if d is not None]
+    if not devs:
+        return None, None
+    xs = [0.0, *devs]
+    mean = sum(xs) / len(xs)
+    return max(abs(d) for d in devs), math.sqrt(sum((x - mean) ** 2 for x in xs) / (len(xs) - 1))
+
+
+# ----------------------------------------------------------------------------- zero limit
+
+def _power_ratio(p: float, a: float, b: float) -> float:
+    """``(r3^p - r2^p) / (r2^p - r1^p)`` with ``a = ln(r3/r2)``, ``b = ln(r2/r1)``."""
+    if abs(p) < 1e-12:
+        return a / b
+    return math.exp(p * b) * math.expm1(p * a) / math.expm1(p * b)
+
+
+def _solve_power(x: Sequence[float], q: float, lo: float = -20.0, hi: float = 50.0
+                 ) -> float | None:
+    """The p with ``(x3^p - x2^p) / (x2^p - x1^p) = q`` (increasing in p), by bisection;
+    None when outside [lo, hi]."""
+    a, b = math.log(x[2] / x[1]), math.log(x[1] / x[0])
+    if not (_power_ratio(lo, a, b) <= q <= _power_ratio(hi, a, b)):
+        return None
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if _power_ratio(mid, a, b) < q:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-12:
+            break
+    return 0.5 * (lo + hi)
+
+
+def zero_limit(xs: Sequence[float], fs: Sequence[float], *, noise_floor: float | None = None,
+               reference_value: float | None = None, key: str = "x") -> dict[str, Any]:
+    """Richardson estimate of the ``x -> 0`` limit ``f0`` of ``f(x) = f0 + c x^p``.
+
+    Through the three smallest ``xs`` (any spacing; ``p`` solved from the ratio of the two
+    differences), or a straight line through two (``p = 1`` assumed). ``resolved`` is False,
+    with the ``reason`` and no number, when a difference of neighbouring points is within
+    ``noise_floor`` (relative to ``reference_value``, default the smallest x's value), the
+    points are not monotone, ``p`` is outside :data:`P_RANGE`, or ``f0`` has another sign than
+    the points. ``reference_error = (reference_value - f0) / |f0|``.
+
+    >>> r = zero_limit([1, 2, 4], [3.0 + 0.5 * x**2 for x in (1, 2, 4)])
+    >>> round(r["f0"], 9), round(r["p"], 6), r["method"]
+    (3.0, 2.0, 'three points, p solved')
+    >>> zero_limit([1, 2, 4], [3.0, 4.0, 3.5])["reason"]
+    'not monotone in x: f = 3, 4, 3.5 at x = 1, 2, 4'
+    """
+    pts = sorted((float(x), float(f)) for x, f in zip(xs, fs, strict=True))[:3]
+    x, f = [a for a, _ in pts], [b for _, b in pts]
+    rec: dict[str, Any] = {"limit": f"{key} -> 0", "x": x, "f": f, "resolved": False,
+                           "reason": None, "method": None, "f0": None, "p": None, "c": None,
+                           "reference_error": None, "noise_floor": noise_floor,
+                           "noise_checked": noise_floor is not None}
+
+    def refuse(reason: str) -> dict[str, Any]:
+        rec["reason"] = reason
+        return rec
+
+    if len(pts) < 2:
+        return refuse(f"{len(pts)} complete point(s); the fit needs two or more")
+    if not all(math.isfinite(v) for v in (*x, *f)) or x[0] <= 0 or len(set(x)) < len(x):
+        return refuse(f"{key} values must be distinct and positive, values finite")
+    ref = reference_value if reference_value is not None and math.isfinite(reference_value) \
+        else None
+    scale = abs(ref if ref else f[0])
+    if scale == 0.0:
+        return refuse("the reference value is 0: no relative error")
+    diffs = [f[i + 1] - f[i] for i in range(len(f) - 1)]
+    xs_text, fs_text = ", ".join(f"{v:g}" for v in x), ", ".join(f"{v:.4g}" for v in f)
+    if noise_floor is not None:
+        for i, d in enumerate(diffs):
+            if abs(d) / scale <= noise_floor:
+                return refuse(f"{key} {x[i]:g} and {x[i + 1]:g} differ by "
+                              f"{100 * abs(d) / scale:.3g} %, within the noise floor "
+                              f"{100 * noise_floor:.3g} %: the dependence on {key} is not "
+                              "resolved above the noise")
+    if len(pts) == 2:
+        if diffs[0] == 0.0:
+            return refuse(f"f is the same at {key} = {xs_text}: nothing to extrapolate")
+        p, method = 1.0, "two points, p = 1 assumed (linear)"
+    else:
+        if diffs[0] == 0.0 or diffs[1] == 0.0 or (diffs[0] > 0) != (diffs[1] > 0):
+            return refuse(f"not monotone in {key}: f = {fs_text} at {key} = {xs_text}")
+        solved = _solve_power(x, diffs[1] / diffs[0])
+        if solved is None or not (P_RANGE[0] <= solved <= P_RANGE[1]):
+            got = "beyond [-20, 50]" if solved is None else f"{solved:.3g}"
+            why = (" (not positive: the differences do not shrink towards the limit)"
+                   if solved is not None and solved <= 0 else "")
+            return refuse(f"the fitted power p = {got}{why} is outside "
+                          f"[{P_RANGE[0]:g}, {P_RANGE[1]:g}] (f = {fs_text} at {key} = "
+                          f"{xs_text})")
+        p, method = solved, "three points, p solved"
+    c = diffs[0] / (x[1] ** p - x[0] ** p)
+    f0 = f[0] - c * x[0] ** p
+    if f0 == 0.0 or (f0 > 0) != (f[0] > 0):
+        return refuse(f"the extrapolated f0 = {f0:.4g} has another sign than the points "
+                      f"(f = {fs_text} at {key} = {xs_text})")
+    rec.update(resolved=True, method=method, f0=f0, p=p, c=c)
+    if ref is not None:
+        rec["reference_error"] = (ref - f0) / abs(f0)
+    return rec
+
+
+# ----------------------------------------------------------------------------- the study
 
 def plan_errortime(scene: str, ladders: Sequence[Ladder], base: dict[str, Any] | None = None,
                    *, prepare: bool = True) -> tuple[list[Point], dict[str, list[str]]]:
@@ -135,8 +399,9 @@ def default_metrics(scene: str, values: dict[str, Any] | None = None) -> tuple[s
 def errortime(scene: str, ladders: Sequence[Ladder], base: dict[str, Any] | None = None, *,
               out: str | Path, reference: dict[str, Any] | None = None,
               tolerance: float = TOLERANCE, metrics: Sequence[str] | None = None, np: int = 1,
-              reuse: bool = True, verify: bool = True, write_only: bool = False,
-              summarize_only: bool = False, progress: bool | None = None) -> ErrorTimeStudy:
+              noise_runs: int = NOISE_RUNS, reuse: bool = True, verify: bool = True,
+              write_only: bool = False, summarize_only: bool = False,
+              progress: bool | None = None) -> ErrorTimeStudy:
     """Run the ladders, compare each point with its ladder's reference, recommend a setting.
 
     Args:
@@ -144,12 +409,16 @@ def errortime(scene: str, ladders: Sequence[Ladder], base: dict[str, Any] | None
         reference: ``{key: value}``: the reference point of that ladder (default: the point
             with the most atom-steps, i.e. the most expensive).
         tolerance: largest relative deviation of every metric accepted (0.05 = 5 %).
+        noise_runs: extra runs of each ladder's reference with the time step factor x
+            (1 + k 1e-5) (:func:`plan_noise`), after the ladder; their spread is the noise
+            floor. 0: none. With ``write_only`` they are written for the ladders whose
+            reference is known (named, or every point of the ladder complete already).
         verify: run the combined recommendation once and compare it with the most expensive
             run of the study.
 
     Raises:
         ConfigError / InputError: unknown key, empty ladder, value out of range, a reference
-            value not on its ladder — before any run.
+            value not on its ladder, noise runs the scene cannot perturb — before any run.
 
     >>> errortime("uniaxial", [Ladder("no_such_key", (1, 2))], out="runs/x")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
@@ -158,6 +427,10 @@ def errortime(scene: str, ladders: Sequence[Ladder], base: dict[str, Any] | None
     """
     if not (0.0 < tolerance < 1.0):
         raise InputError(f"tolerance = {tolerance!r} is outside (0, 1); give e.g. 0.05 for 5 %.")
+    if isinstance(noise_runs, bool) or not isinstance(noise_runs, int) or not (
+            0 <= noise_runs <= MAX_NOISE_RUNS):
+        raise InputError(f"noise_runs (--noise-runs) = {noise_runs!r} is outside the allowed "
+                         f"range [0, {MAX_NOISE_RUNS}]; give e.g. 2, or 0 for no noise floor.")
     reference = dict(reference or {})
     base = dict(base or {})
     for key, v in reference.items():
@@ -169,19 +442,29 @@ def errortime(scene: str, ladders: Sequence[Ladder], base: dict[str, Any] | None
             raise ConfigError(f"--reference {key}={fmt_value(v)} is not on the ladder "
                               f"{key}={','.join(map(fmt_value, lad.values))}.")
     points, names = plan_errortime(scene, ladders, base, prepare=not summarize_only)
+    for p in points if noise_runs else ():  # any point may be the reference
+        plan_noise(scene, p, noise_runs)
     run_points(scene, points, out, np=np, reuse=reuse, write_only=write_only,
                summarize_only=summarize_only, progress=progress)
     by_name = {p.name: p for p in points}
     done = [p for p in points if p.status == COMPLETE]
     mets = tuple(metrics) if metrics else default_metrics(scene, done[0].values if done else None)
     st = ErrorTimeStudy(scene, base, list(ladders), mets, tolerance, points,
-                        _by_name=by_name, _ladder_names=names,
+                        noise_runs=noise_runs, _by_name=by_name, _ladder_names=names,
                         _ladder_values={lad.key: list(lad.values) for lad in ladders})
+    run = dict(np=np, reuse=reuse, write_only=write_only, summarize_only=summarize_only,
+               progress=progress)
     if write_only:
+        if noise_runs:
+            _noise(st, _known_references(st, reference), out, **run)
         st.notes.append("decks written only; run the folders (e.g. `lmpdem submit`), then "
                         "summarise with summarize_only / --summarize-only")
         return st
     _analyse(st, reference)
+    if noise_runs:
+        _noise(st, {k: by_name[n] for k, n in st.references.items()}, out, **run)
+    _recommend(st)
+    _zero_limits(st)
     if verify and st.recommended and not summarize_only:
         _verify(st, out, np=np, reuse=reuse, progress=progress)
         st.recommended_estimate = {m: sum(abs(_chosen_deviations(st, k).get(m) or 0.0)
@@ -189,7 +472,57 @@ def errortime(scene: str, ladders: Sequence[Ladder], base: dict[str, Any] | None
     return st
 
 
+def _known_references(st: ErrorTimeStudy, reference: dict[str, Any]) -> dict[str, Point]:
+    """Before the runs (``write_only``): the references known already: named ones, and the
+    costliest point of a ladder whose points are all complete; a note for the others."""
+    refs: dict[str, Point] = {}
+    for lad in st.ladders:
+        pts = list(zip(st.ladder_points(lad.key), lad.values, strict=False))
+        if lad.key in reference:
+            refs[lad.key] = next(p for p, v in pts if fmt_value(v) == fmt_value(reference[lad.key]))
+        elif all(p.status == COMPLETE for p, _ in pts):
+            refs[lad.key] = max((p for p, _ in pts), key=lambda p: p.atom_steps)
+        else:
+            st.notes.append(f"noise runs of ladder {lad.key} not written: its reference (the "
+                            "most expensive point) is known once its points ran; write again "
+                            f"after they ran, or name it with --reference {lad.key}=V")
+    return refs
+
+
+def _noise(st: ErrorTimeStudy, refs: dict[str, Point], out: str | Path, **run: Any) -> None:
+    """Plan, run (or write, or read back) the noise runs of each distinct reference in
+    ``refs`` and measure their noise floor (once per reference shared by ladders)."""
+    from ..scenes import get_scene
+
+    by_ref: dict[str, NoiseFloor] = {}
+    for key, ref in refs.items():
+        if ref.name not in by_ref:
+            runs = plan_noise(st.scene, ref, st.noise_runs)
+            run_points(st.scene, runs, out, **run)
+            sc = get_scene(st.scene)
+            nf = NoiseFloor(ref.name, noise_key(sc, resolved_params(sc, ref.params, ref.name)),
+                            runs)
+            if not run.get("write_only"):
+                nf.measure(ref, st.metrics)
+                bad = [f"{p.name} ({p.status}{': ' + p.error.splitlines()[0] if p.error else ''})"
+                       for p in runs if p.status != COMPLETE]
+                if bad:
+                    st.notes.append(f"noise runs of {ref.name} not complete: " + "; ".join(bad))
+            by_ref[ref.name] = nf
+        st.noise[key] = by_ref[ref.name]
+    for key, nf in st.noise.items():
+        for m, f in nf.floor.items():
+            if f is None:
+                st.notes.append(f"noise floor of {m} on ladder {key} not measured")
+            elif f > st.tolerance:
+                st.notes.append(f"the noise floor of {m} on ladder {key} ({100 * f:.3g} %) "
+                                f"exceeds the tolerance ({100 * st.tolerance:g} %): the test "
+                                "cannot resolve the tolerance; points within the noise floor "
+                                "count as indistinguishable from the reference")
+
+
 def _analyse(st: ErrorTimeStudy, reference: dict[str, Any]) -> None:
+    """Each ladder's reference and every point's deviation from it."""
     for lad in st.ladders:
         key = lad.key
         pts = list(zip(st.ladder_points(key), lad.values, strict=False))
@@ -212,25 +545,66 @@ def _analyse(st: ErrorTimeStudy, reference: dict[str, Any]) -> None:
         for p, _ in ok:
             st.deviations[f"{key}:{p.name}"] = {m: _rel(p.values.get(m), ref[0].values.get(m))
                                                 for m in st.metrics}
-        # cheapest value whose error and the error of every costlier point stay in tolerance
-        ordered = sorted(ok, key=lambda pv: -pv[0].atom_steps)
-        chosen = ref
-        for p, v in ordered:
-            if _acceptable(st, key, p):
-                chosen = (p, v)
+        st._order[key] = [v for _, v in sorted(ok, key=lambda pv: -pv[0].atom_steps)]
+
+
+def _recommend(st: ErrorTimeStudy) -> None:
+    """Per ladder: the cheapest value whose point and every costlier point are acceptable."""
+    for lad in st.ladders:
+        key = lad.key
+        if key not in st.references:
+            continue
+        by_value = {fmt_value(v): p for p, v in zip(st.ladder_points(key), lad.values,
+                                                     strict=False)}
+        chosen = next(v for v in lad.values if by_value[fmt_value(v)].name == st.references[key])
+        for v in st._order[key]:  # costliest first
+            if _acceptable(st, key, by_value[fmt_value(v)]):
+                chosen = v
             else:
                 break
-        st._order[key] = [v for _, v in ordered]
-        st.recommended[key] = chosen[1]
+        st.recommended[key] = chosen
         for m in st.metrics:
-            d = st.deviations[f"{key}:{chosen[0].name}"][m]
+            d = st.deviations[f"{key}:{by_value[fmt_value(chosen)].name}"][m]
             st.recommended_estimate[m] = st.recommended_estimate.get(m, 0.0) + abs(d or 0.0)
 
 
+def _zero_limits(st: ErrorTimeStudy) -> None:
+    """The zero limit of every metric on the ladders over :data:`ZERO_LIMIT_KEYS`."""
+    for lad in st.ladders:
+        if lad.key not in ZERO_LIMIT_KEYS or lad.key not in st.references:
+            continue
+        ref = st._by_name[st.references[lad.key]]
+        pts = [(float(v), p) for p, v in zip(st.ladder_points(lad.key), lad.values, strict=False)
+               if p.status == COMPLETE and isinstance(v, (int, float)) and not isinstance(v, bool)]
+        recs = {}
+        for m in st.metrics:
+            xy = [(x, float(p.values[m])) for x, p in pts if _finite(p.values.get(m))]
+            rv: Any = ref.values.get(m)
+            recs[m] = zero_limit([x for x, _ in xy], [y for _, y in xy],
+                                 noise_floor=st.floor_of(lad.key, m),
+                                 reference_value=float(rv) if _finite(rv) else None, key=lad.key)
+        st.zero_limits[lad.key] = recs
+
+
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _within(dev: dict[str, float | None], tolerance: float,
+            floors: dict[str, float | None]) -> bool:
+    """Every metric within the tolerance or within its noise floor (indistinguishable)."""
+    for m, d in dev.items():
+        f = floors.get(m)
+        if d is None or not (abs(d) <= tolerance or (f is not None and abs(d) <= f)):
+            return False
+    return True
+
+
 def _acceptable(st: ErrorTimeStudy, key: str, p: Point) -> bool:
-    """Within tolerance on every metric, and quasi-static when the scene reports it."""
-    dev = st.deviations[f"{key}:{p.name}"]
-    if not all(d is not None and abs(d) <= st.tolerance for d in dev.values()):
+    """Within tolerance (or the noise floor) on every metric, and quasi-static when the scene
+    reports it."""
+    floors = {m: st.floor_of(key, m) for m in st.metrics}
+    if not _within(st.deviations[f"{key}:{p.name}"], st.tolerance, floors):
         return False
     return not (st.require_quasi_static and p.values.get("quasi_static") is False)
 
@@ -251,12 +625,14 @@ def _verify(st: ErrorTimeStudy, out: str | Path, *, np: int, reuse: bool,
     chosen point deviates most one step towards its reference and run again."""
     done = [p for p in st.points if p.status == COMPLETE]
     ref = max(done, key=lambda p: p.atom_steps)
+    # the noise floor of that run, when it is a ladder's reference with noise runs
+    nf = next((nf for nf in st.noise.values() if nf.reference == ref.name), None)
+    floors = dict(nf.floor) if nf is not None else {}
     tried: list[dict[str, Any]] = []
     for _ in range(sum(len(v) for v in st._order.values()) + 1):
         pt = _combined_point(st, out, np=np, reuse=reuse, progress=progress)
         dev = {m: _rel(pt.values.get(m), ref.values.get(m)) for m in st.metrics}
-        ok = pt.status == COMPLETE and all(d is not None and abs(d) <= st.tolerance
-                                           for d in dev.values()) and not (
+        ok = pt.status == COMPLETE and _within(dev, st.tolerance, floors) and not (
             st.require_quasi_static and pt.values.get("quasi_static") is False)
         tried.append({"setting": dict(st.recommended), "folder": pt.name, "status": pt.status,
                       "deviation": dev, "quasi_static": pt.values.get("quasi_static"),
@@ -269,7 +645,7 @@ def _verify(st: ErrorTimeStudy, out: str | Path, *, np: int, reuse: bool,
             "wall_speedup_vs_reference": (ref.wall_s / pt.wall_s
                                           if pt.wall_s and pt.wall_s > 0 else None),
             "deviation": dev, "values": {m: pt.values.get(m) for m in st.metrics},
-            "within_tolerance": ok, "tried": tried}
+            "noise_floor": floors, "within_tolerance": ok, "tried": tried}
         if ok:
             return
         movable = [k for k, order in st._order.items()
