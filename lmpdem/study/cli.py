@@ -1,7 +1,7 @@
 """``lmpdem study``: error against run time, and parameter sweeps with replicate seeds.
 
     lmpdem study errortime SCENE --ladder KEY=V1,V2,... [--ladder ...] [--set KEY=V ...]
-                           --out DIR [--reference KEY=V] [--tolerance 0.05]
+                           --out DIR [--reference KEY=V] [--tolerance 0.05] [--noise-runs 2]
     lmpdem study sweep SCENE --vary KEY=V1,V2 [--vary ...] --seeds N [--set ...] --out DIR
 
 Every point is a run folder under DIR (``lmpdem status DIR``); the summary goes to
@@ -58,6 +58,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    "(default: peak_stress_Pa for uniaxial, porosity for packing)")
     e.add_argument("--no-verify", action="store_true", help="do not run the combined "
                    "recommended setting")
+    e.add_argument("--noise-runs", type=int, default=2, metavar="N",
+                   help="extra runs of each ladder's reference with timestep_factor x "
+                   "(1 + k 1e-5), k = +1, -1, +2, ...: their largest deviation is the noise "
+                   "floor; a point within it is indistinguishable from the reference "
+                   "(default 2; 0: none)")
     s = sub.add_parser("sweep", help="parameter study with replicate seeds (mean, std, 95 %% CI)")
     _common(s)
     s.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
@@ -153,10 +158,13 @@ def run(args: argparse.Namespace) -> int:
         st = study.errortime(args.scene, ladders, base,
                              reference=study.parse_overrides(args.reference, "--reference"),
                              tolerance=args.tolerance, metrics=args.metric or None,
-                             verify=not args.no_verify, **common)
+                             verify=not args.no_verify, noise_runs=args.noise_runs, **common)
         if args.write_only:
-            print(f"{len(st.points)} run folders written under {args.out}; run them, then "
-                  f"`lmpdem study errortime ... --summarize-only`")
+            n_noise = sum(len(nf.runs) for nf in {id(nf): nf for nf in st.noise.values()}.values())
+            print(f"{len(st.points) + n_noise} run folders written under {args.out}; run them, "
+                  f"then `lmpdem study errortime ... --summarize-only`")
+            for n in st.notes:
+                print(f"note: {n}")
             return 0
         _refuse_empty_summary(args, st.points)
         paths = study.write_errortime(st, args.out)

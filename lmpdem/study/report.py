@@ -1,7 +1,8 @@
 """Reports of studies: plain-text tables, CSV, JSON and figures.
 
 Error against run time: :func:`write_errortime` (``errortime.{json,csv,png}``),
-:func:`errortime_table`, :func:`plot_errortime` (deviation against wall time per ladder).
+:func:`errortime_table` (with the noise floor, each deviation over it, and the zero limit),
+:func:`plot_errortime` (deviation against wall time per ladder, tolerance and noise bands).
 Sweeps and studies over specimens: :func:`write_sweep` (``sweep.{json,csv,png}``),
 :func:`sweep_table`, :func:`plot_sweep` (mean and 95 % CI per setting).
 """
@@ -18,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ..runfolder import COMPLETE, save_figure_atomic, write_atomic
-from .errortime import ErrorTimeStudy, default_metrics
+from .errortime import NOISE_STEP, ErrorTimeStudy, default_metrics
 from .points import Point, fmt_value
 from .sweep import SweepStudy, reached_stop
 
@@ -48,14 +49,17 @@ def _json_default(o: Any) -> Any:
 def _csv(rows: list[dict[str, Any]], metrics: Sequence[str]) -> str:
     cols = ["ladder", "value", "folder", "status", "reference", "wall_s", "atom_steps",
             "atom_steps_per_s", "steps", "n_atoms", "timestep_s", *metrics,
-            *[f"deviation_{m}" for m in metrics], "inertial_number", "quasi_static"]
+            *[f"deviation_{m}" for m in metrics], *[f"noise_floor_{m}" for m in metrics],
+            *[f"deviation_over_noise_{m}" for m in metrics],
+            *[f"within_noise_{m}" for m in metrics], "inertial_number", "quasi_static"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
     for r in rows:
         flat = dict(r)
         for m in metrics:
-            flat[f"deviation_{m}"] = (r.get("deviation") or {}).get(m)
+            for k in ("deviation", "noise_floor", "deviation_over_noise", "within_noise"):
+                flat[f"{k}_{m}"] = (r.get(k) or {}).get(m)
         w.writerow(["" if flat.get(c) is None else (f"{flat[c]:.6g}" if isinstance(flat[c], float)
                                                      else flat[c]) for c in cols])
     return buf.getvalue()
@@ -81,8 +85,14 @@ def plot_errortime(st: ErrorTimeStudy, path: Path) -> None:
             xs.append(p.wall_s)
             ys.append(100 * dev)
             labels.append(fmt_value(v))
-        ax.axhspan(-100 * st.tolerance, 100 * st.tolerance, color="0.9", zorder=0)
-        ax.plot(xs, ys, "o-", color="k")
+        ax.axhspan(-100 * st.tolerance, 100 * st.tolerance, color="0.9", zorder=0,
+                   label=f"tolerance +/-{100 * st.tolerance:g} %")
+        floor = st.floor_of(lad.key, st.metrics[0])
+        if floor is not None:
+            nf = st.noise[lad.key]
+            ax.axhspan(-100 * floor, 100 * floor, color="tab:orange", alpha=0.35, zorder=1,
+                       label=f"noise floor +/-{100 * floor:.2g} % ({len(nf.deviations)} runs)")
+        ax.plot(xs, ys, "o-", color="k", zorder=3)
         for x, y, lab in zip(xs, ys, labels, strict=False):
             mark = " *" if fmt_value(st.recommended.get(lad.key)) == lab else ""
             ax.annotate(lab + mark, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
@@ -93,33 +103,43 @@ def plot_errortime(st: ErrorTimeStudy, path: Path) -> None:
         ax.set_title(lad.key, fontsize=10)
         ax.set_xlabel("LAMMPS wall time (s)")
         ax.set_ylabel(f"deviation of {st.metrics[0]} (%)")
+        ax.legend(fontsize=7, loc="best")
     fig.suptitle(f"{st.scene}: error against run time\n(grey band: +/-{100 * st.tolerance:g} %, "
-                 "* recommended)", fontsize=10)
+                 "orange: noise floor, * recommended)", fontsize=10)
     fig.tight_layout()
     save_figure_atomic(fig, path)
 
 
 def errortime_table(st: ErrorTimeStudy) -> str:
-    """A plain-text table of the study (one line per ladder point)."""
+    """A plain-text table of the study (one line per ladder point; ``/noise`` is
+    ``|deviation| / noise floor``, <= 1: indistinguishable from the reference), then per
+    ladder its noise floor and zero limit."""
     m0 = st.metrics
     head = f"{'ladder':<16} {'value':>8} {'status':<9} {'wall s':>8} {'atom-steps/s':>13} " + \
-        " ".join(f"{m:>16} {'dev %':>7}" for m in m0)
+        " ".join(f"{m:>16} {'dev %':>7} {'/noise':>6}" for m in m0)
     lines = [head, "-" * len(head)]
     for lad in st.ladders:
         for p, v in zip(st.ladder_points(lad.key), lad.values, strict=False):
-            ref = " (ref)" if st.references.get(lad.key) == p.name else ""
+            is_ref = st.references.get(lad.key) == p.name
+            ref = " (ref)" if is_ref else ""
             chosen = fmt_value(st.recommended.get(lad.key)) == fmt_value(v)
             rec = " <- recommended" if chosen else ""
+            within = [st.within_noise(lad.key, p.name, m) for m in m0]
+            noise = " (within noise)" if not is_ref and within and all(within) else ""
             cells = []
             for m in m0:
                 val = p.values.get(m)
                 dev = st.deviations.get(f"{lad.key}:{p.name}", {}).get(m)
                 dev_text = f"{100 * dev:+.2f}" if dev is not None else "-"
-                cells.append(f"{_num(val):>16} {dev_text:>7}")
+                cells.append(f"{_num(val):>16} {dev_text:>7} "
+                             f"{_ratio(st, lad.key, p.name, m):>6}")
             lines.append(f"{lad.key:<16} {fmt_value(v):>8} {p.status:<9} {_num(p.wall_s):>8} "
-                         f"{_num(p.atom_steps_per_s):>13} " + " ".join(cells) + ref + rec)
+                         f"{_num(p.atom_steps_per_s):>13} " + " ".join(cells) + ref + noise
+                         + rec)
+        lines += _noise_lines(st, lad.key) + _zero_limit_lines(st, lad.key)
     if st.recommended:
-        lines.append(f"recommended (error <= {100 * st.tolerance:g} % per ladder): "
+        lines.append(f"recommended (error <= {100 * st.tolerance:g} % or within the noise floor, "
+                     "per ladder): "
                      + ", ".join(f"{k}={fmt_value(v)}" for k, v in st.recommended.items()))
         est = ", ".join(f"{m} {100 * d:.2f} %" for m, d in st.recommended_estimate.items())
         lines.append(f"  summed deviations of the chosen points: {est}")
@@ -132,6 +152,49 @@ def errortime_table(st: ErrorTimeStudy) -> str:
                      f"{_num(v['speedup_vs_reference'])}x fewer atom-steps")
     lines += [f"note: {n}" for n in st.notes]
     return "\n".join(lines)
+
+
+def _ratio(st: ErrorTimeStudy, key: str, name: str, metric: str) -> str:
+    r = st.deviation_over_noise(key, name, metric)
+    if r is not None:
+        return f"{r:.2g}"
+    within = st.within_noise(key, name, metric)  # a floor of 0: only an equal value is within
+    return "-" if within is None else ("0" if within else "inf")
+
+
+def _noise_lines(st: ErrorTimeStudy, key: str) -> list[str]:
+    nf = st.noise.get(key)
+    if nf is None:
+        return []
+    ks = ", ".join(f"{p.value:+d}" for p in nf.runs)
+    done = len(nf.deviations)
+    head = (f"  noise floor of {key}: {done} of {len(nf.runs)} runs of {nf.reference} with "
+            f"{nf.key} x (1 + k {NOISE_STEP:g}), k = {ks}: ")
+    cells = [f"{m} {100 * f:.3g} % (std {_pct(nf.std.get(m))})" if f is not None else f"{m} -"
+             for m, f in nf.floor.items()] or ["-"]
+    return [head + ", ".join(cells)]
+
+
+def _zero_limit_lines(st: ErrorTimeStudy, key: str) -> list[str]:
+    recs = st.zero_limits.get(key)
+    if not recs:
+        return []
+    lines = [f"  zero limit ({key} -> 0, f = f0 + c {key}^p, Richardson):"]
+    for m, r in recs.items():
+        used = ", ".join(f"{x:g}" for x in r["x"])
+        if r["resolved"]:
+            caveat = "" if r["noise_checked"] else " (noise floor not measured: not checked)"
+            err = r["reference_error"]
+            lines.append(f"    {m}: f0 = {r['f0']:.4g}, p = {r['p']:.3g} ({r['method']}, "
+                         f"{key} {used}); reference error "
+                         f"{'-' if err is None else f'{100 * err:+.2f} %'}{caveat}")
+        else:
+            lines.append(f"    {m}: not resolved: {r['reason']}")
+    return lines
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.3g} %"
 
 
 def _num(x: Any) -> str:
