@@ -441,9 +441,16 @@ def errortime(scene: str, ladders: Sequence[Ladder], base: dict[str, Any] | None
         if fmt_value(v) not in map(fmt_value, lad.values):
             raise ConfigError(f"--reference {key}={fmt_value(v)} is not on the ladder "
                               f"{key}={','.join(map(fmt_value, lad.values))}.")
+    if noise_runs:  # any point may be a reference; cheap checks, before the scene's prepare()
+        from ..scenes import get_scene
+
+        check_keys(get_scene(scene), [lad.key for lad in ladders], "--ladder")
+        check_keys(get_scene(scene), base, "--set")
+    for lad in ladders if noise_runs else ():
+        for v in lad.values:
+            plan_noise(scene, Point(f"{lad.key}-{fmt_value(v)}", {**base, lad.key: v}, {}),
+                       noise_runs)
     points, names = plan_errortime(scene, ladders, base, prepare=not summarize_only)
-    for p in points if noise_runs else ():  # any point may be the reference
-        plan_noise(scene, p, noise_runs)
     run_points(scene, points, out, np=np, reuse=reuse, write_only=write_only,
                summarize_only=summarize_only, progress=progress)
     by_name = {p.name: p for p in points}
