@@ -3,7 +3,10 @@
     statistics (the method's published PGF/SAR fits, or ``--stats FILE`` from
     ``lmpdem shape analyze``) -> clumps -> graded specimen -> uniaxial compression to 80 %
     post-peak at the scene's default time scaling -> the same test at cheaper loading-rate
-    speed-ups -> stress-strain PNG, peak stress, and the error-against-run-time table and figure.
+    speed-ups, and twice more at the default with the time step factor x (1 +/- 1e-5) (the
+    noise floor of this chaotic test) -> stress-strain PNG, peak stress, and the
+    error-against-run-time table (each deviation against the noise floor, the zero-rate
+    limit) and figure.
 
 Pure Python over :func:`lmpdem.runner.run` and :func:`lmpdem.study.errortime`; every step is
 a normal run folder under ``OUT`` (``OUT/specimen``, ``OUT/uniaxial/<point>``), and the summary
@@ -11,7 +14,8 @@ goes to ``OUT/demo.json`` and ``OUT/demo.txt``. The demo replaces its own previo
 
 Sizes (the method's specimen is ``full``):
 
-* ``small`` (default): AC-16, 50 mm x 50 mm, about 5-10 minutes on 2 cores. AC-20 is not the
+* ``small`` (default): AC-16, 50 mm x 50 mm, about 10-15 minutes on 2 cores (the two noise
+  runs cost as much as the default test each, about as much as the whole ladder). AC-20 is not the
   small default because its 26.5 mm stones jam a 50 mm specimen between the platens (measured:
   peak 43 and 113 MPa at the 5 % strain cap, bench/strength_study.json, D/d_max = 1.9).
 * ``full``: AC-20, 100 mm x 100 mm, the scene defaults; about 2-3 hours on one core.
@@ -57,6 +61,7 @@ SIZES = {
     ),
 }
 METRICS = ("peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa")
+NOISE_RUNS = 2  # runs of the reference with the time step factor x (1 + k 1e-5), k = +1, -1
 
 
 def check(size: str, stats: str | Path | None) -> DemoSize:
@@ -111,7 +116,8 @@ def run_demo(out: str | Path = "runs/demo", *, size: str = "small",
         shutil.rmtree(udir)
     st = study.errortime("uniaxial", [study.Ladder("rate_speedup", spec.ladder)],
                          {"specimen": str(sp.run_dir)}, out=udir, metrics=METRICS,
-                         np=np, reuse=False, verify=False, progress=progress)
+                         np=np, noise_runs=NOISE_RUNS, reuse=False, verify=False,
+                         progress=progress)
     files = study.write_errortime(st, udir)
     main = st.ladder_points("rate_speedup")[0]  # the scene default (first value)
     summary = {
@@ -122,6 +128,7 @@ def run_demo(out: str | Path = "runs/demo", *, size: str = "small",
         "main_values": {k: main.values.get(k) for k in
                         (*METRICS, "broken_bonds_at_peak", "post_peak_reached", "inertial_number",
                          "quasi_static", "time_scaling", "steps", "n_atoms")},
+        "noise_floor": _noise_summary(st),
         "errortime": st.to_dict(), "errortime_files": {k: str(v) for k, v in files.items()},
         "errortime_table": study.errortime_table(st),
     }
@@ -129,6 +136,15 @@ def run_demo(out: str | Path = "runs/demo", *, size: str = "small",
     text = summary_text(summary)
     write_atomic(out / "demo.txt", text + "\n")
     return summary
+
+
+def _noise_summary(st: Any) -> dict[str, Any]:
+    """The noise floor of the rate ladder's reference: per metric, and its runs' folders."""
+    nf = st.noise.get("rate_speedup")
+    if nf is None:
+        return {}
+    return {"reference": nf.reference, "runs": [p.name for p in nf.runs],
+            "complete": len(nf.deviations), "floor": nf.floor, "std": nf.std}
 
 
 def _specimen_values(v: dict[str, Any]) -> dict[str, Any]:
@@ -167,7 +183,8 @@ def summary_text(s: dict[str, Any]) -> str:
         f"{g(ts.get('mass_scale'))}, Burger's viscosities x {g(ts.get('viscosity_scale'))}, "
         f"strain rate {g(ts.get('strain_rate_1_s'))} 1/s",
         f"  stress-strain: {s['main_test']}/stress_strain.csv and .png",
-        "error against run time of the loading-rate speed-up (reference: the most expensive):",
+        "error against run time of the loading-rate speed-up (reference: the most expensive;",
+        "  /noise = |deviation| / noise floor, <= 1: indistinguishable from the reference):",
         s["errortime_table"],
         f"  figure: {s['errortime_files'].get('png')}",
     ]
