@@ -39,9 +39,11 @@ log = logging.getLogger(__name__)
 RAYLEIGH_SHARE = 0.2
 HERTZ_STEPS_PER_COLLISION = 20.0
 SPRING_SHARE = 0.2
-#: share of the bonded lattice's critical step: on the method's 100 mm specimen the test blew up
-#: between 0.63 and 0.69 of it (bench/timestep_limit.json), so 0.4 leaves a margin of 1.6
-LATTICE_SHARE = 0.4
+#: share of the bonded lattice's critical step. On the method's 100 mm specimen the test blew up
+#: at 0.65-0.67 of the bound (bench/timestep_limit.json); at 0.345 its peak, strain at peak and
+#: initial modulus stay within 0.2, 2.9 and 1.1 % of those at half that step, at 0.43 the
+#: modulus is 3 % off (bench/errortime_dt100.json): 0.35, a margin of 1.85 to the blow-up
+LATTICE_SHARE = 0.35
 
 #: overlap (share of the sphere diameter) at which contact stiffness is added to the bonds
 CONTACT_OVERLAP_SHARE = 0.05

@@ -10,17 +10,8 @@ import pytest
 from lmpdem import study
 from lmpdem.errors import ConfigError, InputError
 from lmpdem.runfolder import RunFolder
-from lmpdem.study.errortime import (
-    ErrorTimeStudy,
-    NoiseFloor,
-    _analyse,
-    _recommend,
-    _zero_limits,
-    noise_floor,
-    noise_ks,
-    plan_noise,
-    zero_limit,
-)
+from lmpdem.study.convergence import NoiseFloor, noise_floor, noise_ks, plan_noise, zero_limit
+from lmpdem.study.errortime import ErrorTimeStudy, _analyse, _recommend, _zero_limits
 from lmpdem.study.points import Point
 
 # a 10 mm mortar cylinder of 2 mm spheres to 1 % strain: each run well under a second

@@ -41,6 +41,7 @@ Example:
 
 from __future__ import annotations
 
+from .convergence import NOISE_RUNS, NoiseFloor, noise_floor, plan_noise, zero_limit
 from .errortime import (
     DEFAULT_METRICS,
     FALLBACK_METRICS,
@@ -97,6 +98,8 @@ __all__ = [
     # errortime
     "DEFAULT_METRICS", "FALLBACK_METRICS", "TOLERANCE", "ErrorTimeStudy", "default_metrics",
     "errortime", "plan_errortime",
+    # convergence
+    "NOISE_RUNS", "NoiseFloor", "noise_floor", "plan_noise", "zero_limit",
     # sweep
     "SEED_KEYS", "SweepStudy", "plan_sweep", "replicate_stats", "seed_key_of",
     "summarize_groups", "sweep", "t_quantile_975",

@@ -19,7 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from ..runfolder import COMPLETE, save_figure_atomic, write_atomic
-from .errortime import NOISE_STEP, ErrorTimeStudy, default_metrics
+from .convergence import NOISE_STEP
+from .errortime import ErrorTimeStudy, default_metrics
 from .points import Point, fmt_value
 from .sweep import SweepStudy, reached_stop
 
