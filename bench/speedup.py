@@ -44,10 +44,12 @@ def _complete(folder: Path) -> bool:
 
 
 def _lmpdem(args: list[str], env: dict | None = None, log: Path | None = None) -> subprocess.Popen:
-    """``python -m lmpdem.cli ARGS`` as a child process (its output into ``log``)."""
+    """``python -m lmpdem.cli ARGS`` as a child process (its output into ``log``), run in the
+    source tree whose code it is (``python -m`` puts the working folder first on sys.path)."""
     out = open(log, "w") if log else subprocess.DEVNULL  # noqa: SIM115 (closed by the child's end)
+    cwd = (env or {}).get("PYTHONPATH", ROOT)
     return subprocess.Popen([PY, "-m", "lmpdem.cli", *args], env=env, stdout=out,
-                            stderr=subprocess.STDOUT, cwd=ROOT)
+                            stderr=subprocess.STDOUT, cwd=cwd)
 
 
 def base_tree(rev: str, out: Path) -> dict[str, str]:

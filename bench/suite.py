@@ -31,6 +31,11 @@ SUITE: dict[str, tuple[str, list[str], str]] = {
     "specimen": ("bench_specimen.py", [], "specimen.json"),
     "uniaxial": ("bench_uniaxial.py", [], "uniaxial.json"),
     "scenes": ("bench_scenes.py", [], "scenes.json"),
+    # the method's 100 mm test (each finished run is kept in bench/out/ and not rerun)
+    "speedup": ("speedup.py", [], "speedup.json"),
+    "timestep_limit": ("timestep_limit.py", [], "timestep_limit.json"),
+    "mpi_comm": ("mpi_comm.py", ["--specimen", str(BENCH / "out" / "speedup" / "spec_drop_seed1"),
+                                 "--work", str(BENCH / "out" / "mpi")], "mpi_comm.json"),
 }
 
 
@@ -55,6 +60,12 @@ def headline(name: str, rec: dict) -> str:
                 f"{one['share_outside_run_loop']:.1%}, 2-rank speed-up "
                 f"{rec['mpi_speedup_2_ranks']:.2f}, "
                 f"time/step ~ N^{rec['wall_per_step_vs_atoms_exponent']:.2f}")
+    if name == "speedup":
+        return (f"100 mm test {rec['wall_ratio_base_over_new']:.2f}x less wall time than "
+                f"{rec['base_commit']} (target 2.5x)")
+    if name == "timestep_limit":
+        return (f"blow-up at {rec['limit_over_lattice_bound']:.2f} of the lattice bound, "
+                f"default step margin {rec['margin_of_default']:.2f}x")
     if name == "scenes":
         return "; ".join(f"{k} {r['wall_s']:.0f} s, "
                          f"{r['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s"

@@ -11,6 +11,8 @@ lattice's critical step (``lmpdem.timestep.lattice_limit``) and the margin of th
 Finished trial runs are kept in ``--out`` and not rerun. Writes ``bench/timestep_limit.json``.
 
     .venv/bin/python bench/timestep_limit.py [--lo 1.5e-6 --hi 2.6e-6] [--ratio 1.08]
+
+(``bench/speedup.py`` builds the default specimen first.)
 """
 
 from __future__ import annotations
@@ -57,14 +59,19 @@ def main() -> None:
                     default=BENCH / "out" / "speedup" / "spec_drop_seed1")
     ap.add_argument("--rate", type=float, default=1000.0)
     ap.add_argument("--strain", type=float, default=0.004, help="strain_max of each trial")
-    ap.add_argument("--lo", type=float, required=True, help="a stable time step, s")
-    ap.add_argument("--hi", type=float, required=True, help="an unstable time step, s")
+    ap.add_argument("--lo", type=float, help="a stable time step, s (default: the proposed one)")
+    ap.add_argument("--hi", type=float,
+                    help="an unstable time step, s (default: the bonded lattice's bound)")
     ap.add_argument("--ratio", type=float, default=1.08, help="stop when hi/lo is below this")
     ap.add_argument("--out", type=Path, default=BENCH / "out" / "timestep_limit")
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
-    lo, hi = a.lo, a.hi
-    rows = [trial(a.out, a.specimen, a.rate, a.strain, None), *_pair(a, [lo, hi])]
+    rows = [trial(a.out, a.specimen, a.rate, a.strain, None)]
+    bound = next(x["bound_s"] for x in rows[0]["limits"]
+                 if x["name"].startswith("bond burgers lattice"))
+    lo = a.lo if a.lo is not None else rows[0]["timestep_s"]
+    hi = a.hi if a.hi is not None else bound
+    rows += _pair(a, [lo, hi])
     if not rows[1]["stable"] or rows[2]["stable"]:
         sys.exit(f"--lo {lo:g} must be stable and --hi {hi:g} unstable: got "
                  f"{rows[1]['stable']} and {rows[2]['stable']}")
