@@ -110,10 +110,14 @@ def finish_image(
     background: int = 40,
     foreground: int = 200,
     bit_depth: int = 8,
+    gain: np.ndarray | None = None,
 ) -> np.ndarray:
     """Super-sampled 0/1 mask -> grey photo: downsample, blur, grey levels, noise.
 
     ``noise_sigma`` is in 8-bit grey levels; the contrast is ``foreground - background``.
+    The mask may hold fractions (a darker particle side) or negative values (a shadow on the
+    background); ``gain`` (one value per output pixel) multiplies the grey levels (uneven
+    lighting) before the noise is added.
     """
     import cv2
 
@@ -122,6 +126,8 @@ def finish_image(
     if blur_sigma_px > 0:
         cover = cv2.GaussianBlur(cover, (0, 0), blur_sigma_px)
     img = background + (foreground - background) * cover
+    if gain is not None:
+        img = img * gain
     if noise_sigma > 0:
         img = img + rng.normal(0.0, noise_sigma, img.shape)
     img = np.clip(img, 0, 255)
