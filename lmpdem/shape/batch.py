@@ -31,12 +31,13 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import check_positive
+from ..checks import check_number, check_positive
 from ..errors import ImageError, InputError
 from ..runfolder import write_atomic
 from .gauss import MIN_STABLE_SAMPLE, GaussFit, fit_gauss
 from .image import read_image
 from .indices import ParticleShape, feret, max_axis, measure, thickness_indices
+from .indices import solidity as measure_solidity
 from .layout import (
     STANDARD_SIEVES_MM,
     PhotoJob,
@@ -52,10 +53,23 @@ log = logging.getLogger(__name__)
 
 __all__ = [
     "AnalysisParams", "ImageResult", "BatchResult", "analyze_image", "analyze_batch",
-    "find_scale_bar", "histogram_pgf", "histogram_sar", "sieve_statistics",
+    "find_reference_disk", "find_scale_bar", "histogram_pgf", "histogram_sar", "sieve_statistics",
     # from .layout
     "STANDARD_SIEVES_MM", "PhotoJob", "discover", "parse_sieve_name", "read_thickness_table",
 ]
+
+
+def find_reference_disk(blobs: list[Blob], min_aspect: float = 0.95,
+                        params: DPParams | None = None) -> Blob | None:
+    """The largest round object: a smooth outline (disk rule, PGF = inf) whose Feret min /
+    Feret max is at least ``min_aspect``; a coin or a printed disk of known diameter."""
+    best = None
+    for b in blobs:
+        fmax, fmin = feret(b.contour)
+        if fmin / fmax >= min_aspect and fit_polygon(b.contour, params).smooth:
+            if best is None or b.area_px > best.area_px:
+                best = b
+    return best
 
 
 def find_scale_bar(blobs: list[Blob], min_ratio: float = 8.0) -> Blob | None:
@@ -74,14 +88,26 @@ class AnalysisParams:
 
     pixel_size_mm: float | None = None
     scale_bar_mm: float | None = None
+    reference_disk_mm: float | None = None
+    max_foreground: float = 0.6
     segment: SegmentParams = field(default_factory=SegmentParams)
     dp: DPParams = field(default_factory=DPParams)
 
     def validate(self) -> AnalysisParams:
-        """Check the scale: a positive pixel size, or a positive scale bar length."""
-        if self.pixel_size_mm is None and self.scale_bar_mm is None:
-            raise InputError("give the pixel size in mm per pixel (--pixel-size) or a scale bar "
-                             "length in mm (--scale-bar-mm).")
+        """Check the scale: a positive pixel size, a scale bar or a reference disk (one)."""
+        given = [k for k, v in (("--pixel-size", self.pixel_size_mm),
+                                ("--scale-bar-mm", self.scale_bar_mm),
+                                ("--reference-disk-mm", self.reference_disk_mm)) if v is not None]
+        if not given:
+            raise InputError("give the pixel size in mm per pixel (--pixel-size), a scale bar "
+                             "length in mm (--scale-bar-mm) or the diameter of a reference disk "
+                             "in mm (--reference-disk-mm).")
+        if len(given) > 1:
+            raise InputError(f"give one scale, not {' and '.join(given)}.")
+        if self.reference_disk_mm is not None:
+            check_positive("reference disk diameter", self.reference_disk_mm, unit="mm",
+                           source="--reference-disk-mm")
+        check_number("max_foreground", self.max_foreground, lo=0.0, lo_open=True, hi=1.0)
         if self.pixel_size_mm is not None:
             check_positive("pixel size", self.pixel_size_mm, unit="mm/px", source="--pixel-size")
         if self.scale_bar_mm is not None:
@@ -102,6 +128,8 @@ class ImageResult:
     pixel_size_mm: float
     polygons: list[np.ndarray]
     blobs: list[Blob]
+    n_split_objects: int = 0
+    warnings: list[str] = field(default_factory=list)
 
 
 def _side_heights_mm(side_path: Path, n: int, params: AnalysisParams, px_mm: float) -> list[float]:
@@ -124,6 +152,13 @@ def analyze_image(
     """Segment one photo, fit polygons, measure every particle (rows in mm)."""
     img = read_image(job.path)
     seg = segment(img, params.segment)
+    if seg.foreground_fraction > params.max_foreground:
+        raise ImageError(
+            f"{job.path}: particles cover {100 * seg.foreground_fraction:.0f} % of the photo "
+            f"(more than {100 * params.max_foreground:.0f} %): one particle fills the frame, the "
+            "particles lie in a heap, or the background is not separated from them; photograph "
+            "fewer particles with gaps on a plain background of contrasting colour."
+        )
     blobs = list(seg.particles)
     px_mm = params.pixel_size_mm
     if params.scale_bar_mm is not None:
@@ -132,15 +167,35 @@ def analyze_image(
             raise ImageError(f"{job.path}: no scale bar found (a thin object, length/width >= 8).")
         px_mm = params.scale_bar_mm / feret(bar.contour)[0]
         blobs = [b for b in blobs if b is not bar]
-        for i, b in enumerate(blobs, start=1):
-            b.id = i
+    if params.reference_disk_mm is not None:
+        disk = find_reference_disk(blobs, params=params.dp)
+        if disk is None:
+            raise ImageError(f"{job.path}: no reference disk found (a round object, Feret "
+                             "min/max >= 0.95, not touching the border or another object).")
+        px_mm = params.reference_disk_mm / float(np.sqrt(4.0 * disk.area_px / np.pi))
+        blobs = [b for b in blobs if b is not disk]
+    for i, b in enumerate(blobs, start=1):
+        b.id = i
     assert px_mm is not None
     if not blobs:
+        big = sum(b.area_px for b in seg.other) / float(np.prod(seg.shape_hw))
+        why = (f"; what touches the border covers {100 * big:.0f} % of the frame: a particle "
+               "filling the frame (or one so large that the background at the border was "
+               "read as particles)? Leave background all round every particle"
+               if seg.n_border_excluded else "")
         raise ImageError(
             f"{job.path}: no particle found ({seg.n_border_excluded} touching the border, "
-            f"{seg.n_dust} smaller than {params.segment.min_area_px} px); check contrast, "
+            f"{seg.n_dust} smaller than {params.segment.min_area_px} px){why}; check contrast, "
             "lighting and framing."
         )
+    warnings = []
+    for b in blobs:
+        s = float(measure_solidity(b.contour))
+        if s < 0.75:
+            warnings.append(f"particle {b.id} has solidity {s:.2f} (< 0.75): probably touching "
+                            "particles left together or a broken outline; check the overlay")
+    for w in warnings:
+        log.warning("%s: %s", job.path, w)
     heights: list[float] | None = None
     source = "none"
     if side_view_dir is not None:
@@ -166,11 +221,12 @@ def analyze_image(
             pgf_stable=fit.stable, smooth_rms_px=fit.smooth_rms_px, dp_eps_px=fit.eps_px,
             max_axis_mm=ax_px * px_mm, max_axis_source=ax_src,
             thickness_mm=t, thickness_source=src,
-            centroid_x_px=b.centroid_px[0], centroid_y_px=b.centroid_px[1],
+            centroid_x_px=b.centroid_px[0], centroid_y_px=b.centroid_px[1], split=b.split,
             **m, **thickness_indices(ax_px * px_mm, t),  # type: ignore[arg-type]
         ))
         polys.append(fit.vertices)
-    return ImageResult(rows, seg.n_border_excluded, seg.n_dust, px_mm, polys, blobs)
+    return ImageResult(rows, seg.n_border_excluded, seg.n_dust, px_mm, polys, blobs,
+                       seg.n_split_objects, warnings)
 
 
 # ---------------------------------------------------------------- statistics per sieve
@@ -345,7 +401,9 @@ def analyze_batch(
         rows.extend(res.rows)
         per_image.append({"image": job.rel, "n_particles": len(res.rows),
                           "n_border_excluded": res.n_border_excluded, "n_dust": res.n_dust,
-                          "pixel_size_mm": res.pixel_size_mm})
+                          "n_split_objects": res.n_split_objects,
+                          "n_split_particles": sum(r.split for r in res.rows),
+                          "pixel_size_mm": res.pixel_size_mm, "warnings": res.warnings})
         write_atomic(csv_path, _csv_text(rows))
         if plots is not None:
             from .plots import overlay_png

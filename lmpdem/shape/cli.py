@@ -41,6 +41,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     a.add_argument("--pixel-size", type=float, metavar="MM", help="pixel size in mm per pixel")
     a.add_argument("--scale-bar-mm", type=float, metavar="MM",
                    help="length of a scale bar in every photo (used instead of --pixel-size)")
+    a.add_argument("--reference-disk-mm", type=float, metavar="MM",
+                   help="diameter of a round reference object (a coin) in every photo (used "
+                        "instead of --pixel-size)")
+    a.add_argument("--neck-ratio", type=float, default=0.85,
+                   help="touching particles are split where the neck is narrower than this x "
+                        "the smaller one's inscribed radius (0 < r <= 1; 0.85)")
+    a.add_argument("--no-split", action="store_true", help="do not split touching particles")
     a.add_argument("--thickness", metavar="CSV", help="thickness table image,particle,thickness_mm")
     a.add_argument("--side-view", metavar="DIR", help="side-view photos, same relative paths")
     a.add_argument("--sieve-map", metavar="CSV",
@@ -49,7 +56,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     a.add_argument("--particles-csv", metavar="CSV",
                    help="per-particle rows (default: OUT with .particles.csv)")
     a.add_argument("--sar-bin", type=float, default=0.25, help="SAR histogram bin width (0.25)")
-    a.add_argument("--plots", metavar="DIR", help="write overlays and histograms here")
+    a.add_argument("--plots", metavar="DIR",
+                   help="write an overlay per photo (outline, polygon, PGF) and histograms here")
     a.add_argument("--polarity", choices=("auto", "bright", "dark"), default="auto")
     a.add_argument("--min-area-px", type=int, default=200, help="smaller objects are dust")
     a.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -79,10 +87,14 @@ def _published(as_json: bool) -> int:
 def _analyze(args: argparse.Namespace) -> int:
     from .batch import AnalysisParams, analyze_batch
     from .segment import SegmentParams
+    from .split import SplitParams
 
     params = AnalysisParams(
         pixel_size_mm=args.pixel_size, scale_bar_mm=args.scale_bar_mm,
-        segment=SegmentParams(polarity=args.polarity, min_area_px=args.min_area_px),
+        reference_disk_mm=args.reference_disk_mm,
+        segment=SegmentParams(polarity=args.polarity, min_area_px=args.min_area_px,
+                              split=SplitParams(enabled=not args.no_split,
+                                                neck_ratio=args.neck_ratio).validate()),
     )
     res = analyze_batch(
         args.photos_dir, args.out, params, particles_csv=args.particles_csv,
@@ -90,7 +102,9 @@ def _analyze(args: argparse.Namespace) -> int:
         sar_bin_width=args.sar_bin, plots_dir=args.plots,
         progress=False if args.no_progress else None,
     )
-    print(f"{len(res.rows)} particles from {res.n_images - len(res.errors)} of {res.n_images} "
+    n_split = sum(r.split for r in res.rows)
+    print(f"{len(res.rows)} particles ({n_split} split off touching ones) from "
+          f"{res.n_images - len(res.errors)} of {res.n_images} "
           f"photos -> {res.out_json}, {res.particles_csv}")
     for key, s in res.stats.items():
         f = s["pgf"]["fit"]

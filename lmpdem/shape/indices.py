@@ -157,10 +157,20 @@ class ParticleShape:
     fe_5: bool | None
     centroid_x_px: float
     centroid_y_px: float
+    split: bool = False  # cut out of an object of touching particles (lmpdem.shape.split)
 
     def row(self) -> dict:
         """Dict for ``csv.DictWriter``."""
         return asdict(self)
+
+
+def solidity(contour_px: np.ndarray) -> float:
+    """Outline area over its convex hull's area (1 for a convex outline)."""
+    import cv2
+
+    pts = np.asarray(contour_px, np.float32).reshape(-1, 1, 2)
+    hull = float(cv2.contourArea(cv2.convexHull(pts)))
+    return float(cv2.contourArea(pts)) / hull if hull > 0 else 1.0
 
 
 def measure(

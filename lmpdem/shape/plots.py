@@ -15,18 +15,31 @@ log = logging.getLogger(__name__)
 
 
 def overlay_png(photo: Path, result: Any, out: Path) -> Path:
-    """Draw the fitted polygons (green), their vertices (red) and particle numbers on a photo."""
+    """The photo with, per particle, its outline (cyan; orange if it was split off touching
+    particles), its fitted polygon (green) with the vertices (red) and ``number:PGF``; a
+    header line gives the counts (particles, split, border, dust)."""
+    import math
+
     import cv2
 
     grey = to_grey(read_image(photo))
     img = cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR)
-    for row, poly in zip(result.rows, result.polygons, strict=True):
+    for row, poly, blob in zip(result.rows, result.polygons, result.blobs, strict=True):
+        colour = (0, 140, 255) if blob.split else (255, 220, 0)
+        cv2.polylines(img, [np.asarray(blob.contour, np.int32).reshape(-1, 1, 2)], True,
+                      colour, 1)
         pts = np.round(poly).astype(np.int32).reshape(-1, 1, 2)
         cv2.polylines(img, [pts], True, (0, 200, 0), 2)
         for x, y in pts.reshape(-1, 2):
             cv2.circle(img, (int(x), int(y)), 4, (0, 0, 255), -1)
-        cv2.putText(img, f"{row.particle}:{row.pgf}", (int(row.centroid_x_px) - 20,
+        pgf = "inf" if math.isinf(row.pgf) else f"{int(row.pgf)}"
+        cv2.putText(img, f"{row.particle}:{pgf}", (int(row.centroid_x_px) - 20,
                     int(row.centroid_y_px)), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 80, 0), 2)
+    n_split = sum(bool(b.split) for b in result.blobs)
+    head = (f"{len(result.rows)} particles ({n_split} split off touching ones), "
+            f"{result.n_border_excluded} on the border, {result.n_dust} dust")
+    cv2.putText(img, head, (8, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 4)
+    cv2.putText(img, head, (8, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1)
     out.parent.mkdir(parents=True, exist_ok=True)
     if not cv2.imwrite(str(out), img):
         log.warning("could not write overlay %s", out)

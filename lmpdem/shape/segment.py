@@ -1,11 +1,12 @@
 """Segmentation: every particle of a photo as an outline, border-touching ones excluded.
 
 Steps: grey -> :func:`~lmpdem.shape.image.enhance` -> global Otsu threshold (Otsu 1979) ->
-morphological opening (removes specks) -> holes filled -> external outlines
-(``cv2.findContours``, every boundary pixel kept). The polarity (bright particles on a dark
-background or the reverse) is detected from the image border, which is background in a
-usable photo. Objects touching the image border are cut off by the frame: they are excluded
-and counted. Objects smaller than ``min_area_px`` are dust and are dropped and counted.
+morphological opening (removes specks) -> holes filled -> touching particles split
+(:mod:`lmpdem.shape.split`: distance transform and watershed; each part's ``split`` flag is
+set) -> external outlines (``cv2.findContours``, every boundary pixel kept). The polarity
+(bright particles on a dark background or the reverse) is detected from the image border,
+which is background in a usable photo. Objects touching the image border are cut off by the
+frame: they are excluded and counted. Objects smaller than ``min_area_px`` are dust and are dropped and counted.
 
 Particles are numbered 1..n left to right by centroid x (ties top to bottom): a thickness
 table and a side view refer to these numbers, and the overlay image shows them.
@@ -14,12 +15,13 @@ table and a side view refer to these numbers, and the overlay image shows them.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..checks import check_choice, check_number
 from .image import Enhancement, enhance, to_grey
+from .split import SplitParams, split_object
 
 log = logging.getLogger(__name__)
 
@@ -33,23 +35,27 @@ class SegmentParams:
     min_area_px: objects with fewer pixels are dust, dropped.
     open_px: size of the opening kernel in pixels (0 switches it off).
     enhancement: contrast enhancement and de-noising before thresholding.
+    split: splitting of touching particles (``SplitParams(enabled=False)`` switches it off).
     """
 
     polarity: str = "auto"
     min_area_px: int = 200
     open_px: int = 3
     enhancement: Enhancement = field(default_factory=Enhancement)
+    split: SplitParams = field(default_factory=SplitParams)
 
 
 @dataclass
 class Blob:
-    """One segmented particle: outline (N, 2) int pixel centres, mask pixel count, bbox."""
+    """One segmented particle: outline (N, 2) int pixel centres, mask pixel count, bbox;
+    ``split``: it was cut out of an object of touching particles."""
 
     id: int
     contour: np.ndarray
     area_px: int
     bbox: tuple[int, int, int, int]  # x, y, w, h
     centroid_px: tuple[float, float]
+    split: bool = False
 
 
 @dataclass
@@ -63,6 +69,8 @@ class Segmentation:
     polarity: str
     shape_hw: tuple[int, int]
     other: list[Blob] = field(default_factory=list)  # border-touching blobs (for scale bars)
+    n_split_objects: int = 0  # objects cut into two or more particles
+    foreground_fraction: float = 0.0  # share of the frame that is particle (after opening)
 
 
 def binarize(grey8: np.ndarray, params: SegmentParams) -> tuple[np.ndarray, float, str]:
@@ -105,24 +113,44 @@ def segment(img: np.ndarray, params: SegmentParams | None = None) -> Segmentatio
     inside: list[Blob] = []
     border: list[Blob] = []
     n_dust = 0
-    filled = np.zeros_like(bw)
+    n_split = 0
     for c in contours:
         x, y, bw_, bh = cv2.boundingRect(c)
-        # pixel count of the filled outline (holes filled): area without contour bias
-        sub = filled[y : y + bh, x : x + bw_]
-        sub[:] = 0
+        # the filled outline (holes filled): area without contour bias
+        sub = np.zeros((bh, bw_), np.uint8)
         cv2.drawContours(sub, [c], -1, 255, -1, offset=(-x, -y))
         area = int(cv2.countNonZero(sub))
         if area < p.min_area_px:
             n_dust += 1
             continue
-        m = cv2.moments(sub, binaryImage=True)
-        cx, cy = x + m["m10"] / m["m00"], y + m["m01"] / m["m00"]
-        blob = Blob(0, c.reshape(-1, 2), area, (x, y, bw_, bh), (float(cx), float(cy)))
-        if x <= 0 or y <= 0 or x + bw_ >= w or y + bh >= h:
-            border.append(blob)
-        else:
-            inside.append(blob)
+        parts: list[tuple[np.ndarray, np.ndarray]] = []  # (outline in the frame, part mask)
+        if p.split.enabled and area >= 2 * p.min_area_px:
+            lab = split_object(sub, replace(p.split, min_part_px=p.min_area_px))
+            if lab.max() > 1:
+                n_split += 1
+                for k in range(1, int(lab.max()) + 1):
+                    pm = (lab == k).astype(np.uint8) * 255
+                    cs, _ = cv2.findContours(pm, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+                    cc = max(cs, key=cv2.contourArea)
+                    one = np.zeros_like(pm)
+                    cv2.drawContours(one, [cc], -1, 255, -1)
+                    parts.append((cc + np.array([x, y], np.int32), one))
+        if not parts:
+            parts = [(c, sub)]
+        for cc, pm in parts:
+            px, py, pw, ph = cv2.boundingRect(cc)
+            a = int(cv2.countNonZero(pm))
+            if a < p.min_area_px:
+                n_dust += 1
+                continue
+            m = cv2.moments(pm, binaryImage=True)
+            cx, cy = x + m["m10"] / m["m00"], y + m["m01"] / m["m00"]
+            blob = Blob(0, cc.reshape(-1, 2), a, (px, py, pw, ph), (float(cx), float(cy)),
+                        split=len(parts) > 1)
+            if px <= 0 or py <= 0 or px + pw >= w or py + ph >= h:
+                border.append(blob)
+            else:
+                inside.append(blob)
     inside.sort(key=lambda b: (b.centroid_px[0], b.centroid_px[1]))
     for i, b in enumerate(inside, start=1):
         b.id = i
@@ -130,4 +158,5 @@ def segment(img: np.ndarray, params: SegmentParams | None = None) -> Segmentatio
         "segmented %d particles (%d on border, %d dust), threshold %.1f, %s",
         len(inside), len(border), n_dust, thr, polarity,
     )
-    return Segmentation(inside, len(border), n_dust, thr, polarity, (h, w), border)
+    return Segmentation(inside, len(border), n_dust, thr, polarity, (h, w), border, n_split,
+                        float(cv2.countNonZero(bw)) / float(h * w))
