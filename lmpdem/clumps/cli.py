@@ -3,6 +3,7 @@
 Examples::
 
     lmpdem clumps generate --sieve 9.5 --count 200 --seed 1 --out lib95   # r_e: default rule
+                                                                          # + lib95/gallery.png
     lmpdem clumps ellipsoids --out ell
     lmpdem clumps polygons --out poly
     lmpdem clumps fill stone.stl --ratio 0.5 --smoothness-deg 150 --out stone
@@ -15,6 +16,7 @@ import logging
 import sys
 from pathlib import Path
 
+from ..checks import check_number
 from ..errors import LmpdemError
 from ..shape.stats import SieveStatistics, load_statistics
 from .generator import CuboidCutGenerator
@@ -51,6 +53,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                                    "list of SieveStatistics dicts (default: the published fits)")
     g.add_argument("--rule", choices=["sieve", "published"], default="sieve")
     g.add_argument("--size-check", choices=["diameter", "radius", "none"], default="diameter")
+    g.add_argument("--gallery", type=int, default=24, metavar="N",
+                   help="draw the first N clumps (target and measured PGF/SAR) into "
+                        "OUT/gallery.png (0: no gallery; 24)")
     sub.add_parser("ellipsoids", parents=[common], help="ellipsoid clumps by SAR 1.5-3.5")
     sub.add_parser("polygons", parents=[common], help="regular-polygon disk clumps by PGF 4-8")
     f = sub.add_parser("fill", parents=[common], help="pack spheres into a closed mesh (m)")
@@ -82,7 +87,15 @@ def run(args: argparse.Namespace) -> int:
             clumps = [fill_mesh(args.mesh, ratio=args.ratio, smoothness_deg=args.smoothness_deg,
                                 density_kg_m3=args.density, name=Path(args.mesh).stem)]
             meta = {"volume_match": clumps[0].drawn["volume_match"]}
+        if args.clumps_cmd == "generate" and args.gallery:
+            check_number("--gallery", args.gallery, lo=0, hi=200, integer=True)
         out = write_library(clumps, args.out, meta=meta, overwrite=args.overwrite)
+        gallery = None
+        if args.clumps_cmd == "generate" and args.gallery:
+            from .gallery import GALLERY_NAME, write_gallery
+
+            gallery = write_gallery(clumps, out / GALLERY_NAME, max_clumps=args.gallery,
+                                    title=f"sieve {args.sieve:g} mm, seed {args.seed}")
     except (LmpdemError, OSError) as exc:
         print(f"lmpdem: error: {exc}", file=sys.stderr)
         return 2
@@ -93,6 +106,8 @@ def run(args: argparse.Namespace) -> int:
         sar = sum(measure_sar(c) for c in clumps) / len(clumps)
         line += (f"; rejection rate {meta['report']['rejection_rate']:.1%}, measured mean "
                  f"PGF {pgf:.2f}, SAR {sar:.3f}")
+        if gallery is not None:
+            line += f"; gallery {gallery}"
     if args.clumps_cmd == "fill":
         line += f"; union/solid volume {meta['volume_match']:.3f}"
     print(line)
