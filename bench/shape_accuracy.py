@@ -5,9 +5,14 @@ pixel Feret max it replaced) against particle size in pixels, noise level and bl
 smooth-outline rule (PGF = inf) on disks, ellipses and 8-10-gons; the sample -> refit round
 trip of the built-in fits over many seeds, and the spread of the 19.0 mm SAR refit against
 sample size; the photo pipeline's PGF on projections of generated clumps against the clump
-generator's own measure_pgf.
+generator's own measure_pgf; touching particles (clusters of 2-5 convex polygons, contacts up
+to a third of the smaller perimeter) and realistic photos (notches, rough edges, uneven
+lighting, shadows): recovered as one particle, merged, over-split, PGF exact / within one
+edge, area and Feret errors, against the number of touching neighbours and the contact.
 
-    python bench/shape_accuracy.py [--quick]
+    python bench/shape_accuracy.py [--quick] [--only touching,pgf_sweep,...]
+
+``--only`` re-runs the named sections and keeps the others from the existing JSON.
 """
 
 from __future__ import annotations
@@ -21,7 +26,8 @@ import numpy as np
 
 from lmpdem.shape.indices import max_axis, measure
 from lmpdem.shape.polygon import DPParams, fit_polygon
-from lmpdem.shape.segment import segment
+from lmpdem.shape.segment import SegmentParams, segment
+from lmpdem.shape.split import SplitParams
 from lmpdem.shape.stats import fit_samples, published_statistics, sample_pgf, sample_sar
 from lmpdem.shape.synth import (
     clump_projection_photo,
@@ -29,6 +35,92 @@ from lmpdem.shape.synth import (
     polygon_photo,
     random_convex_polygon,
 )
+from lmpdem.shape.synth_real import Realism, cluster_photo, match_particles
+
+REALISTIC = Realism(notch_prob=0.3, rough_frac=0.004, lighting=0.25, shade=0.3, shadow_px=6.0)
+
+
+def _rate(xs) -> float | None:
+    return float(np.mean(xs)) if len(xs) else None
+
+
+def touching_sweep(n_photos: int, cluster_sizes: tuple[int, int], realism: Realism | None,
+                   neck_ratio: float, label: str, seed: int = 500,
+                   clusters_per_photo: int = 6) -> dict:
+    """Clusters of touching polygons: how each drawn particle was recovered."""
+    rng = np.random.default_rng(seed)
+    params = SegmentParams(split=SplitParams(neck_ratio=neck_ratio))
+    recs = []
+    n_split_objects = 0
+    for _ in range(n_photos):
+        sizes = [int(k) for k in rng.integers(cluster_sizes[0], cluster_sizes[1] + 1,
+                                              clusters_per_photo)]
+        img, truth = cluster_photo(sizes, rng, size_px=150.0, realism=realism)
+        seg = segment(img, params)
+        n_split_objects += seg.n_split_objects
+        for m in match_particles(seg.particles, truth, img.shape):
+            e = m.truth.extra
+            rec = {"outcome": m.outcome, "neighbours": e["neighbours"], "notched": e["notched"],
+                   "contact_frac": e["contact_frac"], "n_edges": m.truth.n_edges}
+            if m.outcome == "one":
+                b = seg.particles[m.blob]
+                f = fit_polygon(b.contour)
+                fmax = measure(b.contour, b.area_px, 1.0)["feret_max_mm"]
+                rec.update(pgf=f.pgf, area_err=b.area_px / e["area_px"] - 1.0,
+                           feret_err=fmax / m.truth.feret_max_px - 1.0)
+            recs.append(rec)
+
+    def summary(rs: list[dict]) -> dict:
+        one = [r for r in rs if r["outcome"] == "one"]
+        convex = [r for r in one if not r["notched"]]
+        d_pgf = [r["pgf"] - r["n_edges"] for r in convex]
+        return {
+            "n": len(rs),
+            "one": _rate([r["outcome"] == "one" for r in rs]),
+            "merged": int(sum(r["outcome"] == "merged" for r in rs)),
+            "over_split": int(sum(r["outcome"] == "over_split" for r in rs)),
+            "lost": int(sum(r["outcome"] == "lost" for r in rs)),
+            "n_pgf": len(convex),
+            "pgf_exact": _rate([d == 0 for d in d_pgf]),
+            "pgf_within_1": _rate([abs(d) <= 1 for d in d_pgf]),
+            "pgf_mean_diff": _rate([d for d in d_pgf if np.isfinite(d)]),
+            "area_abs_err_mean": _rate([abs(r["area_err"]) for r in one]),
+            "area_abs_err_p95": float(np.percentile([abs(r["area_err"]) for r in one], 95))
+            if one else None,
+            "feret_abs_err_mean": _rate([abs(r["feret_err"]) for r in one]),
+            "feret_abs_err_p95": float(np.percentile([abs(r["feret_err"]) for r in one], 95))
+            if one else None,
+        }
+
+    row = {"label": label, "neck_ratio": neck_ratio, "n_photos": n_photos,
+           "cluster_sizes": list(cluster_sizes), "size_px": 150.0,
+           "realism": None if realism is None else {k: getattr(realism, k) for k in (
+               "notch_prob", "rough_frac", "lighting", "shade", "shadow_px")},
+           "n_split_objects": n_split_objects, "all": summary(recs),
+           "by_neighbours": {}, "by_contact_frac": {}}
+    for k in sorted({r["neighbours"] for r in recs}):
+        key = str(k) if k < 3 else "3+"
+        rs = [r for r in recs if (r["neighbours"] == k if k < 3 else r["neighbours"] >= 3)]
+        row["by_neighbours"][key] = summary(rs)
+    for lo, hi in ((0.0, 0.1), (0.1, 0.2), (0.2, 0.34)):
+        rs = [r for r in recs if r["neighbours"] > 0 and lo <= r["contact_frac"] < hi]
+        row["by_contact_frac"][f"{lo:g}-{hi:g}"] = summary(rs)
+    a = row["all"]
+    print(f"{label} (neck {neck_ratio}): n {a['n']} one {a['one']:.3f} merged {a['merged']} "
+          f"over-split {a['over_split']} lost {a['lost']} | PGF exact {a['pgf_exact']:.3f} "
+          f"within 1 {a['pgf_within_1']:.3f} | area {a['area_abs_err_mean']:.4f} "
+          f"Feret {a['feret_abs_err_mean']:.4f}")
+    return row
+
+
+def touching_cases(quick: bool) -> list[dict]:
+    n = 3 if quick else 10
+    return [
+        touching_sweep(n, (2, 5), None, 0.85, "touching convex"),
+        touching_sweep(n, (2, 5), None, 0.7, "touching convex"),
+        touching_sweep(n, (1, 1), REALISTIC, 0.85, "isolated realistic", clusters_per_photo=16),
+        touching_sweep(n, (1, 5), REALISTIC, 0.85, "mixed realistic"),
+    ]
 
 
 def pgf_sweep(n_particles: int, sizes, noises, blurs, seed: int = 100) -> list[dict]:
@@ -217,25 +309,40 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=str(Path(__file__).with_name("shape_accuracy.json")))
+    ap.add_argument("--only", default="", help="comma-separated sections to re-run")
     a = ap.parse_args()
     t0 = time.time()
     n = 40 if a.quick else 120
-    doc = {
-        "what": "synthetic convex polygons, 3-10 edges, half regular, random rotation; "
-                "grid_photo(); noise sigma and contrast in 8-bit grey levels",
-        "pgf_sweep": pgf_sweep(n, (60, 100, 150, 200, 300), (2.0, 5.0, 10.0, 20.0), (1.0,)),
-        "blur_sweep": pgf_sweep(n, (150,), (5.0,), (0.5, 1.0, 2.0, 3.0)),
-        "smooth_rule": smooth_sweep(4 if a.quick else 12, [
+    sections = {
+        "pgf_sweep": lambda: pgf_sweep(n, (60, 100, 150, 200, 300), (2.0, 5.0, 10.0, 20.0),
+                                       (1.0,)),
+        "blur_sweep": lambda: pgf_sweep(n, (150,), (5.0,), (0.5, 1.0, 2.0, 3.0)),
+        "smooth_rule": lambda: smooth_sweep(4 if a.quick else 12, [
             (60, 5.0, 1.0), (100, 5.0, 1.0), (150, 5.0, 1.0), (150, 20.0, 1.0), (150, 5.0, 2.0),
             (200, 5.0, 1.0), (300, 5.0, 1.0)]),
-        "refit": refit_sweep(50 if a.quick else 200),
-        "refit_19mm_sar_vs_n": refit_vs_n(19.0, (500, 1000, 2000, 5000, 10000, 20000),
-                                          50 if a.quick else 200),
-        "clump_projection_pgf": clump_round_trip((4.75, 13.2, 26.5), 15 if a.quick else 60),
+        "refit": lambda: refit_sweep(50 if a.quick else 200),
+        "refit_19mm_sar_vs_n": lambda: refit_vs_n(19.0, (500, 1000, 2000, 5000, 10000, 20000),
+                                                  50 if a.quick else 200),
+        "clump_projection_pgf": lambda: clump_round_trip((4.75, 13.2, 26.5),
+                                                         15 if a.quick else 60),
+        "touching": lambda: touching_cases(a.quick),
     }
-    doc["seconds"] = time.time() - t0
-    Path(a.out).write_text(json.dumps(doc, indent=2))
-    print("wrote", a.out)
+    only = [x for x in a.only.split(",") if x]
+    unknown = [x for x in only if x not in sections]
+    if unknown:
+        raise SystemExit(f"--only {','.join(unknown)}: unknown; allowed: {', '.join(sections)}")
+    out = Path(a.out)
+    doc = json.loads(out.read_text()) if only and out.is_file() else {}
+    doc["what"] = ("synthetic convex polygons, 3-10 edges, half regular, random rotation; "
+                   "grid_photo(); noise sigma and contrast in 8-bit grey levels; touching: "
+                   "synth_real.cluster_photo(), 150 px, contacts up to 1/3 of the smaller "
+                   "perimeter (capped by the shorter edge)")
+    for name, run in sections.items():
+        if not only or name in only:
+            doc[name] = run()
+    doc["seconds" if not only else f"seconds_{'+'.join(only)}"] = time.time() - t0
+    out.write_text(json.dumps(doc, indent=2))
+    print("wrote", out)
 
 
 if __name__ == "__main__":

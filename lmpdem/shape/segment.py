@@ -6,7 +6,8 @@ morphological opening (removes specks) -> holes filled -> touching particles spl
 set) -> external outlines (``cv2.findContours``, every boundary pixel kept). The polarity
 (bright particles on a dark background or the reverse) is detected from the image border,
 which is background in a usable photo. Objects touching the image border are cut off by the
-frame: they are excluded and counted. Objects smaller than ``min_area_px`` are dust and are dropped and counted.
+frame: they are excluded and counted. Objects smaller than ``min_area_px`` are dust and
+are dropped and counted.
 
 Particles are numbered 1..n left to right by centroid x (ties top to bottom): a thickness
 table and a side view refer to these numbers, and the overlay image shows them.
