@@ -24,14 +24,21 @@ def test_two_squares_joined_by_a_narrow_neck_are_split_and_one_is_not():
     m[40:160, 40:160] = 1
     m[40:160, 200:320] = 1
     m[90:110, 160:200] = 1  # a neck 20 px wide, inscribed radius of a square 60 px
+    # concave-corner cuts: four concave corners, three convex pieces (the neck is one)
     lab = split_object(m)
+    assert lab.max() == 3
+    sizes = np.sort(np.bincount(lab.ravel())[1:])
+    assert sizes[0] < 1000 and abs(sizes[1] - sizes[2]) < 0.05 * sizes[2]
+    # watershed: the neck goes to the squares
+    lab = split_object(m, SplitParams(method="watershed"))
     assert lab.max() == 2
     sizes = np.bincount(lab.ravel())[1:]
     assert abs(sizes[0] - sizes[1]) < 0.1 * sizes.max()
     assert split_object(m, SplitParams(enabled=False)).max() == 1
     single = np.zeros((200, 400), np.uint8)
-    single[40:160, 40:320] = 1  # an elongated convex particle: one maximum ridge
+    single[40:160, 40:320] = 1  # an elongated convex particle: no concave corner, one ridge
     assert split_object(single).max() == 1
+    assert split_object(single, SplitParams(method="watershed")).max() == 1
 
 
 def test_touching_pairs_recovered_and_flagged():
@@ -77,6 +84,8 @@ def test_realism_checks_ranges():
         Realism(lighting=1.5).validate()
     with pytest.raises(InputError, match="neck_ratio"):
         SplitParams(neck_ratio=0.0).validate()
+    with pytest.raises(InputError, match="method"):
+        SplitParams(method="hough").validate()
 
 
 def test_bad_photos_get_a_message_and_the_folder_goes_on(tmp_path):
@@ -128,8 +137,6 @@ def test_reference_disk_gives_the_pixel_size(tmp_path):
         analyze_image(PhotoJob(p, "a.png", 9.5, 13.2), AnalysisParams(reference_disk_mm=24.0))
 
 
-@pytest.mark.xfail(strict=True, reason="known limitation (docs/shape.md): the straightened cut "
-                   "does not follow a staggered edge contact exactly; the parts read 5 and 6")
 def test_split_parts_keep_their_pgf():
     """Two squares touching along part of an edge: after the split each is a quadrilateral."""
     sq = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
@@ -138,3 +145,16 @@ def test_split_parts_keep_their_pgf():
     seg = segment(img)
     assert len(seg.particles) == 2 and all(b.split for b in seg.particles)
     assert [fit_polygon(b.contour).n_vertices for b in seg.particles] == [4, 4]
+
+
+def test_clusters_split_along_their_contacts():
+    """Clusters of 3-5 touching convex polygons: every particle one, each with its own
+    number of edges (the cuts are straight edges of both pieces)."""
+    rng = np.random.default_rng(21)
+    img, truth = cluster_photo([3, 4, 5], rng, size_px=150)
+    seg = segment(img)
+    ms = match_particles(seg.particles, truth, img.shape)
+    one = [m for m in ms if m.outcome == "one"]
+    assert len(one) >= 11, [m.outcome for m in ms]
+    exact = [fit_polygon(seg.particles[m.blob].contour).pgf == m.truth.n_edges for m in one]
+    assert sum(exact) >= len(one) - 1

@@ -44,9 +44,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     a.add_argument("--reference-disk-mm", type=float, metavar="MM",
                    help="diameter of a round reference object (a coin) in every photo (used "
                         "instead of --pixel-size)")
+    a.add_argument("--split-method", choices=("defects", "watershed"), default="defects",
+                   help="touching particles: cuts between concave corners of the outline "
+                        "(defects, default) or distance-transform watershed")
     a.add_argument("--neck-ratio", type=float, default=0.85,
-                   help="touching particles are split where the neck is narrower than this x "
-                        "the smaller one's inscribed radius (0 < r <= 1; 0.85)")
+                   help="watershed: touching particles are split where the neck is narrower "
+                        "than this x the smaller one's inscribed radius (0 < r <= 1; 0.85)")
     a.add_argument("--no-split", action="store_true", help="do not split touching particles")
     a.add_argument("--thickness", metavar="CSV", help="thickness table image,particle,thickness_mm")
     a.add_argument("--side-view", metavar="DIR", help="side-view photos, same relative paths")
@@ -94,6 +97,7 @@ def _analyze(args: argparse.Namespace) -> int:
         reference_disk_mm=args.reference_disk_mm,
         segment=SegmentParams(polarity=args.polarity, min_area_px=args.min_area_px,
                               split=SplitParams(enabled=not args.no_split,
+                                                method=args.split_method,
                                                 neck_ratio=args.neck_ratio).validate()),
     )
     res = analyze_batch(

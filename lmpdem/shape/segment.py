@@ -2,7 +2,7 @@
 
 Steps: grey -> :func:`~lmpdem.shape.image.enhance` -> global Otsu threshold (Otsu 1979) ->
 morphological opening (removes specks) -> holes filled -> touching particles split
-(:mod:`lmpdem.shape.split`: distance transform and watershed; each part's ``split`` flag is
+(:mod:`lmpdem.shape.split`: straight cuts between concave corners; each part's ``split`` flag is
 set) -> external outlines (``cv2.findContours``, every boundary pixel kept). The polarity
 (bright particles on a dark background or the reverse) is detected from the image border,
 which is background in a usable photo. Objects touching the image border are cut off by the
