@@ -38,6 +38,7 @@ from lmpdem.shape.synth import (
 from lmpdem.shape.synth_real import Realism, cluster_photo, match_particles
 
 REALISTIC = Realism(notch_prob=0.3, rough_frac=0.004, lighting=0.25, shade=0.3, shadow_px=6.0)
+NOTCHED = Realism(notch_prob=1.0, rough_frac=0.004, lighting=0.25, shade=0.3, shadow_px=6.0)
 
 
 def _rate(xs) -> float | None:
@@ -46,10 +47,11 @@ def _rate(xs) -> float | None:
 
 def touching_sweep(n_photos: int, cluster_sizes: tuple[int, int], realism: Realism | None,
                    neck_ratio: float, label: str, seed: int = 500,
-                   clusters_per_photo: int = 6) -> dict:
-    """Clusters of touching polygons: how each drawn particle was recovered."""
+                   clusters_per_photo: int = 6, method: str = "defects") -> dict:
+    """Clusters of touching polygons: how each drawn particle was recovered (split by
+    ``method``; ``neck_ratio`` is the watershed's)."""
     rng = np.random.default_rng(seed)
-    params = SegmentParams(split=SplitParams(neck_ratio=neck_ratio))
+    params = SegmentParams(split=SplitParams(method=method, neck_ratio=neck_ratio))
     recs = []
     n_split_objects = 0
     for _ in range(n_photos):
@@ -92,7 +94,8 @@ def touching_sweep(n_photos: int, cluster_sizes: tuple[int, int], realism: Reali
             if one else None,
         }
 
-    row = {"label": label, "neck_ratio": neck_ratio, "n_photos": n_photos,
+    row = {"label": label, "method": method, "seed": seed,
+           "neck_ratio": neck_ratio if method == "watershed" else None, "n_photos": n_photos,
            "cluster_sizes": list(cluster_sizes), "size_px": 150.0,
            "realism": None if realism is None else {k: getattr(realism, k) for k in (
                "notch_prob", "rough_frac", "lighting", "shade", "shadow_px")},
@@ -106,7 +109,7 @@ def touching_sweep(n_photos: int, cluster_sizes: tuple[int, int], realism: Reali
         rs = [r for r in recs if r["neighbours"] > 0 and lo <= r["contact_frac"] < hi]
         row["by_contact_frac"][f"{lo:g}-{hi:g}"] = summary(rs)
     a = row["all"]
-    print(f"{label} (neck {neck_ratio}): n {a['n']} one {a['one']:.3f} merged {a['merged']} "
+    print(f"{label} ({method}): n {a['n']} one {a['one']:.3f} merged {a['merged']} "
           f"over-split {a['over_split']} lost {a['lost']} | PGF exact {a['pgf_exact']:.3f} "
           f"within 1 {a['pgf_within_1']:.3f} | area {a['area_abs_err_mean']:.4f} "
           f"Feret {a['feret_abs_err_mean']:.4f}")
@@ -115,11 +118,16 @@ def touching_sweep(n_photos: int, cluster_sizes: tuple[int, int], realism: Reali
 
 def touching_cases(quick: bool) -> list[dict]:
     n = 3 if quick else 10
+    ws = {"method": "watershed"}
     return [
         touching_sweep(n, (2, 5), None, 0.85, "touching convex"),
-        touching_sweep(n, (2, 5), None, 0.7, "touching convex"),
         touching_sweep(n, (1, 1), REALISTIC, 0.85, "isolated realistic", clusters_per_photo=16),
+        touching_sweep(n, (1, 1), NOTCHED, 0.85, "isolated notched", clusters_per_photo=16),
         touching_sweep(n, (1, 5), REALISTIC, 0.85, "mixed realistic"),
+        touching_sweep(n, (2, 5), None, 0.85, "touching convex", **ws),
+        touching_sweep(n, (1, 1), REALISTIC, 0.85, "isolated realistic", clusters_per_photo=16,
+                       **ws),
+        touching_sweep(n, (1, 5), REALISTIC, 0.85, "mixed realistic", **ws),
     ]
 
 
@@ -270,9 +278,11 @@ def clump_round_trip(sieves, n_clumps: int, size_px: float = 200.0, seed: int = 
 
     out = []
     hull = DPParams(convex_hull=True)
+    no_split = SegmentParams(split=SplitParams(enabled=False))
     for sieve in sieves:
         gen = CuboidCutGenerator(sieve, seed=seed)
         recs = []
+        n_cut = 0
         for i in range(n_clumps):
             c = gen.clump(i)
             xy = c.centres[:, :2]
@@ -280,14 +290,19 @@ def clump_round_trip(sieves, n_clumps: int, size_px: float = 200.0, seed: int = 
             F = float(np.sqrt((d**2).sum(-1)).max() + 2 * c.radii.max())
             img = clump_projection_photo(c.centres, c.radii, size_px / F, np.random.default_rng(i),
                                          noise_sigma=5.0, blur_sigma_px=1.0)
-            (b,) = segment(img).particles
+            parts = segment(img).particles
+            n_cut += len(parts) > 1
+            if len(parts) > 1:  # one clump by construction: the PGF read without the split
+                parts = segment(img, no_split).particles
+            (b,) = parts
             recs.append((measure_pgf(c), c.drawn["PGF"], fit_polygon(b.contour).pgf,
                          fit_polygon(b.contour, hull).pgf))
         r = np.array(recs, float)
         row = {"sieve_mm": sieve, "n_clumps": n_clumps, "size_px": size_px, "seed": seed,
                "mean_pgf_measure_pgf": float(r[:, 0].mean()),
                "mean_pgf_drawn": float(r[:, 1].mean()),
-               "measure_pgf_equals_drawn": float((r[:, 0] == r[:, 1]).mean())}
+               "measure_pgf_equals_drawn": float((r[:, 0] == r[:, 1]).mean()),
+               "n_split_by_default": n_cut}
         for j, name in ((2, "outline"), (3, "hull")):
             fin = np.isfinite(r[:, j])
             row[name] = {
