@@ -40,9 +40,9 @@ RAYLEIGH_SHARE = 0.2
 HERTZ_STEPS_PER_COLLISION = 20.0
 SPRING_SHARE = 0.2
 #: share of the bonded lattice's critical step. On the method's 100 mm specimen the test blew up
-#: at 0.65-0.67 of the bound (bench/timestep_limit.json) and ran to 80 % post-peak at 0.43 and
-#: 0.52; peak, strain at peak and initial modulus stay within the spread a 1e-5 change of the
-#: step causes (bench/speedup.json, bench/errortime_dt100.json): 0.4, a margin of 1.6
+#: at 0.65-0.67 of the bound (bench/timestep_limit.json), ran to 80 % post-peak at 0.43 and
+#: 0.52, and its results at 0.34 are within the spread a 1e-5 change of the step causes, at
+#: 0.43 up to 1.3x it (bench/errortime_dt100.json, docs/studies.md): 0.4, a margin of 1.6
 LATTICE_SHARE = 0.4
 
 #: overlap (share of the sphere diameter) at which contact stiffness is added to the bonds
