@@ -183,7 +183,7 @@ def cases(scale: str, work: Path, specimen: str | None) -> list[dict[str, Any]]:
         add(f"rate_{r:.0e}", f"rate_speedup {r:.0e} (platen {r * 2e-3 / 60:.3g} m/s)",
             "uniaxial", {**mortar, "rate_speedup": r}, "stable (not quasi-static)")
     add("rate_1", "rate_speedup 1 (the lab's 2 mm/min)", "uniaxial",
-        {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 1.0}, "stopped before the run")
+        {"diameter_m": 0.05, "height_m": 0.05, "rate_speedup": 1.0}, "stopped before the run")
     add("viscous_x1e4", "Burger's dashpots C x1e4", "uniaxial",
         {**mortar, "materials": str(write_materials(mats / "viscous_x1e4.toml",
                                                      {"burgers.*.C_*": 1e4}))}, "stable")

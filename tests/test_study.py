@@ -55,9 +55,10 @@ def test_unknown_key_out_of_range_and_reference_before_any_run(tmp_path):
 
 def test_scene_check_runs_before_any_run(tmp_path):
     # the scene's own prepare() check (too many steps) fires for the point, before running
+    # (the lab rate on a 50 mm cylinder: about 108 M steps)
     with pytest.raises(InputError, match="rate_speedup = 1 .*50,000,000"):
-        study.errortime("uniaxial", [study.parse_ladder("rate_speedup=1,1000")], SMALL,
-                        out=tmp_path / "st")
+        study.errortime("uniaxial", [study.parse_ladder("rate_speedup=1,1000")],
+                        {**SMALL, "diameter_m": 0.05, "height_m": 0.05}, out=tmp_path / "st")
     assert not (tmp_path / "st").exists()
 
 
