@@ -86,11 +86,12 @@ def _synthetic(peaks: dict[float, float], floor: float | None) -> ErrorTimeStudy
     return st
 
 
-def test_within_noise_is_indistinguishable_in_the_recommendation():
+def test_within_noise_is_marked_but_does_not_widen_the_tolerance():
     peaks = {300.0: 100.0, 1000.0: 107.0, 3000.0: 120.0}
     assert _synthetic(peaks, None).recommended == {"rate_speedup": 300.0}   # 7 % > 5 %
     st = _synthetic(peaks, 0.08)        # a noise floor of 8 %: 1000's +7 % is within it
-    assert st.recommended == {"rate_speedup": 1000.0}
+    # ... which says the test cannot tell 1000 from 300, not that 1000 is good enough
+    assert st.recommended == {"rate_speedup": 300.0}
     assert st.within_noise("rate_speedup", "rate_speedup-1000", "peak_stress_Pa") is True
     assert st.within_noise("rate_speedup", "rate_speedup-3000", "peak_stress_Pa") is False
     assert st.deviation_over_noise("rate_speedup", "rate_speedup-3000",

@@ -6,15 +6,15 @@ named. For every point: wall time of the LAMMPS run, atom-steps and atom-steps p
 the relative deviation of each metric (peak stress for ``uniaxial``, porosity for packing
 scenes) from the ladder's reference.
 
-Recommendation. The rule: a point whose deviation is within the noise floor
-(``|dev| <= floor``) is indistinguishable from the reference. A point is acceptable when on
-every metric its deviation is within the tolerance (5 %) *or* within the noise floor, and it
-is quasi-static when the scene reports it; the recommended value of a ladder is the cheapest
-one for which it *and every more expensive point* are acceptable. (Within-noise acceptance
-matters only when the floor exceeds the tolerance: then the tolerance cannot be resolved by
-this test and a note says so.) The recommended setting combines the ladders'
-recommendations, is run once more and compared with the most expensive run of the whole
-study by the same rule (:func:`errortime`, verification).
+Recommendation. A point is acceptable when on every metric its deviation is within the
+tolerance (5 %) and it is quasi-static when the scene reports it; the recommended value of a
+ladder is the cheapest one for which it *and every more expensive point* are acceptable. The
+recommended setting combines the ladders' recommendations, is run once more and compared with
+the most expensive run of the whole study by the same rule (:func:`errortime`, verification).
+The noise floor does not widen the tolerance: a point within it (``|dev| <= floor``) is
+marked indistinguishable from the reference, and when a floor exceeds the tolerance a note
+says the test cannot resolve the tolerance (more noise runs or replicate seeds are needed);
+accepting such points would recommend the cheapest setting exactly when the test says least.
 
 The noise floor and the zero limit are :mod:`lmpdem.study.convergence`.
 """
@@ -308,8 +308,8 @@ def _noise(st: ErrorTimeStudy, refs: dict[str, Point], out: str | Path, **run: A
             elif f > st.tolerance:
                 st.notes.append(f"the noise floor of {m} on ladder {key} ({100 * f:.3g} %) "
                                 f"exceeds the tolerance ({100 * st.tolerance:g} %): the test "
-                                "cannot resolve the tolerance; points within the noise floor "
-                                "count as indistinguishable from the reference")
+                                "cannot resolve the tolerance (its recommendation rests on the "
+                                "tolerance alone; more noise runs or replicate seeds are needed)")
 
 
 def _analyse(st: ErrorTimeStudy, reference: dict[str, Any]) -> None:
@@ -381,21 +381,14 @@ def _finite(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _within(dev: dict[str, float | None], tolerance: float,
-            floors: dict[str, float | None]) -> bool:
-    """Every metric within the tolerance or within its noise floor (indistinguishable)."""
-    for m, d in dev.items():
-        f = floors.get(m)
-        if d is None or not (abs(d) <= tolerance or (f is not None and abs(d) <= f)):
-            return False
-    return True
+def _within(dev: dict[str, float | None], tolerance: float) -> bool:
+    """Every metric within the tolerance."""
+    return all(d is not None and abs(d) <= tolerance for d in dev.values())
 
 
 def _acceptable(st: ErrorTimeStudy, key: str, p: Point) -> bool:
-    """Within tolerance (or the noise floor) on every metric, and quasi-static when the scene
-    reports it."""
-    floors = {m: st.floor_of(key, m) for m in st.metrics}
-    if not _within(st.deviations[f"{key}:{p.name}"], st.tolerance, floors):
+    """Within tolerance on every metric, and quasi-static when the scene reports it."""
+    if not _within(st.deviations[f"{key}:{p.name}"], st.tolerance):
         return False
     return not (st.require_quasi_static and p.values.get("quasi_static") is False)
 
@@ -413,7 +406,7 @@ def _verify(st: ErrorTimeStudy, out: str | Path, *, np: int, reuse: bool,
     for _ in range(sum(len(v) for v in st._order.values()) + 1):
         pt = _combined_point(st, out, np=np, reuse=reuse, progress=progress)
         dev = {m: _rel(pt.values.get(m), ref.values.get(m)) for m in st.metrics}
-        ok = pt.status == COMPLETE and _within(dev, st.tolerance, floors) and not (
+        ok = pt.status == COMPLETE and _within(dev, st.tolerance) and not (
             st.require_quasi_static and pt.values.get("quasi_static") is False)
         tried.append({"setting": dict(st.recommended), "folder": pt.name, "status": pt.status,
                       "deviation": dev, "quasi_static": pt.values.get("quasi_static"),
