@@ -139,8 +139,7 @@ def errortime_table(st: ErrorTimeStudy) -> str:
                          + rec)
         lines += _noise_lines(st, lad.key) + _zero_limit_lines(st, lad.key)
     if st.recommended:
-        lines.append(f"recommended (error <= {100 * st.tolerance:g} % or within the noise floor, "
-                     "per ladder): "
+        lines.append(f"recommended (error <= {100 * st.tolerance:g} %, per ladder): "
                      + ", ".join(f"{k}={fmt_value(v)}" for k, v in st.recommended.items()))
         est = ", ".join(f"{m} {100 * d:.2f} %" for m, d in st.recommended_estimate.items())
         lines.append(f"  summed deviations of the chosen points: {est}")
