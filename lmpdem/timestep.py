@@ -40,10 +40,10 @@ RAYLEIGH_SHARE = 0.2
 HERTZ_STEPS_PER_COLLISION = 20.0
 SPRING_SHARE = 0.2
 #: share of the bonded lattice's critical step. On the method's 100 mm specimen the test blew up
-#: at 0.65-0.67 of the bound (bench/timestep_limit.json), ran to 80 % post-peak at 0.43 and
-#: 0.52, and its results at 0.34 are within the spread a 1e-5 change of the step causes, at
-#: 0.43 up to 1.3x it (bench/errortime_dt100.json, docs/studies.md): 0.4, a margin of 1.6
-LATTICE_SHARE = 0.4
+#: at 0.71-0.74 of the bound (bench/timestep_limit.json), ran to 80 % post-peak at 0.48 and
+#: 0.57, and its results at 0.38 are within the spread a 1e-5 change of the step causes, at
+#: 0.48 up to 1.3x it (bench/errortime_dt100.json, docs/studies.md): 0.44, a margin of 1.6
+LATTICE_SHARE = 0.44
 
 #: overlap (share of the sphere diameter) at which contact stiffness is added to the bonds
 CONTACT_OVERLAP_SHARE = 0.05

@@ -118,8 +118,9 @@ def bond_lattice_limit(coeffs: dict[str, float], mats: Any, mass_kg: float, radi
     e_mm = 1.0 / (2.0 * (1.0 - m.nu**2) / m.E)
     e_ma = 1.0 / ((1.0 - m.nu**2) / m.E + (1.0 - a.nu**2) / a.E)
     g = {"mortar": m.E / (2.0 * (1.0 + m.nu)), "aggregate": a.E / (2.0 * (1.0 + a.nu))}
-    g_mm = 1.0 / (2.0 * 2.0 * (2.0 - m.nu) / g["mortar"])
-    g_ma = 1.0 / (2.0 * (2.0 - m.nu) / g["mortar"] + 2.0 * (2.0 - a.nu) / g["aggregate"])
+    # Mindlin's 1/G* = (2 - nu1)/G1 + (2 - nu2)/G2
+    g_mm = 1.0 / (2.0 * (2.0 - m.nu) / g["mortar"])
+    g_ma = 1.0 / ((2.0 - m.nu) / g["mortar"] + (2.0 - a.nu) / g["aggregate"])
     kn, ks = hertz_mindlin_tangent(max(e_mm, e_ma), max(g_mm, g_ma), radius_m / 2.0,
                                    CONTACT_OVERLAP_SHARE * 2.0 * radius_m)
     bond_kn = coeffs["Kmn"] + coeffs["pb_kn"] * math.pi * (coeffs["lambda"] * radius_m) ** 2
