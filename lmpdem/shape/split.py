@@ -235,10 +235,11 @@ def _solidity(piece: np.ndarray) -> float:
     return float(piece.sum()) / hull if hull > 0 else 0.0
 
 
-def _cut_along(pair: np.ndarray, p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, int] | None:
-    """Components (4-connected) of ``pair`` cut by the line p-q (drawn 3 px past both ends);
-    None unless it falls into two pieces of at least 10 % of the pair each (small pieces are
-    left for the caller)."""
+def _line_components(m: np.ndarray, p: np.ndarray, q: np.ndarray
+                     ) -> tuple[np.ndarray, int, np.ndarray] | None:
+    """``m`` cut by the 1-px line p-q drawn 3 px past both ends: its 4-connected components,
+    their count (background included) and sizes (background 0); None when the line is under
+    2 px or leaves one piece."""
     import cv2
 
     length = float(np.hypot(*(q - p)))
@@ -246,14 +247,25 @@ def _cut_along(pair: np.ndarray, p: np.ndarray, q: np.ndarray) -> tuple[np.ndarr
         return None
     u = (q - p) / length
     a0, b0 = p - 3.0 * u, q + 3.0 * u
-    m = pair.astype(np.uint8)
-    cv2.line(m, (int(round(a0[0])), int(round(a0[1]))), (int(round(b0[0])), int(round(b0[1]))),
+    mm = m.astype(np.uint8)
+    cv2.line(mm, (int(round(a0[0])), int(round(a0[1]))), (int(round(b0[0])), int(round(b0[1]))),
              0, 1, lineType=cv2.LINE_8)
-    nc, comp = cv2.connectedComponents(m, connectivity=4)
+    nc, comp = cv2.connectedComponents(mm, connectivity=4)
     if nc < 3:
         return None
     sizes = np.bincount(comp.ravel(), minlength=nc)
     sizes[0] = 0
+    return comp, nc, sizes
+
+
+def _cut_along(pair: np.ndarray, p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, int] | None:
+    """Components (4-connected) of ``pair`` cut by the line p-q (drawn 3 px past both ends);
+    None unless it falls into two pieces of at least 10 % of the pair each (small pieces are
+    left for the caller)."""
+    cut = _line_components(pair, p, q)
+    if cut is None:
+        return None
+    comp, nc, sizes = cut
     if np.sort(sizes)[-2] < 0.1 * pair.sum():
         return None
     return comp, nc
@@ -408,19 +420,10 @@ def _cut_two(m: np.ndarray, p: np.ndarray, q: np.ndarray, min_px: int
     least ``min_px`` and 5 % of the object (crumbs under 1 % are given back)."""
     import cv2
 
-    length = float(np.hypot(*(q - p)))
-    if length < 2.0:
+    cut = _line_components(m, p, q)
+    if cut is None:
         return None
-    u = (q - p) / length
-    a0, b0 = p - 3.0 * u, q + 3.0 * u
-    mm = m.astype(np.uint8)
-    cv2.line(mm, (int(round(a0[0])), int(round(a0[1]))), (int(round(b0[0])), int(round(b0[1]))),
-             0, 1, lineType=cv2.LINE_8)
-    nc, comp = cv2.connectedComponents(mm, connectivity=4)
-    if nc < 3:
-        return None
-    sizes = np.bincount(comp.ravel(), minlength=nc)
-    sizes[0] = 0
+    comp, nc, sizes = cut
     o = np.argsort(sizes)[::-1]
     total = float(m.sum())
     if sizes[o[1]] < max(min_px, 0.05 * total) or (nc > 3 and sizes[o[2]] > 0.01 * total):
