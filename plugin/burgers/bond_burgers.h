@@ -10,6 +10,7 @@
 namespace LAMMPS_NS {
 
 class FixBurgersState;
+class PairBurgersContact;
 struct BurgersBondRef;
 struct BurgersType;
 
@@ -34,6 +35,7 @@ class BondBurgers : public Bond {
   // coeff[k][type], k in the order of the bond_coeff command
   double *coeff_[NCOEFF];
   FixBurgersState *store;
+  PairBurgersContact *contact;    // pair style burgers/contact, which takes over broken bonds
 
   void allocate();
   BurgersType *tc_;    // per-type constants of the step, see set_type_constants()

@@ -1,11 +1,13 @@
-/* lmpdem: LAMMPS plugin entry point registering bond style burgers and its internal state
-   fix. Part of lmpdem, GPL-2.0-or-later.
+/* lmpdem: LAMMPS plugin entry point registering bond style burgers, pair style
+   burgers/contact and their internal state fixes. Part of lmpdem, GPL-2.0-or-later.
 
    The wheel does not ship LAMMPS's plugin header, so the registration record is declared
    here with the field order LAMMPS's plugin loader expects. */
 
 #include "bond_burgers.h"
 #include "fix_burgers_state.h"
+#include "fix_contact_state.h"
+#include "pair_burgers_contact.h"
 
 #include "lammps.h"
 
@@ -32,6 +34,16 @@ typedef void (*lmpdem_register_fn)(lmpdem_plugin_record *, void *);
 static Bond *make_bond_burgers(LAMMPS *lmp)
 {
   return new BondBurgers(lmp);
+}
+
+static Pair *make_pair_burgers_contact(LAMMPS *lmp)
+{
+  return new PairBurgersContact(lmp);
+}
+
+static Fix *make_fix_contact_state(LAMMPS *lmp, int narg, char **arg)
+{
+  return new FixContactState(lmp, narg, arg);
 }
 
 static Fix *make_fix_burgers_state(LAMMPS *lmp, int narg, char **arg)
@@ -65,4 +77,17 @@ extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *l
   fix.creator.three_arg = reinterpret_cast<lmpdem_factory2 *>(&make_fix_burgers_state);
   fix.handle = handle;
   reg(&fix, lmp);
+
+  lmpdem_plugin_record pair = rec;
+  pair.style = "pair";
+  pair.name = "burgers/contact";
+  pair.info = "lmpdem Burger's contact (mortar) and linear slip contact (aggregates)";
+  pair.creator.one_arg = reinterpret_cast<lmpdem_factory1 *>(&make_pair_burgers_contact);
+  reg(&pair, lmp);
+
+  lmpdem_plugin_record cfix = fix;
+  cfix.name = "burgers/contact/state";
+  cfix.info = "lmpdem internal per-contact state store of pair style burgers/contact";
+  cfix.creator.three_arg = reinterpret_cast<lmpdem_factory2 *>(&make_fix_contact_state);
+  reg(&cfix, lmp);
 }
