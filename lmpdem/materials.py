@@ -193,6 +193,63 @@ def bond_coeff_line(bond_type: int | str, coeffs: dict[str, float]) -> str:
     return "bond_coeff " + str(bond_type) + " " + " ".join(f"{coeffs[k]:.10g}" for k in COEFF_NAMES)
 
 
+#: the Burger's contact's coefficients, in the order of ``pair_coeff I J burgers ...``
+CONTACT_COEFF_NAMES = ("Kmn", "Cmn", "Kkn", "Ckn", "Kms", "Cms", "Kks", "Cks", "mu")
+#: the slip contact's coefficients, in the order of ``pair_coeff I J slip ...``
+SLIP_COEFF_NAMES = ("E", "kratio", "mu", "e")
+
+
+def burgers_contact_coeffs(m: Materials, friction: float,
+                           viscosity_scale: float = 1.0) -> dict[str, float]:
+    """``pair_coeff I J burgers`` values of pair style ``burgers/contact`` (mortar-mortar and
+    aggregate-mortar): Table 3 per contact, the viscosities times ``viscosity_scale``, and the
+    Coulomb friction ``friction``.
+
+    >>> c = burgers_contact_coeffs(load_materials(), 0.5, 1e-3)
+    >>> c["Kmn"], round(c["Cmn"], 6), c["mu"]
+    (11440.0, 8.431, 0.5)
+    """
+    mu = check_number("friction", friction, lo=0.0)
+    scale = check_positive("viscosity_scale", viscosity_scale)
+    n, s = m.burgers_normal, m.burgers_shear
+    return {"Kmn": n.K_m, "Cmn": n.C_m * scale, "Kkn": n.K_k, "Ckn": n.C_k * scale,
+            "Kms": s.K_m, "Cms": s.C_m * scale, "Kks": s.K_k, "Cks": s.C_k * scale, "mu": mu}
+
+
+def slip_contact_coeffs(m: Materials, friction: float, restitution: float) -> dict[str, float]:
+    """``pair_coeff I J slip`` values (aggregate-aggregate): PFC's linear contact from the
+    limestone's modulus, ``kn = E pi min(r1, r2)^2 / (r1 + r2)`` (the plugin takes the radii
+    of each contact), ``ks = kn / kratio`` with ``kratio = E/G = 2 (1 + nu)`` (the rule of the
+    parallel bond), Coulomb friction and the normal restitution of its dashpots.
+
+    >>> slip_contact_coeffs(load_materials(), 0.5, 0.5)["kratio"]
+    2.46
+    """
+    mu = check_number("friction", friction, lo=0.0)
+    e = check_number("restitution", restitution, lo=0.0, hi=1.0, lo_open=True)
+    a = m.limestone
+    return {"E": a.E, "kratio": 2.0 * (1.0 + a.nu), "mu": mu, "e": e}
+
+
+def slip_stiffness_N_m(m: Materials, r1_m: float, r2_m: float) -> tuple[float, float]:
+    """Normal and shear stiffness of one slip contact between spheres r1 and r2, N/m."""
+    c = slip_contact_coeffs(m, 0.0, 1.0)
+    r1 = check_positive("r1_m", r1_m, unit="m")
+    r2 = check_positive("r2_m", r2_m, unit="m")
+    kn = c["E"] * math.pi * min(r1, r2) ** 2 / (r1 + r2)
+    return kn, kn / c["kratio"]
+
+
+def pair_coeff_line(types: str, model: str, coeffs: dict[str, float]) -> str:
+    """``pair_coeff I J model v1 ...`` of pair style ``burgers/contact``.
+
+    >>> pair_coeff_line("2 2", "slip", slip_contact_coeffs(load_materials(), 0.5, 0.5))
+    'pair_coeff 2 2 slip 3.93e+10 2.46 0.5 0.5'
+    """
+    names = {"burgers": CONTACT_COEFF_NAMES, "slip": SLIP_COEFF_NAMES}[model]
+    return f"pair_coeff {types} {model} " + " ".join(f"{coeffs[k]:.10g}" for k in names)
+
+
 def disc_area_m2(m: Materials, r1_m: float, r2_m: float) -> float:
     """Area of the parallel bond's disc, ``pi (lambda min(r1, r2))**2``."""
     return math.pi * (m.parallel_bond.lam * min(r1_m, r2_m)) ** 2

@@ -224,6 +224,61 @@ def lattice_limit(name: str, lattice: str, kn: float, ks: float, kb: float, kt: 
                  f"{damping_ratio:.3g}, x {share}")
 
 
+#: share of the rigid bodies' contact bound (:func:`rigid_contact_limit`). The demo's AC-16 50 mm
+#: specimen (contact_model=method, rate 1000) ran to 80 % post-peak at 0.5, 0.75 and 0.98 of
+#: the bound (docs/contact_burgers.md): 0.75 keeps a margin of at least 1.3
+RIGID_CONTACT_SHARE = 0.75
+
+
+def rigid_contact_limit(name: str, masses: np.ndarray, inertias: np.ndarray,
+                        lever_arms: list[np.ndarray], normals: list[np.ndarray], kn: float,
+                        ks: float, share: float = RIGID_CONTACT_SHARE) -> Limit | None:
+    """The critical step of rigid bodies on linear contacts: for each body, its six rigid
+    modes (three translations, three rotations about its centre of mass) on the springs of its
+    contacts with its neighbours held still, ``K = sum_c B_c^T k_c B_c`` with
+    ``k_c = kn n n^T + ks (I - n n^T)`` and ``B_c = [I, -[r_c]x]`` (``r_c`` the contact point
+    from the centre of mass), solved as ``K v = omega^2 M v`` with ``M = diag(m I, I_body)``.
+    Two equal free bodies on one contact vibrate ``sqrt(2)`` faster than one body against a
+    fixed neighbour, so the bound is ``2 / (sqrt(2) omega_max)``; with a safety share for the
+    contacts that form during a test. None if no body has a contact.
+
+    Args:
+        masses: (n,) body masses, kg. inertias: (n, 3, 3) inertia tensors about the centres
+            of mass, kg m^2. lever_arms, normals: per body an (n_c, 3) array of its contact
+            points relative to its centre of mass and the contact normals.
+
+    >>> lim = rigid_contact_limit("b", np.array([1e-3]), np.array([np.eye(3) * 1e-9]),
+    ...                           [np.array([[1e-3, 0, 0]])], [np.array([[1.0, 0, 0]])], 1e6, 0.0)
+    >>> round(lim.bound_s / (2 / math.sqrt(2e6 / 1e-3)), 12)
+    1.0
+    """
+    import scipy.linalg
+
+    k_n = check_positive("kn", kn, unit="N/m")
+    k_s = check_number("ks", ks, lo=0.0)
+    w2_max, worst = 0.0, -1
+    for b, (r, n) in enumerate(zip(lever_arms, normals, strict=True)):
+        if not len(r):
+            continue
+        K = np.zeros((6, 6))
+        for rc, nc in zip(r, n, strict=True):
+            kc = k_s * np.eye(3) + (k_n - k_s) * np.outer(nc, nc)
+            B = np.hstack([np.eye(3), -_skew(rc)])
+            K += B.T @ kc @ B
+        M = np.zeros((6, 6))
+        M[:3, :3] = masses[b] * np.eye(3)
+        M[3:, 3:] = inertias[b]
+        w2 = float(scipy.linalg.eigh(K, M, eigvals_only=True).max())
+        if w2 > w2_max:
+            w2_max, worst = w2, b
+    if worst < 0:
+        return None
+    bound = 2.0 / (math.sqrt(2.0) * math.sqrt(w2_max))
+    return Limit(name, share * bound, bound,
+                 f"2/(sqrt(2) omega_max) of the stiffest body (mass {masses[worst]:.3g} kg, "
+                 f"{len(lever_arms[worst])} contacts, kn {k_n:.3g} N/m) x {share}")
+
+
 def propose(limits: list[Limit], user_dt_s: float | None = None) -> TimestepChoice:
     """The smallest safe limit, or the user's step (with a warning naming both when it is above).
 

@@ -34,6 +34,18 @@ def test_golden_decks_fresh_and_resume(golden):
     assert "bond_style" not in resume  # bond style and per-bond state come from the restart
 
 
+@pytest.mark.parametrize("model", ["method", "hertz"])
+def test_a_step_above_the_critical_step_is_refused_with_the_numbers(model):
+    sc = get_scene("uniaxial")
+    ok = sc.prepare(UniaxialParams(**SMALL, contact_model=model))
+    bound = min(lim.bound_s for lim in ok.timestep.limits)
+    assert ok.derived["timestep_used_s"] < bound
+    with pytest.raises(InputError, match="above the critical step") as exc:
+        sc.prepare(UniaxialParams(**SMALL, contact_model=model, timestep_s=1.01 * bound))
+    assert f"{bound:.4g}" in str(exc.value) and "lower timestep_factor" in str(exc.value)
+    sc.prepare(UniaxialParams(**SMALL, contact_model=model, timestep_s=0.99 * bound))
+
+
 def _commands(deck: str) -> list[str]:
     return [" ".join(ln.split("#", 1)[0].split()) for ln in deck.splitlines()
             if ln.split("#", 1)[0].strip()]
@@ -216,7 +228,8 @@ def test_a_run_that_blows_up_is_stopped_by_the_energy_guard(tmp_path):
     stable = runner.run("uniaxial", tiny, out=tmp_path / "ok", progress=False)
     assert stable.values["post_peak_reached"] in (True, False)  # ran to its own stop
     with pytest.raises(EngineError, match="blew up") as err:
-        runner.run("uniaxial", {**tiny, "timestep_s": 10 * stable.values["timestep_s"]},
+        runner.run("uniaxial", {**tiny, "timestep_s": 10 * stable.values["timestep_s"],
+                                    "above_critical_step": True},
                    out=tmp_path / "bad", progress=False)
     assert "blowup" in str(err.value) and "time step" in str(err.value)
     man = json.loads((tmp_path / "bad" / "manifest.json").read_text())

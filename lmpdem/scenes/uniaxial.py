@@ -35,9 +35,18 @@ from ..clumps.lammps_io import scale_infile_masses
 from ..deck import render
 from ..engine import STOP_NAME
 from ..errors import InputError, RunFolderError
-from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
+from ..materials import (
+    bond_coeff_line,
+    burgers_bond_coeffs,
+    burgers_contact_coeffs,
+    load_materials,
+    pair_coeff_line,
+    slip_contact_coeffs,
+    slip_stiffness_N_m,
+)
 from ..params import Params, param
 from ..plugin import burgers_lattice_limit
+from ..specimen.datafile import atoms_table
 from ..specimen.folder import INFILE, SpecimenFiles, load_specimen, mortar_density
 from ..specimen.mortar import mortar_cylinder
 from ..timestep import (
@@ -47,6 +56,7 @@ from ..timestep import (
     hertz_mindlin_tangent,
     propose,
     rayleigh_limit,
+    rigid_contact_limit,
     tsuji_damping_ratio,
 )
 from .base import AnyParams, Outcome, Prepared, Results, Scene
@@ -95,12 +105,27 @@ class UniaxialParams(Params):
     mortar_friction: float = param(0.5, doc="mortar contact friction (assumed)", lo=0.0, hi=10.0)
     aggregate_friction: float = param(0.5, doc="aggregate slip-model friction (assumed)",
                                       lo=0.0, hi=10.0)
-    restitution: float = param(0.5, doc="normal restitution of contacts (Tsuji damping)",
-                               lo=0.0, hi=1.0, lo_open=True)
+    restitution: float = param(0.5, doc="normal restitution of contacts (Tsuji damping; with "
+                               "contact_model=method of the aggregates' slip contacts and the "
+                               "platens)", lo=0.0, hi=1.0, lo_open=True)
+    contact_model: str = param("method", doc="method: the method's contacts (mortar-mortar and "
+                               "aggregate-mortar the Burger's contact, bonded or not, "
+                               "aggregate-aggregate the linear slip model; docs/"
+                               "contact_burgers.md); hertz: Hertz-Mindlin between all spheres, "
+                               "the Burger's body only inside intact bonds",
+                               choices=("method", "hertz"))
+    pb_stiffness_scale: float = param(1.0, doc="factor on the parallel bond's stiffnesses "
+                                      "(pb_kn, pb_ks; the method gives none): sensitivity "
+                                      "studies", lo=1e-3, hi=10.0)
+    max_contacts: int = param(20, doc="contact_model=method: contact slots per sphere (the "
+                              "run stops with an error naming the sphere if one needs more)",
+                              lo=12, hi=200)
     timestep_factor: float = param(1.0, doc="factor on the proposed time step", lo=0.0,
                                    lo_open=True, hi=10.0)
     timestep_s: float | None = param(None, unit="s", doc="time step (default: proposed)",
                                      lo=0.0, lo_open=True)
+    above_critical_step: bool = param(False, doc="run a time step above the computed critical "
+                                      "step (refused otherwise): stability studies only")
     restart_every: int = param(20000, doc="steps between restart files (two alternating "
                                "files; 0: none), for `lmpdem run ... --resume`", lo=0, hi=10**9)
     inertial_number_max: float = param(1e-3, doc="quasi-static limit of the inertial number",
@@ -109,11 +134,16 @@ class UniaxialParams(Params):
 
 
 def bond_lattice_limit(coeffs: dict[str, float], mats: Any, mass_kg: float, radius_m: float,
-                       lattice: str, restitution: float) -> Limit:
+                       lattice: str, restitution: float, contact_model: str = "hertz") -> Limit:
     """The critical step of the specimen's bonded mortar lattice (docs/engine.md, time step):
-    the ``burgers`` bonds of every sphere to its lattice neighbours, with the Hertz-Mindlin
-    contact that acts beside each bond added at an overlap of ``CONTACT_OVERLAP_SHARE`` of the
-    diameter (the stiffer of mortar-mortar and mortar-aggregate) and its Tsuji damping."""
+    the ``burgers`` bonds of every sphere to its lattice neighbours. Under ``hertz`` the
+    Hertz-Mindlin contact that acts beside each bond is added at an overlap of
+    ``CONTACT_OVERLAP_SHARE`` of the diameter (the stiffer of mortar-mortar and
+    mortar-aggregate) with its Tsuji damping; under ``method`` nothing acts beside an intact
+    bond (the Burger's contact takes over when it breaks, with springs a hundred times softer
+    than the parallel bond)."""
+    if contact_model == "method":
+        return burgers_lattice_limit(coeffs, mass_kg, radius_m, lattice)
     m, a = mats.mortar, mats.limestone
     e_mm = 1.0 / (2.0 * (1.0 - m.nu**2) / m.E)
     e_ma = 1.0 / ((1.0 - m.nu**2) / m.E + (1.0 - a.nu**2) / a.E)
@@ -127,6 +157,46 @@ def bond_lattice_limit(coeffs: dict[str, float], mats: Any, mass_kg: float, radi
     zeta = tsuji_damping_ratio(restitution, kn, kn + bond_kn)
     return burgers_lattice_limit(coeffs, mass_kg, radius_m, lattice, contact_kn=kn,
                                  contact_ks=ks, damping_ratio=zeta)
+
+
+def body_contact_limit(spec_data: str, infile: str, mats: Any) -> Limit | None:
+    """The critical step of the rigid aggregates on their slip contacts
+    (:func:`lmpdem.timestep.rigid_contact_limit`), from the specimen's inter-body contacts
+    (aggregate spheres of two bodies closer than 1.02 diameters) and the bodies' masses and
+    inertias in the infile (after any mass scaling). None without such contacts."""
+    from scipy.spatial import cKDTree
+
+    atoms = atoms_table(spec_data)
+    agg = atoms[atoms[:, 2] == 2]
+    rows = [ln.split() for ln in infile.splitlines()
+            if ln.strip() and not ln.lstrip().startswith("#") and len(ln.split()) >= 11]
+    if not len(agg) or not rows:
+        return None
+    table = np.array([[float(t) for t in r[:11]] for r in rows])
+    index = {int(b): k for k, b in enumerate(table[:, 0])}
+    masses, com = table[:, 1], table[:, 2:5]
+    ixx, iyy, izz, ixy, ixz, iyz = table[:, 5:11].T
+    inertias = np.stack([np.stack([ixx, ixy, ixz], 1), np.stack([ixy, iyy, iyz], 1),
+                         np.stack([ixz, iyz, izz], 1)], 1)
+    mol, d, xyz = agg[:, 1].astype(int), agg[:, 3], agg[:, 5:8]
+    pairs = cKDTree(xyz).query_pairs(1.02 * float(d.max()), output_type="ndarray")
+    pairs = pairs[mol[pairs[:, 0]] != mol[pairs[:, 1]]]
+    pairs = pairs[np.linalg.norm(xyz[pairs[:, 0]] - xyz[pairs[:, 1]], axis=1)
+                  < 1.02 * 0.5 * (d[pairs[:, 0]] + d[pairs[:, 1]])]
+    levers: list[list[np.ndarray]] = [[] for _ in masses]
+    normals: list[list[np.ndarray]] = [[] for _ in masses]
+    for i, j in pairs:
+        n = xyz[i] - xyz[j]
+        n = n / np.linalg.norm(n)
+        point = 0.5 * (xyz[i] + xyz[j])
+        for a in (i, j):
+            b = index[int(mol[a])]
+            levers[b].append(point - com[b])
+            normals[b].append(n)
+    kn, ks = slip_stiffness_N_m(mats, float(d.min()) / 2.0, float(d.min()) / 2.0)
+    return rigid_contact_limit("slip contacts of rigid bodies", masses, inertias,
+                               [np.array(x).reshape(-1, 3) for x in levers],
+                               [np.array(x).reshape(-1, 3) for x in normals], kn, ks)
 
 
 def _specimen(p: UniaxialParams) -> SpecimenFiles:
@@ -164,13 +234,29 @@ class UniaxialScene(Scene):
         coeffs = burgers_bond_coeffs(mats, r, r)
         for k in ("Cmn", "Ckn", "Cms", "Cks"):
             coeffs[k] = coeffs[k] / p.rate_speedup
+        for k in ("pb_kn", "pb_ks"):
+            coeffs[k] = coeffs[k] * p.pb_stiffness_scale
         m_sphere = rho * 4.0 / 3.0 * math.pi * r**3
+        method = p.contact_model == "method"
         limits = [bond_lattice_limit(coeffs, mats, m_sphere, r, str(meta.get("lattice", "fcc")),
-                                     p.restitution),
-                  rayleigh_limit(r, rho, mats.mortar.E, mats.mortar.nu),
-                  hertz_limit(r, rho, mats.mortar.E, mats.mortar.nu, max(v, 1e-6))]
+                                     p.restitution, p.contact_model),
+                  rayleigh_limit(r, rho, mats.mortar.E, mats.mortar.nu)]
+        if not method:
+            limits.append(hertz_limit(r, rho, mats.mortar.E, mats.mortar.nu, max(v, 1e-6)))
+        if method and spec.infile is not None:
+            body = body_contact_limit(spec.data, str(files.get(INFILE, spec.infile)), mats)
+            if body is not None:
+                limits.append(body)
         ts = propose(limits, p.timestep_s)
         dt = ts.dt_s * (p.timestep_factor if p.timestep_s is None else 1.0)
+        binding = min(limits, key=lambda lim: lim.bound_s)
+        if dt > binding.bound_s and not p.above_critical_step:
+            raise InputError(
+                f"the time step {dt:.4g} s (timestep_factor = {p.timestep_factor:g}, timestep_s "
+                f"= {p.timestep_s}) is above the critical step {binding.bound_s:.4g} s of the "
+                f"{binding.name} ({binding.rule}); allowed up to {binding.bound_s:.4g} s, "
+                f"proposed {ts.dt_s:.4g} s: lower timestep_factor or timestep_s (a stability "
+                "study sets above_critical_step=true).")
         step_strain = v * dt / H
         chunk = max(p.curve_points_per_check, int(round(p.check_strain / step_strain)))
         chunk -= chunk % p.curve_points_per_check
@@ -201,6 +287,9 @@ class UniaxialScene(Scene):
             "aggregate_E_Pa": mats.limestone.E, "aggregate_nu": mats.limestone.nu,
             "mortar_friction": p.mortar_friction, "aggregate_friction": p.aggregate_friction,
             "restitution": p.restitution,
+            "contact_model": p.contact_model, "max_contacts": p.max_contacts,
+            "newton": "off off" if method else "on off",
+            "contact_lines": contact_lines(mats, p) if method else [],
             "bond_coeff_lines": [bond_coeff_line(t, coeffs) for t in (1, 2)],
             "platen_speed_m_s": v, "start_step": 0,
             "z_top_m": float(meta["z_top_m"]), "z_bottom_m": float(meta["z_bottom_m"]),
@@ -223,6 +312,7 @@ class UniaxialScene(Scene):
         derived = {"specimen": meta, "platen_speed_m_s": v, "strain_rate_1_s": v / H,
                    "bond_coeffs": coeffs, "chunk_steps": chunk, "max_step": max_step,
                    "mass_scale": p.mass_scale, "rate_speedup": p.rate_speedup,
+                   "contact_model": p.contact_model,
                    "viscosity_scale": 1.0 / p.rate_speedup, "timestep_used_s": dt}
         return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
@@ -271,6 +361,7 @@ class UniaxialScene(Scene):
                              "platen_speed_m_s": prepared.derived["platen_speed_m_s"],
                              "strain_rate_1_s": rate},
             "timestep_s": prepared.derived["timestep_used_s"],
+            "contact_model": p.contact_model,
             "steps": int(curve[-1, 0]) if len(curve) else 0,
             "n_atoms": int(meta["n_atoms"]), "n_bonds": int(meta["n_bonds"]),
         })
@@ -289,6 +380,16 @@ class UniaxialScene(Scene):
             log.warning(res["warning"])
         return Outcome(res, files={"stress_strain.csv": curve_csv_text(curve)},
                        figures={"stress_strain.png": curve_figure(curve, res)})
+
+
+def contact_lines(mats: Any, p: UniaxialParams) -> list[str]:
+    """The ``pair_coeff`` lines of pair style ``burgers/contact`` (contact_model=method): type 1
+    mortar, type 2 aggregate; the Burger's viscosities divided by ``rate_speedup`` as the
+    bonds' are."""
+    body = burgers_contact_coeffs(mats, p.mortar_friction, 1.0 / p.rate_speedup)
+    slip = slip_contact_coeffs(mats, p.aggregate_friction, p.restitution)
+    return [pair_coeff_line("1 1", "burgers", body), pair_coeff_line("1 2", "burgers", body),
+            pair_coeff_line("2 2", "slip", slip)]
 
 
 def curve_file(segment: int) -> str:

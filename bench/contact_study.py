@@ -1,0 +1,282 @@
+"""The method's strength studies under its contact models (issue 17), at the method's size.
+
+Not part of the test suite: hours of runs. Each point builds a 100 x 100 mm specimen
+(``specimen`` scene) and compresses it (``uniaxial``, rate speed-up 1000) to 80 % post-peak,
+through :func:`lmpdem.study.run_specimens`, in ``bench/out/contact_study/<set>/<point>``.
+Each finished test's record (results, cost, a decimated stress-strain curve) is written to
+``bench/contact_study/<set>/<point>.json`` (and committed with ``--commit``) as it lands; a
+point with a record is skipped, so an interrupted study carries on where it stopped, in this
+session or the next. ``--lane K/N`` takes every N-th point from the K-th: run two lanes, one
+per core. ``--summarize`` reads the records only and writes ``bench/contact_study.json`` and
+``bench/contact_study.png`` (mean, std, 95 % CI per setting, one curve per setting, and each
+of the method's findings: reproduced, reversed or not resolved).
+
+    .venv/bin/python bench/contact_study.py --lane 1/2 --commit &
+    .venv/bin/python bench/contact_study.py --lane 2/2 --commit &
+    .venv/bin/python bench/contact_study.py --summarize
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+from common import machine, write_record  # noqa: E402
+
+from lmpdem import study  # noqa: E402
+
+RECORDS = HERE / "contact_study"
+WORK = HERE / "out" / "contact_study"
+SIZE = {"specimen_diameter_m": 0.1, "specimen_height_m": 0.1}
+TEST = {"rate_speedup": 1000}
+SEEDS = (1, 2, 3, 4, 5)
+METRICS = ("peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa")
+
+#: the study's sets in the order they run: (set name, specimen key, values, test settings)
+SETS: list[tuple[str, str, tuple[Any, ...], dict[str, Any]]] = [
+    ("gradation_method", "gradation", ("AC-16", "AC-20", "AC-25"), {"contact_model": "method"}),
+    ("pgf_method", "pgf_xc", (5.0, 6.0, 7.0), {"contact_model": "method"}),
+    ("sar_method", "sar_xc", (1.75, 2.4, 3.0), {"contact_model": "method"}),
+    ("gradation_hertz", "gradation", ("AC-16", "AC-20", "AC-25"), {"contact_model": "hertz"}),
+]
+#: sensitivity, one seed: the parallel bond's stiffness (the method gives none); (set, factor)
+PB_SCALES = (0.1, 1.0)
+
+#: the method's findings: (set, the order of the means it reports, its sentence)
+FINDINGS = [
+    ("gradation_method", ("AC-16", "AC-20", "AC-25"),
+     "strength rises as the maximum aggregate size falls (AC-16 > AC-20 > AC-25)"),
+    ("pgf_method", (7.0, 6.0, 5.0), "strength rises with PGF from 5 to 7"),
+    ("sar_method", (1.75, 2.4, 3.0), "strength falls with SAR from 1.75 to 3.0"),
+]
+
+
+def points() -> list[dict[str, Any]]:
+    """Every test of the study, in run order: set, specimen settings, test settings, name."""
+    out = []
+    for set_name, key, values, test in SETS:
+        for seed in SEEDS:  # seed-major: a killed study has every setting at some seeds
+            for v in values:
+                spec = {**SIZE, key: v}
+                if key != "gradation":
+                    spec["gradation"] = "AC-20"
+                out.append({"set": set_name, "key": key, "value": v, "seed": seed,
+                            "specimen": spec, "test": {**TEST, **test},
+                            "name": f"{key}-{v}_seed-{seed}"})
+    for f in PB_SCALES:
+        out.append({"set": "pb_stiffness_method", "key": "pb_stiffness_scale", "value": f,
+                    "seed": 1, "specimen": {**SIZE, "gradation": "AC-20"},
+                    "test": {**TEST, "contact_model": "method", "pb_stiffness_scale": f},
+                    "name": f"pb_stiffness_scale-{f}_seed-1"})
+    return out
+
+
+def record_path(pt: dict[str, Any]) -> Path:
+    return RECORDS / pt["set"] / f"{pt['name']}.json"
+
+
+def curve_points(tdir: Path, n: int = 200) -> list[list[float]]:
+    """The stress-strain curve, decimated to about n points (strain, stress in MPa)."""
+    from lmpdem.scenes.uniaxial import joined_curve
+
+    c = joined_curve(tdir)
+    if not len(c):
+        return []
+    idx = np.unique(np.linspace(0, len(c) - 1, min(n, len(c))).astype(int))
+    return [[float(c[i, 1]), float(c[i, 2]) / 1e6] for i in idx]
+
+
+def run_point(pt: dict[str, Any], np_ranks: int) -> dict[str, Any]:
+    """Build and test one point (finished folders are reused) and return its record."""
+    spec = {k: v for k, v in pt["specimen"].items() if k != pt["key"]}
+    t0 = time.time()
+    st = study.run_specimens([study.Ladder(pt["key"], (pt["value"],))], [pt["seed"]], spec,
+                             "uniaxial", pt["test"], out=WORK / pt["set"], np=np_ranks,
+                             progress=False, include_unfinished=True)
+    p = st.points[0]
+    rec: dict[str, Any] = {k: pt[k] for k in ("set", "key", "value", "seed", "specimen",
+                                               "test", "name")}
+    rec["status"] = p.status
+    rec["wall_s_this_call"] = time.time() - t0
+    if p.status != "complete":
+        rec["error"] = p.error
+        return rec
+    tdir = WORK / pt["set"] / p.name / "uniaxial"
+    res = json.loads((tdir / "result.json").read_text())
+    man = json.loads((tdir / "manifest.json").read_text())
+    sman = json.loads((WORK / pt["set"] / p.name / "specimen" / "manifest.json").read_text())
+    rec["values"] = res["values"]
+    rec["cost"] = {"test_wall_s": man["timings_s"].get("lammps"),
+                   "specimen_lammps_s": sman["timings_s"].get("lammps"),
+                   "steps": res["values"].get("steps"), "atoms": res["values"].get("n_atoms"),
+                   "timestep_s": res["values"].get("timestep_s"),
+                   "binding_limit": man.get("timestep", {}).get("binding")}
+    rec["curve_strain_stressMPa"] = curve_points(tdir)
+    rec["machine"] = machine()
+    return rec
+
+
+def commit(path: Path, message: str) -> None:
+    """Commit one record file alone; retried while another git command holds the lock."""
+    rel = str(path.relative_to(ROOT))
+    for attempt in range(20):
+        a = subprocess.run(["git", "add", rel], cwd=ROOT, capture_output=True, text=True)
+        c = subprocess.run(["git", "commit", "-q", "-m", message, "--", rel], cwd=ROOT,
+                           capture_output=True, text=True) if a.returncode == 0 else a
+        if c.returncode == 0:
+            return
+        if "index.lock" not in (a.stderr + c.stderr):
+            logging.warning("could not commit %s: %s", rel, (a.stderr + c.stderr).strip())
+            return
+        time.sleep(3 + attempt)
+
+
+def run_lane(lane: int, lanes: int, np_ranks: int, do_commit: bool, limit: int | None) -> None:
+    todo = [pt for pt in points()[lane - 1::lanes] if not record_path(pt).is_file()]
+    logging.info("lane %d/%d: %d points without a record", lane, lanes, len(todo))
+    for k, pt in enumerate(todo[:limit] if limit else todo, start=1):
+        if record_path(pt).is_file():  # the other lane or an earlier session did it
+            continue
+        logging.info("lane %d/%d: point %d of %d: %s %s", lane, lanes, k, len(todo), pt["set"],
+                     pt["name"])
+        rec = run_point(pt, np_ranks)
+        path = record_path(pt)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(rec, indent=1, sort_keys=True) + "\n")
+        v = rec.get("values", {})
+        msg = (f"bench/contact_study: {pt['set']} {pt['name']}: {rec['status']}" +
+               (f", peak {v['peak_stress_Pa'] / 1e6:.3f} MPa at {100 * v['strain_at_peak']:.3f} %"
+                f", {rec['cost']['steps']} steps, {rec['cost']['test_wall_s']:.0f} s"
+                if v else ""))
+        logging.info(msg)
+        if do_commit:
+            commit(path, msg)
+
+
+def t95(n: int) -> float:
+    from scipy import stats
+
+    return float(stats.t.ppf(0.975, n - 1)) if n > 1 else math.nan
+
+
+def summarize() -> Path:
+    recs = [json.loads(p.read_text()) for p in sorted(RECORDS.glob("*/*.json"))]
+    sets: dict[str, Any] = {}
+    for r in recs:
+        s = sets.setdefault(r["set"], {"key": r["key"], "settings": {}})
+        g = s["settings"].setdefault(str(r["value"]), {"runs": [], "failed": []})
+        if r["status"] == "complete":
+            g["runs"].append({"seed": r["seed"], **{m: r["values"][m] for m in METRICS},
+                              "post_peak_reached": r["values"]["post_peak_reached"],
+                              "broken_bonds_at_peak": r["values"]["broken_bonds_at_peak"],
+                              **{f"cost_{k}": v for k, v in r["cost"].items()}})
+        else:
+            g["failed"].append({"seed": r["seed"], "error": r.get("error", "")[:300]})
+    for s in sets.values():
+        for g in s["settings"].values():
+            runs = [x for x in g["runs"] if x["post_peak_reached"]]
+            g["left_out_no_post_peak"] = [x["seed"] for x in g["runs"]
+                                          if not x["post_peak_reached"]]
+            for m in METRICS:
+                vals = np.array([x[m] for x in runs], float)
+                n = len(vals)
+                sd = float(vals.std(ddof=1)) if n > 1 else math.nan
+                g[m] = {"n": n, "mean": float(vals.mean()) if n else math.nan, "std": sd,
+                        "ci95": t95(n) * sd / math.sqrt(n) if n > 1 else math.nan}
+    findings = []
+    for set_name, order, sentence in FINDINGS:
+        s = sets.get(set_name)
+        if not s:
+            findings.append({"finding": sentence, "verdict": "not run yet"})
+            continue
+        st = [s["settings"].get(str(v), {}).get("peak_stress_Pa", {}) for v in order]
+        if any(not x or x["n"] < 2 for x in st):
+            findings.append({"finding": sentence, "verdict": "not resolved (fewer than 2 "
+                             "finished seeds at a setting)",
+                             "n": [x.get("n", 0) if x else 0 for x in st]})
+            continue
+        means = [x["mean"] for x in st]
+        lo = [x["mean"] - x["ci95"] for x in st]
+        hi = [x["mean"] + x["ci95"] for x in st]
+        # the method's order holds beyond the CIs: each mean's interval above the next's
+        holds = all(lo[i] > hi[i + 1] for i in range(len(st) - 1))
+        reversed_ = all(hi[i] < lo[i + 1] for i in range(len(st) - 1))
+        verdict = ("reproduced" if holds else "reversed" if reversed_ else "not resolved")
+        findings.append({"finding": sentence, "verdict": verdict, "order": [str(v) for v in order],
+                         "peak_MPa_mean": [m / 1e6 for m in means],
+                         "peak_MPa_ci95": [x["ci95"] / 1e6 for x in st],
+                         "n": [x["n"] for x in st]})
+    fig_path = figure(recs)
+    return write_record("contact_study", {"sets": sets, "findings": findings,
+                                          "figure": str(fig_path.relative_to(ROOT)),
+                                          "records": len(recs)})
+
+
+def figure(recs: list[dict[str, Any]]) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [s[0] for s in SETS]
+    fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 3.6), squeeze=False)
+    for ax, set_name in zip(axes[0], names, strict=True):
+        shown = set()
+        for r in sorted(recs, key=lambda r: (str(r["value"]), r["seed"])):
+            if r["set"] != set_name or r["status"] != "complete" or str(r["value"]) in shown:
+                continue
+            shown.add(str(r["value"]))
+            c = np.array(r["curve_strain_stressMPa"])
+            ax.plot(100 * c[:, 0], c[:, 1], label=f"{r['key']} {r['value']} (seed {r['seed']})")
+        ax.set_title(set_name, fontsize=9)
+        ax.set_xlabel("axial strain (%)")
+        ax.set_ylabel("axial stress (MPa)")
+        if shown:
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = HERE / "contact_study.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main() -> int:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--lane", default="1/1", help="K/N: every N-th point from the K-th")
+    ap.add_argument("--np", type=int, default=1, help="MPI ranks per run")
+    ap.add_argument("--commit", action="store_true", help="git-commit each record as it lands")
+    ap.add_argument("--limit", type=int, help="at most this many points in this call")
+    ap.add_argument("--summarize", action="store_true", help="only summarise the records")
+    ap.add_argument("--list", action="store_true", help="print the points and their records")
+    a = ap.parse_args()
+    if a.list:
+        for pt in points():
+            print(("recorded " if record_path(pt).is_file() else "todo     ") + pt["set"] + " " +
+                  pt["name"])
+        return 0
+    if a.summarize:
+        print(summarize())
+        return 0
+    k, n = (int(x) for x in a.lane.split("/"))
+    if not 1 <= k <= n:
+        raise SystemExit(f"--lane {a.lane}: K must be in 1..N")
+    run_lane(k, n, a.np, a.commit, a.limit)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
