@@ -201,7 +201,8 @@ def cases(scale: str, work: Path, specimen: str | None) -> list[dict[str, Any]]:
         "uniaxial", {**mortar, "materials": str(write_materials(mats / "soft_mortar.toml",
                                                                  {"mortar.E": 1e-2}))}, "stable")
     add("timestep_x8", "timestep_factor 8 (8x the proposed step)", "uniaxial",
-        {**mortar, "timestep_factor": 8.0}, "stopped during the run, or visibly wrong")
+        {**mortar, "timestep_factor": 8.0, "above_critical_step": True},
+        "stopped during the run, or visibly wrong")
     tri = ({"particle": "ellipsoid", "sar": 3.5, "cylinder_diameter_m": 0.03, "height_m": 0.06,
             "diameter_m": 0.006, "wall_margin": 1.0, "max_time_s": 0.004,
             "initial_solid_fraction": 0.15, "servo_strain_rate_per_s": 20.0} if tiny else

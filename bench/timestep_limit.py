@@ -39,7 +39,7 @@ def trial(out: Path, specimen: Path, rate: float, strain: float, dt: float | Non
                 "--overwrite", "--set", f"specimen={specimen}", "--set", f"rate_speedup={rate:g}",
                 "--set", f"strain_max={strain:g}"]
         if dt is not None:
-            args += ["--set", f"timestep_s={dt:.6e}"]
+            args += ["--set", f"timestep_s={dt:.6e}", "--set", "above_critical_step=true"]
         with open(folder.parent / (folder.name + ".out"), "w") as log:
             subprocess.run(args, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
     m = json.loads(man.read_text())
