@@ -74,3 +74,18 @@ def render(template: str, context: dict[str, Any]) -> str:
         if ln or (out and out[-1]):
             out.append(ln)
     return "\n".join(out).strip("\n") + "\n"
+
+
+def render_string(text: str, context: dict[str, Any]) -> str:
+    """Render a deck given as text with the shipped templates' environment (so it can import
+    ``macros.lmp.j2``, as the scene templates do); a missing value raises :class:`RenderError`.
+
+    >>> text = '{% from "macros.lmp.j2" import granular %}{{ granular(1e8, 0.5, 0.3, 0.5) }}'
+    >>> render_string(text, {}).split()[:3]
+    ['hertz/material', '100000000.0', '0.5']
+    """
+    env = _environment(str(templates_dir()))
+    try:
+        return env.from_string(text).render(**context)
+    except jinja2.UndefinedError as exc:
+        raise RenderError(f"a deck needs a value that was not given: {exc.message}.") from None

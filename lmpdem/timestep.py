@@ -33,6 +33,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .checks import check_number, check_positive
+from .contact import restitution_damping
 
 log = logging.getLogger(__name__)
 
@@ -112,6 +113,22 @@ def hertz_limit(radius_m: float, density_kg_m3: float, youngs_Pa: float, poisson
     return Limit("hertz", t_c / steps, t_c, f"2.87 (m*^2/(R* E*^2 v))^(1/5) / {steps:g}")
 
 
+def hertz_wall_limit(radius_m: float, density_kg_m3: float, wall_modulus_Pa: float,
+                     impact_speed_m_s: float, steps: float = HERTZ_STEPS_PER_COLLISION) -> Limit:
+    """Hertz collision duration of a sphere against a wall of effective modulus
+    ``wall_modulus_Pa`` (:func:`lmpdem.contact.wall_effective_modulus`; ``m* = m``, ``R* = R``) at
+    ``impact_speed_m_s``, over ``steps``. Against a steel wall it is shorter than the
+    sphere-sphere one (:func:`hertz_limit`): about 0.87 of it for a soft particle."""
+    r = check_positive("radius_m", radius_m, unit="m")
+    rho = check_positive("density_kg_m3", density_kg_m3, unit="kg/m^3")
+    e_eff = check_positive("wall_modulus_Pa", wall_modulus_Pa, unit="Pa")
+    v = check_positive("impact_speed_m_s", impact_speed_m_s, unit="m/s")
+    m = rho * 4.0 / 3.0 * math.pi * r**3
+    t_c = 2.87 * (m**2 / (r * e_eff**2 * v)) ** 0.2
+    return Limit("hertz-wall", t_c / steps, t_c,
+                 f"2.87 (m^2/(R E*_wall^2 v))^(1/5) / {steps:g}")
+
+
 def spring_limit(mass_kg: float, stiffness_N_m: float, *, name: str = "spring",
                  share: float = SPRING_SHARE) -> Limit:
     """Central-difference bound ``2 sqrt(m/k)`` of a linear spring, times ``share``."""
@@ -134,18 +151,18 @@ def hertz_mindlin_tangent(e_eff_Pa: float, g_eff_Pa: float, r_eff_m: float,
     return 2.0 * e_eff_Pa * a, 8.0 * g_eff_Pa * a
 
 
-def tsuji_damping_ratio(restitution: float, k_contact: float, k_total: float) -> float:
-    """Damping ratio a Tsuji-damped contact of stiffness ``k_contact`` gives a mode of stiffness
-    ``k_total``: the dashpot is ``alpha(e) sqrt(m k_contact)`` (Tsuji et al. 1992's polynomial
-    in the restitution ``e``), the ratio ``alpha/2 sqrt(k_contact/k_total)``.
+def contact_damping_ratio(restitution: float, k_contact: float, k_total: float) -> float:
+    """Damping ratio the contact dashpot of restitution ``e`` gives a mode of stiffness
+    ``k_total`` when the Hertz contact's tangent stiffness is ``k_contact``. The decks' dashpot
+    (``damping coeff_restitution``, :mod:`lmpdem.contact`) is ``d(e) sqrt(m F_n/delta)``, and
+    ``F_n/delta = (2/3) dF_n/d(delta)`` for Hertz: the ratio is
+    ``d(e) sqrt(2/3) / 2 sqrt(k_contact/k_total)``.
 
-    >>> round(tsuji_damping_ratio(0.5, 1.0, 1.0), 4)
-    0.1704
+    >>> round(contact_damping_ratio(0.5, 1.0, 1.0), 4)
+    0.1967
     """
-    e = check_number("restitution", restitution, lo=0.0, hi=1.0)
-    alpha = (1.2728 - 4.2783 * e + 11.087 * e**2 - 22.348 * e**3 + 27.467 * e**4
-             - 18.022 * e**5 + 4.8218 * e**6)
-    return 0.5 * alpha * math.sqrt(k_contact / k_total)
+    d = restitution_damping(restitution)
+    return 0.5 * d * math.sqrt(2.0 / 3.0) * math.sqrt(k_contact / k_total)
 
 
 def _skew(a: np.ndarray) -> np.ndarray:

@@ -66,7 +66,7 @@ def test_run_folder_is_complete_and_loads_back(poured):
     man = json.loads((d / "manifest.json").read_text())
     assert man["status"] == "complete" and man["scene"] == "pour"
     assert man["parameters"]["seed"] == 12345 and man["versions"]["lammps"]
-    assert man["timestep"]["binding"] in ("rayleigh", "hertz")
+    assert man["timestep"]["binding"] in ("rayleigh", "hertz", "hertz-wall")
     assert {"prepare", "lammps", "analyze"} <= set(man["timings_s"])
     again = runner.Result.load(d)
     assert again.values == poured.values and again.thermo()[0]["Step"][0] == 0

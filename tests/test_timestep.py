@@ -86,3 +86,65 @@ def test_lattice_bound_orders_and_damping():
     assert damped.bound_s / undamped.bound_s == pytest.approx(math.sqrt(1.09) - 0.3)
     with pytest.raises(ValueError, match="lattice"):
         lattice_omega_max("hcp", *args)
+
+
+WALL_SPRING_DECK = """{% from "macros.lmp.j2" import granular %}
+units           si
+atom_style      sphere
+atom_modify     map array
+boundary        f f f
+newton          off
+comm_modify     vel yes
+region          box block -0.02 0.02 -0.02 0.02 -0.02 0.02 units box
+create_box      1 box
+create_atoms    1 single 0.0 0.0 {{ z0 }} units box
+set             type 1 diameter {{ d }}
+set             type 1 density {{ rho }}
+set             atom 1 vz {{ v0 }}
+fix             floor all wall/gran granular {{ granular(wall_E, e, nu, 0.5) }} zplane 0.0 NULL
+fix             weight all gravity {{ g }} vector 0 0 -1
+fix             integrate all nve/sphere
+timestep        {{ dt }}
+variable        z equal z[1]
+fix             track all print 1 "${z}" file z.txt screen no
+thermo          {{ steps }}
+run             {{ steps }}
+"""
+
+
+@pytest.mark.engine
+@pytest.mark.parametrize("e", [0.5, 0.8])
+def test_contact_damping_ratio_is_the_decks_dashpot(tmp_path, e):
+    """A sphere resting on a wall under a load oscillates about its static overlap; the decay of
+    its overshoots is the contact's damping ratio, which the time-step bound uses."""
+    import numpy as np
+
+    from lmpdem.contact import as_wall_gran
+    from lmpdem.deck import render_string
+    from lmpdem.engine import run_deck
+    from lmpdem.timestep import contact_damping_ratio
+
+    d, rho, e_star, nu, g = 0.01, 2700.0, 5e7, 0.3, 1000.0
+    r, m = d / 2, rho * math.pi * d**3 / 6
+    delta0 = (3 * m * g / (4 * e_star * math.sqrt(r))) ** (2 / 3)   # static Hertz overlap
+    k = 2 * e_star * math.sqrt(r * delta0)                           # its tangent stiffness
+    omega = math.sqrt(k / m)
+    zeta = contact_damping_ratio(e, k, k)
+    v0 = 0.02 * delta0 * omega  # 2 % of the overlap: the linearised contact
+    dt = 2 * math.pi / omega / 1000
+    steps = int(3.2 * 2 * math.pi / omega / dt)
+    (tmp_path / "in.lmp").write_text(render_string(WALL_SPRING_DECK, {
+        "z0": r - delta0, "d": d, "rho": rho, "v0": v0, "wall_E": as_wall_gran(e_star, nu),
+        "e": e, "nu": nu, "g": g, "dt": dt, "steps": steps}))
+    run_deck("in.lmp", tmp_path, mode="inprocess")
+    u = np.loadtxt(tmp_path / "z.txt", comments="#") - (r - delta0)
+    peaks = [i for i in range(1, len(u) - 1) if u[i] > u[i - 1] and u[i] >= u[i + 1]
+             and u[i] > 0]
+    assert len(peaks) >= 2
+    decrement = math.log(u[peaks[0]] / u[peaks[1]])
+    measured = decrement / math.sqrt(4 * math.pi**2 + decrement**2)
+    assert measured == pytest.approx(zeta, rel=0.01)  # measured within 0.15 %
+    # the old formula (Tsuji's polynomial, no sqrt(2/3)) is off by more than 10 %
+    old = 0.5 * (1.2728 - 4.2783 * e + 11.087 * e**2 - 22.348 * e**3 + 27.467 * e**4
+                 - 18.022 * e**5 + 4.8218 * e**6)
+    assert abs(old / measured - 1) > 0.1

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__, measure
+from ..contact import wall_gran_modulus
 from ..deck import render
 from ..errors import InputError
 from ..logparse import read_dump_frames
@@ -107,7 +108,7 @@ class BiaxialScene(Scene):
             "box_zlo_m": -extent, "box_zhi_m": extent,
             "comm_cutoff_m": extent + 0.4 * r_max_sphere,
             "skin_m": 0.2 * r_max_sphere,
-            "wall_modulus_Pa": p.youngs_modulus_Pa / (2.0 * (1.0 - p.poisson**2)),
+            "wall_modulus_Pa": wall_gran_modulus(p.youngs_modulus_Pa, p.poisson),
             # a multiple of check_every: the run's last thermo line must fall on a window output
             "max_steps": p.check_every * int(math.ceil(p.max_time_s / ts.dt_s / p.check_every)),
         }

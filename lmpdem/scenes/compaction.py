@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..contact import wall_effective_modulus, wall_gran_modulus
 from ..deck import render
 from ..errors import InputError
 from ..logparse import read_dump_frames
@@ -119,8 +120,8 @@ class CompactionParams(Params):
                            hi_open=True)
     friction: float = param(0.5, doc="Coulomb friction, aggregate-aggregate and walls",
                             lo=0.0, hi=10.0)
-    restitution: float = param(0.3, doc="normal coefficient of restitution (Tsuji damping)",
-                               lo=0.0, hi=1.0, lo_open=True)
+    restitution: float = param(0.3, doc="normal coefficient of restitution (exact for "
+                               "Hertz, lmpdem.contact)", lo=0.0, hi=1.0, lo_open=True)
     wall_speed_m_s: float = param(2.0, unit="m/s", doc="speed of the top wall going down",
                                   lo=0.0, hi=10.0, lo_open=True)
     settle_ke_ratio: float = param(1e-5, doc="settled when KE < this x M g d_min "
@@ -173,14 +174,23 @@ def contact_mass(mass_kg: float, inertia_min_kg_m2: float, lever_m: float) -> fl
 
 
 def clump_hertz_limit(contact_mass_kg: float, radius_m: float, youngs_Pa: float, poisson: float,
-                      speed_m_s: float, steps: float = HERTZ_STEPS) -> Limit:
+                      speed_m_s: float, steps: float = HERTZ_STEPS, *,
+                      wall: bool = False) -> Limit:
     """Hertz collision time of two clumps meeting on one sphere each, with the smallest
     contact mass of the skeleton (:func:`contact_mass`); ``m* = m_c/2``, ``R* = r/2``,
-    ``E* = E/(2(1-nu^2))``, at ``speed_m_s``, over ``steps``."""
-    m_eff = contact_mass_kg / 2.0
-    r_eff = radius_m / 2.0
-    e_eff = youngs_Pa / (2.0 * (1.0 - poisson**2))
+    ``E* = E/(2(1-nu^2))``, at ``speed_m_s``, over ``steps``. With ``wall``: one clump against
+    a steel wall, ``m* = m_c``, ``R* = r``, ``E*`` of
+    :func:`lmpdem.contact.wall_effective_modulus`."""
+    if wall:
+        m_eff, r_eff = contact_mass_kg, radius_m
+        e_eff = wall_effective_modulus(youngs_Pa, poisson)
+    else:
+        m_eff, r_eff = contact_mass_kg / 2.0, radius_m / 2.0
+        e_eff = youngs_Pa / (2.0 * (1.0 - poisson**2))
     t_c = 2.87 * (m_eff**2 / (r_eff * e_eff**2 * speed_m_s)) ** 0.2
+    if wall:
+        return Limit("hertz-clump-wall", t_c / steps, t_c,
+                     f"2.87 (m_c^2/(r E*_wall^2 v))^(1/5) / {steps:g}, smallest contact mass m_c")
     return Limit("hertz-clump", t_c / steps, t_c,
                  f"2.87 ((m_c/2)^2/(r/2 E*^2 v))^(1/5) / {steps:g}, smallest contact mass m_c")
 
@@ -249,8 +259,9 @@ class CompactionScene(Scene):
                             x.clump.bounding_radius), float(x.clump.radii.max())) for x in d.placed]
         m_c, r_c = min(mc)
         speed = max(p.wall_speed_m_s, math.sqrt(2 * p.gravity_m_s2 * p.column_height_m))
-        ts = propose([clump_hertz_limit(m_c, r_c, p.youngs_modulus_Pa, p.poisson, speed)],
-                     p.timestep_s)
+        ts = propose([clump_hertz_limit(m_c, r_c, p.youngs_modulus_Pa, p.poisson, speed),
+                      clump_hertz_limit(m_c, r_c, p.youngs_modulus_Pa, p.poisson, speed,
+                                        wall=True)], p.timestep_s)
         dt = ts.dt_s
         travel = p.column_height_m - p.specimen_height_m
         mass = sum(x.mass_kg for x in d.placed)
@@ -265,7 +276,7 @@ class CompactionScene(Scene):
             "column_radius_m": rc,
             "comm_cutoff_m": 2.0 * sk.max_bound_m + 4.0 * sk.max_radius_m,
             "skin_m": p.skin_over_r_min * sk.min_radius_m,
-            "wall_modulus_Pa": p.youngs_modulus_Pa / (2.0 * (1.0 - p.poisson**2)),
+            "wall_modulus_Pa": wall_gran_modulus(p.youngs_modulus_Pa, p.poisson),
             "wall_travel_m": travel,
             # a whole number of windows, so that the hold's checks meet the averages' outputs
             "compress_steps": halt_every * (int(math.ceil(travel / p.wall_speed_m_s / dt

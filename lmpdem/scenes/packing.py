@@ -32,11 +32,12 @@ from scipy.spatial.transform import Rotation
 from ..clumps import Clump, ellipsoid_clump, polygon_clump
 from ..clumps.lammps_io import molecule_text, rigid_infile_text
 from ..clumps.massprops import MassProperties, ellipsoid_mass_properties
+from ..contact import wall_effective_modulus
 from ..errors import InputError
 from ..materials import load_materials
 from ..params import Params, param
 from ..specimen.gradation import builtin, coarse_groups
-from ..timestep import TimestepChoice, hertz_limit, propose, rayleigh_limit
+from ..timestep import TimestepChoice, hertz_limit, hertz_wall_limit, propose, rayleigh_limit
 
 log = logging.getLogger(__name__)
 
@@ -65,8 +66,8 @@ class PackingParams(Params):
                                  lo=100.0, hi=20000.0)
     friction: float = param(0.5, doc="Coulomb friction coefficient (bodies and walls)", lo=0.0,
                             hi=10.0)
-    restitution: float = param(0.5, doc="normal restitution (Tsuji damping)", lo=0.0,
-                               lo_open=True, hi=1.0)
+    restitution: float = param(0.5, doc="normal restitution (exact for Hertz, lmpdem.contact)",
+                               lo=0.0, lo_open=True, hi=1.0)
     servo_strain_rate_per_s: float = param(10.0, unit="1/s", doc="largest strain rate of the "
                                            "servo (wall speed over wall distance)", lo=0.0,
                                            lo_open=True, hi=1000.0)
@@ -209,11 +210,15 @@ def check_sizes(p: PackingParams, d_max: float, extent: float, span: float, what
 def packing_timestep(templates: list[BodyTemplate], p: PackingParams,
                      wall_speed_m_s: float) -> TimestepChoice:
     """Rayleigh limit of the smallest sphere (material density: conservative for clumps,
-    whose spheres carry more mass) and the Hertz limit at the largest wall speed."""
+    whose spheres carry more mass) and the Hertz limits of a sphere pair and of a sphere
+    against the steel walls at the largest wall speed."""
     r_min = min(float(t.clump.radii.min()) for t in templates)
     limits = [rayleigh_limit(r_min, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson),
               hertz_limit(r_min, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson,
-                          wall_speed_m_s)]
+                          wall_speed_m_s),
+              hertz_wall_limit(r_min, p.density_kg_m3,
+                               wall_effective_modulus(p.youngs_modulus_Pa, p.poisson),
+                               wall_speed_m_s)]
     return propose(limits, p.timestep_s)
 
 

@@ -1,7 +1,7 @@
 """``pour``: monodisperse spheres poured into a cylinder under gravity, settled, porosity measured.
 
 The scene of the foundation: a real granular run on LAMMPS's ``fix pour``, ``pair granular``
-(Hertz-Mindlin, Coulomb friction, Tsuji damping) and granular walls.
+(Hertz-Mindlin, Coulomb friction, damping of the restitution asked for) and steel walls.
 
 Settling criterion (stated): after the fall, the run continues until the mean kinetic energy
 per sphere (translational + rotational) falls below ``settle_ke_ratio`` times ``m g d`` (checked
@@ -28,12 +28,13 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..contact import wall_effective_modulus, wall_gran_modulus
 from ..deck import render
 from ..errors import InputError
 from ..logparse import read_dump_frames
 from ..measure import overlaps, slab_packing_fraction
 from ..params import Params, param
-from ..timestep import hertz_limit, propose, rayleigh_limit
+from ..timestep import hertz_limit, hertz_wall_limit, propose, rayleigh_limit
 from .base import AnyParams, Outcome, Prepared, Results, Scene, main_output
 
 G = 9.81
@@ -55,8 +56,8 @@ class PourParams(Params):
     poisson: float = param(0.23, doc="Poisson's ratio", lo=0.0, hi=0.5, hi_open=True)
     friction: float = param(0.5, doc="Coulomb friction coefficient (particles and walls)",
                             lo=0.0, hi=10.0)
-    restitution: float = param(0.5, doc="normal coefficient of restitution (Tsuji damping)",
-                               lo=0.0, hi=1.0, lo_open=True)
+    restitution: float = param(0.5, doc="normal coefficient of restitution (exact for "
+                               "Hertz, lmpdem.contact)", lo=0.0, hi=1.0, lo_open=True)
     seed: int = param(12345, doc="random seed of fix pour", lo=1, hi=900_000_000)
     insert_fraction: float = param(0.2, doc="solid fraction of the insertion region",
                                    lo=0.01, hi=0.35)
@@ -99,7 +100,10 @@ class PourScene(Scene):
         insert_hi = insert_lo + p.n_spheres * v_sphere / (p.insert_fraction * a_ins) + d
         fall_speed = math.sqrt(2.0 * G * insert_hi)
         limits = [rayleigh_limit(d / 2, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson),
-                  hertz_limit(d / 2, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson, fall_speed)]
+                  hertz_limit(d / 2, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson, fall_speed),
+                  hertz_wall_limit(d / 2, p.density_kg_m3,
+                                   wall_effective_modulus(p.youngs_modulus_Pa, p.poisson),
+                                   fall_speed)]
         ts = propose(limits, p.timestep_s)
         dt = ts.dt_s
         t_fall = math.sqrt(2.0 * insert_hi / G)
@@ -115,7 +119,7 @@ class PourScene(Scene):
             "insert_radius_m": r_ins,
             "insert_lo_m": insert_lo,
             "insert_hi_m": insert_hi,
-            "wall_modulus_Pa": p.youngs_modulus_Pa / (2.0 * (1.0 - p.poisson**2)),
+            "wall_modulus_Pa": wall_gran_modulus(p.youngs_modulus_Pa, p.poisson),
             "skin_m": 0.2 * d,
             "ke_reference_J": mass * G * d,
             "pour_steps": pour_steps,

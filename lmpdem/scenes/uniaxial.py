@@ -32,6 +32,7 @@ import numpy as np
 
 from .. import __version__
 from ..clumps.lammps_io import scale_infile_masses
+from ..contact import wall_gran_modulus
 from ..deck import render
 from ..engine import STOP_NAME
 from ..errors import InputError, RunFolderError
@@ -43,11 +44,11 @@ from ..specimen.mortar import mortar_cylinder
 from ..timestep import (
     CONTACT_OVERLAP_SHARE,
     Limit,
+    contact_damping_ratio,
     hertz_limit,
     hertz_mindlin_tangent,
     propose,
     rayleigh_limit,
-    tsuji_damping_ratio,
 )
 from .base import AnyParams, Outcome, Prepared, Results, Scene
 
@@ -124,7 +125,7 @@ def bond_lattice_limit(coeffs: dict[str, float], mats: Any, mass_kg: float, radi
     kn, ks = hertz_mindlin_tangent(max(e_mm, e_ma), max(g_mm, g_ma), radius_m / 2.0,
                                    CONTACT_OVERLAP_SHARE * 2.0 * radius_m)
     bond_kn = coeffs["Kmn"] + coeffs["pb_kn"] * math.pi * (coeffs["lambda"] * radius_m) ** 2
-    zeta = tsuji_damping_ratio(restitution, kn, kn + bond_kn)
+    zeta = contact_damping_ratio(restitution, kn, kn + bond_kn)
     return burgers_lattice_limit(coeffs, mass_kg, radius_m, lattice, contact_kn=kn,
                                  contact_ks=ks, damping_ratio=zeta)
 
@@ -179,9 +180,9 @@ class UniaxialScene(Scene):
             raise InputError(f"rate_speedup = {p.rate_speedup:g} and the time step {dt:.3g} s need "
                              f"{max_step:,} steps to reach strain_max = {p.strain_max}; allowed up "
                              "to 50,000,000: raise rate_speedup or mass_scale.")
-        e_eff = {g: E / (1.0 - nu**2) for g, E, nu in (("mortar", mats.mortar.E, mats.mortar.nu),
-                                                      ("aggregate", mats.limestone.E,
-                                                       mats.limestone.nu))}
+        e_eff = {g: wall_gran_modulus(E, nu)  # steel platens (lmpdem.contact)
+                 for g, E, nu in (("mortar", mats.mortar.E, mats.mortar.nu),
+                                  ("aggregate", mats.limestone.E, mats.limestone.nu))}
         groups = [{"name": "mortar", "E_eff_Pa": e_eff["mortar"], "nu": mats.mortar.nu,
                    "friction": p.mortar_friction}]
         if has_bodies:
