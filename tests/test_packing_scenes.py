@@ -54,12 +54,21 @@ def test_impossible_sizes_rejected_before_the_run(tmp_path):
     with pytest.raises(InputError, match="too large for the cylinder diameter"):
         runner.run("triaxial", {"diameter_m": 0.04}, out=tmp_path / "a")
     with pytest.raises(InputError, match="too large for the specimen width"):
-        runner.run("biaxial", {"diameter_m": 0.03, "width_m": 0.1}, out=tmp_path / "b")
+        runner.run("biaxial", {"diameter_m": 0.035, "width_m": 0.1}, out=tmp_path / "b")
     with pytest.raises(InputError, match="no free place"):
         runner.run("triaxial", {"initial_solid_fraction": 0.35, "cylinder_diameter_m": 0.04,
                                 "height_m": 0.08}, out=tmp_path / "c")
     with pytest.raises(InputError, match="sar"):
         TriaxialParams(particle="ellipsoid", sar=5.0)
+    # the method's AC-25 (28.9 mm in 100 mm) fits; SAR 3.5 clumps of it are 65 mm long, under
+    # 0.69 x 100 mm (the compacted span), not under 0.69 x 90 mm
+    p = TriaxialParams(particle="ellipsoid", sar=3.5, gradation="AC-25")
+    tpl = pk.templates_3d("ellipsoid", 3.5, pk.size_classes("AC-25", 0.01), 2700.0)
+    d_max, extent = max(t.d_eq_m for t in tpl), max(2 * t.clump.bounding_radius for t in tpl)
+    assert d_max == pytest.approx(0.02889, abs=1e-5) and 0.063 < extent < 0.069
+    pk.check_sizes(p, d_max, extent, 0.1, "cylinder diameter")
+    with pytest.raises(InputError, match=r"mm long does not fit .* 0.69 of it"):
+        pk.check_sizes(p, d_max, extent, 0.09, "cylinder diameter")
     assert not any((tmp_path / n).exists() for n in "abc")
 
 
@@ -115,6 +124,16 @@ def test_triaxial_spheres_pack_between_rlp_and_rcp(spheres_3d):
     assert res["global_packing_fraction"] < res["packing_fraction"]  # the walls loosen it
     assert 3.5 < res["coordination_number"] < 7.0
     assert res["porosity"] == pytest.approx(1 - res["packing_fraction"])
+
+
+@pytest.mark.engine
+def test_inertial_number_of_the_servo_stage_is_reported_and_bounded(spheres_3d):
+    res, p = spheres_3d, TriaxialParams(**SMALL_3D)
+    limit = p.servo_strain_rate_per_s * 0.008 * math.sqrt(p.density_kg_m3 / 1e7)
+    assert res["inertial_number_servo_limit"] == pytest.approx(limit)
+    # the wall strain rate never exceeds the servo's and p >= target / 2 while loaded
+    assert 0 < res["inertial_number_loaded_max"] <= math.sqrt(2) * limit * 1.001
+    assert res["inertial_number_final"] < res["inertial_number_loaded_max"]
 
 
 @pytest.mark.engine

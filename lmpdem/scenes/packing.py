@@ -193,18 +193,86 @@ def body_counts(templates: list[BodyTemplate], container_solid_m: float,
             for t in templates]
 
 
+#: the smallest container span over the largest body size: 3, the ratio below which
+#: ``compaction`` warns, and the method's own AC-25 specimen (100 mm against the 26.5-31.5 mm
+#: group, d_eq 28.9 mm: 3.46)
+SPAN_OVER_BODY = 3.0
+#: the longest body over the initial span: the compaction from the initial solid fraction 0.2
+#: to about 0.6 shrinks each span by (0.2/0.6)^(1/3) = 0.69, and a body longer than the final
+#: span could not lie across the specimen
+LENGTH_OVER_SPAN = 0.69
+
+
 def check_sizes(p: PackingParams, d_max: float, extent: float, span: float, what: str) -> None:
     """Refuse bodies (largest size ``d_max``, longest ``extent``) that do not fit a container
-    span ``span`` (called ``what`` in the message): at most a quarter of it in size, half of it
-    in length."""
-    if d_max > span / 4.0:
+    span ``span`` (called ``what`` in the message): at most ``1/SPAN_OVER_BODY`` of it in size,
+    ``LENGTH_OVER_SPAN`` of it in length."""
+    if d_max > span / SPAN_OVER_BODY:
         raise InputError(
             f"bodies of {d_max * 1e3:.1f} mm (gradation = {p.gradation!r}, diameter_m = "
             f"{p.diameter_m}) are too large for the {what} of {span * 1e3:.0f} mm; allowed up to "
-            f"a quarter of it ({span / 4 * 1e3:.1f} mm).")
-    if extent > span / 2.0:
+            f"a third of it ({span / SPAN_OVER_BODY * 1e3:.1f} mm).")
+    if extent > LENGTH_OVER_SPAN * span:
         raise InputError(f"a body {extent * 1e3:.1f} mm long does not fit the {what} of "
-                         f"{span * 1e3:.0f} mm; use smaller bodies or a larger specimen.")
+                         f"{span * 1e3:.0f} mm (allowed up to {LENGTH_OVER_SPAN:g} of it, "
+                         f"{LENGTH_OVER_SPAN * span * 1e3:.1f} mm, the span after compaction); "
+                         "use smaller bodies or a larger specimen.")
+
+
+def servo_inertial_numbers(thermo: dict[str, np.ndarray], walls: list[str], p: PackingParams,
+                           dt_s: float, classes: list[tuple[float, float]]) -> dict[str, float]:
+    """:func:`inertial_numbers` of a packing run, with the bound of the servo's saturated rate
+    at the target pressure (``inertial_number_servo_limit``) and the mean body size used."""
+    d = mean_body_size(classes)
+    out = inertial_numbers(thermo, walls, dt_s, d, p.density_kg_m3, p.confining_pressure_Pa)
+    out["inertial_number_servo_limit"] = (p.servo_strain_rate_per_s * d
+                                          * math.sqrt(p.density_kg_m3 / p.confining_pressure_Pa))
+    out["inertial_number_d_m"] = d
+    return out
+
+
+def mean_body_size(classes: list[tuple[float, float]]) -> float:
+    """Solid-share weighted mean body size (m) of the size classes ``(d_eq, share)``.
+
+    >>> mean_body_size([(0.01, 0.5), (0.02, 0.5)])
+    0.015
+    """
+    return float(sum(d * s for d, s in classes) / sum(s for _, s in classes))
+
+
+def inertial_numbers(thermo: dict[str, np.ndarray], walls: list[str], dt_s: float, d_m: float,
+                     density_kg_m3: float, target_Pa: float) -> dict[str, float]:
+    """Inertial number ``I = |strain rate| d sqrt(rho / p)`` of the servo stage from its thermo
+    lines: per interval between lines, the largest wall strain rate ``|d ln L/dt|`` of the
+    walls ``walls`` (thermo columns ``v_<wall>``), the mean stress ``p`` of the two wall
+    windows (``f_window[1]``, ``f_window[2]``), ``d`` the mean body size. Reported: the largest
+    ``I`` once ``p`` is at least half the target (the stage that forms the packing under
+    load) and the ``I`` of the last interval.
+
+    >>> t = {"Step": np.array([0, 100, 200]), "v_h": np.array([1.0, 0.99, 0.985]),
+    ...      "f_window[1]": np.array([0.0, 6.0, 10.0]), "f_window[2]": np.array([0.0, 6.0, 10.0])}
+    >>> out = inertial_numbers(t, ["h"], 1e-4, 0.01, 1.0, 10.0)
+    >>> round(out["inertial_number_final"], 6), round(out["inertial_number_loaded_max"], 6)
+    (0.001601, 0.004103)
+    """
+    steps = np.asarray(thermo["Step"], float)
+    if len(steps) < 2:
+        return {"inertial_number_loaded_max": float("nan"),
+                "inertial_number_final": float("nan")}
+    dt = np.diff(steps) * dt_s
+    rate = np.zeros(len(dt))
+    for w in walls:
+        length = np.asarray(thermo[f"v_{w}"], float)
+        rate = np.maximum(rate, np.abs(np.diff(np.log(length))) / dt)
+    p = 0.5 * (np.asarray(thermo["f_window[1]"], float)
+               + np.asarray(thermo["f_window[2]"], float))[1:]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inertial = np.where(p > 0, rate * d_m * np.sqrt(density_kg_m3 / np.maximum(p, 1e-300)),
+                            np.inf)
+    loaded = p >= 0.5 * target_Pa
+    return {"inertial_number_loaded_max": float(inertial[loaded].max()) if loaded.any()
+            else float("nan"),
+            "inertial_number_final": float(inertial[-1])}
 
 
 def packing_timestep(templates: list[BodyTemplate], p: PackingParams,

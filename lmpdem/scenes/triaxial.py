@@ -199,6 +199,10 @@ class TriaxialScene(Scene):
             "max_overlap_over_d": float(ov.max() / d_max) if ov.size else 0.0,
             "mean_overlap_over_d": float(ov.mean() / d_max) if ov.size else 0.0,
             "pressure_over_modulus": p.confining_pressure_Pa / p.youngs_modulus_Pa,
+            **pk.servo_inertial_numbers(last, ["radius", "ztop"], p, prepared.timestep.dt_s,
+                                        list(zip(prepared.derived["size_classes_m"],
+                                                 prepared.derived["volume_shares"],
+                                                 strict=True))),
         }
         if not equilibrated:
             log.warning("triaxial run in %s reached max_time_s = %g s before equilibrium "

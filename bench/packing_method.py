@@ -1,0 +1,354 @@
+"""The method's packing study at the method's size (issue 20, docs/packing.md "The study at
+the method's size"): triaxial (3D: spheres, SAR 1.5-3.5 ellipsoid clumps) and biaxial (2D:
+disks, PGF 4-8 polygon clumps) at 10 MPa, initial specimen 100 x 200 mm, AC-16/20/25, five
+seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on one point.
+
+Not part of the test suite. One lane, resumable:
+
+    nice -n 10 .venv/bin/python bench/packing_method.py run --commit   # runs what is missing
+    .venv/bin/python bench/packing_method.py plan                      # jobs, cost, core-hours
+    .venv/bin/python bench/packing_method.py summarize                 # statistics, figure
+
+``run`` goes through the jobs in priority order (one run of each kind first, to measure the
+cost; the rate ladder; then spheres, 2D, ellipsoids) and, after each finished run, writes its
+record into ``bench/packing_method.json`` (atomically) and, with ``--commit``, commits that
+file alone. A rerun skips every recorded job (``--retry-failed`` reruns the failed ones), so
+an interrupted study carries on where it stopped. ``--deadline HH:MM`` (local time) starts no
+job whose measured cost (same case, else same kind) would end after it. Run folders go under
+``runs/packing_method/`` (not committed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from common import machine  # noqa: E402
+
+RECORD = HERE / "packing_method.json"
+RUNS = Path("runs/packing_method")
+GRADATIONS = ("AC-16", "AC-20", "AC-25")
+SARS = (1.5, 2.0, 2.5, 3.0, 3.5)
+PGFS = (4, 5, 6, 7, 8)
+SEEDS = (1, 2, 3, 4, 5)
+RATE = 10.0                     # the scenes' default servo strain rate, 1/s
+LADDER = (3.0, 1.0)             # the rate ladder's other rungs, on LADDER_POINT
+LADDER_POINT = ("triaxial", "sphere", "AC-20", 1)
+T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
+VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fraction",
+          "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
+          "steps", "n_bodies", "n_spheres", "max_overlap_over_d", "mean_overlap_over_d",
+          "inertial_number_loaded_max", "inertial_number_final", "inertial_number_servo_limit",
+          "inertial_number_d_m")
+
+
+def shape(case: str) -> dict:
+    """Scene parameters of a case name: ``sphere``, ``SAR 2.5``, ``disk``, ``PGF 6``."""
+    if case in ("sphere", "disk"):
+        return {"particle": case}
+    kind, value = case.split()
+    if kind == "SAR":
+        return {"particle": "ellipsoid", "sar": float(value)}
+    return {"particle": "polygon", "pgf": int(value)}
+
+
+def kind(scene: str, case: str) -> str:
+    return {"sphere": "3D spheres", "disk": "2D disks"}.get(
+        case, "3D ellipsoid clumps" if scene == "triaxial" else "2D polygon clumps")
+
+
+def key(scene: str, case: str, gradation: str, seed: int, rate: float) -> str:
+    return f"{scene}|{case}|{gradation}|seed {seed}|rate {rate:g}"
+
+
+def jobs() -> list[tuple[str, str, str, int, float]]:
+    """Every job, in the order ``run`` takes them."""
+    out = [("triaxial", "sphere", "AC-20", 1, RATE), ("biaxial", "disk", "AC-20", 1, RATE),
+           ("biaxial", "PGF 6", "AC-20", 1, RATE), ("triaxial", "SAR 2.5", "AC-20", 1, RATE)]
+    out += [(*LADDER_POINT, r) for r in LADDER]
+    out += [("triaxial", "sphere", g, s, RATE) for g in GRADATIONS for s in SEEDS]
+    out += [("biaxial", c, g, s, RATE) for c in ("disk", *(f"PGF {k}" for k in PGFS))
+            for g in GRADATIONS for s in SEEDS]
+    out += [("triaxial", f"SAR {x:g}", g, s, RATE) for x in SARS for g in GRADATIONS
+            for s in SEEDS]
+    unique: dict[str, tuple[str, str, str, int, float]] = {}
+    for j in out:  # the probes come again in their sets: keep the first place
+        unique.setdefault(key(*j), j)
+    return list(unique.values())
+
+
+def load() -> dict:
+    if RECORD.exists():
+        return json.loads(RECORD.read_text())
+    return {"study": "packing at the method's size (issue 20)", "records": {}}
+
+
+def save(data: dict) -> None:
+    data["machine"] = machine()
+    tmp = RECORD.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+    os.replace(tmp, RECORD)
+
+
+def commit(message: str) -> None:
+    subprocess.run(["git", "add", str(RECORD)], cwd=HERE, check=True)
+    subprocess.run(["git", "commit", "-q", "-m", message, "--", str(RECORD)], cwd=HERE,
+                   check=True)
+
+
+def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> dict:
+    from lmpdem import runner
+
+    params = {**shape(case), "gradation": gradation, "seed": seed,
+              "servo_strain_rate_per_s": rate}
+    out = RUNS / key(scene, case, gradation, seed, rate).replace("|", "_").replace(" ", "")
+    rec = {"scene": scene, "case": case, "gradation": gradation, "seed": seed,
+           "servo_strain_rate_per_s": rate, "kind": kind(scene, case), "params": params,
+           "run_dir": str(out)}
+    t0 = time.perf_counter()
+    try:
+        res = runner.run(scene, params, out=out, overwrite=True)
+    except Exception as exc:  # noqa: BLE001 - a failed replicate is recorded with its message
+        rec.update(status="failed", error=str(exc), wall_s=time.perf_counter() - t0)
+        return rec
+    v = res.values
+    man = res.manifest
+    rec.update(status="ok", wall_s=time.perf_counter() - t0,
+               lammps_s=float(man.get("timings_s", {}).get("lammps", float("nan"))),
+               timestep_s=float(man["timestep"]["dt_s"]),
+               global_porosity=1.0 - v.get("global_packing_fraction",
+                                           v.get("solid_area_fraction", float("nan"))),
+               **{k: v[k] for k in VALUES if k in v and k != "global_porosity"})
+    rec["simulated_time_s"] = rec["steps"] * rec["timestep_s"]
+    rec["atom_steps_per_s"] = rec["n_spheres"] * rec["steps"] / rec["lammps_s"]
+    return rec
+
+
+def cost_s(data: dict, job: tuple) -> float | None:
+    """Measured wall time of a job: the mean of recorded runs of its case, else of its kind,
+    scaled by the body count of its gradation when that is known."""
+    recs = [r for r in data["records"].values() if r.get("status") == "ok"]
+    scene, case = job[0], job[1]
+    same = [r for r in recs if r["scene"] == scene and r["case"] == case
+            and r["servo_strain_rate_per_s"] == job[4]]
+    if not same:
+        same = [r for r in recs if r["kind"] == kind(scene, case)
+                and r["servo_strain_rate_per_s"] == job[4]]
+    if not same:
+        return None
+    return float(np.mean([r["wall_s"] for r in same]))
+
+
+def cmd_run(args: argparse.Namespace) -> None:
+    data = load()
+    deadline = None
+    if args.deadline:
+        hh, mm = (int(x) for x in args.deadline.split(":"))
+        now = time.localtime()
+        deadline = time.mktime((now.tm_year, now.tm_mon, now.tm_mday, hh, mm, 0, 0, 0, -1))
+    for job in jobs():
+        k = key(*job)
+        rec = data["records"].get(k)
+        if rec is not None and (rec["status"] == "ok" or not args.retry_failed):
+            continue
+        if args.only and not any(s in k for s in args.only):
+            continue
+        est = cost_s(data, job)
+        if deadline is not None and est is not None and time.time() + 1.1 * est > deadline:
+            logging.warning("skip %s: measured cost %.0f s would end after the deadline", k, est)
+            continue
+        logging.warning("run %s (measured cost of its kind: %s s)", k,
+                        "unknown" if est is None else f"{est:.0f}")
+        rec = run_one(*job)
+        data = load()  # records written by another process meanwhile are kept
+        data["records"][k] = rec
+        save(data)
+        logging.warning("done %s: %s", k, rec["status"] if rec["status"] != "ok" else
+                        f"porosity {rec['porosity']:.4f}, {rec['n_bodies']} bodies, "
+                        f"{rec['steps']} steps, {rec['wall_s']:.0f} s")
+        if args.commit:
+            what = (f"porosity {rec['porosity']:.4f}, Z {rec['coordination_number']:.2f}, "
+                    f"I {rec['inertial_number_loaded_max']:.2g}, {rec['n_bodies']} bodies, "
+                    f"{rec['steps']} steps, {rec['wall_s']:.0f} s" if rec["status"] == "ok"
+                    else f"failed: {rec['error'][:200]}")
+            commit(f"packing study record {k}: {what}")
+
+
+def _stats(xs: list[float]) -> dict:
+    a = np.asarray(xs, float)
+    n = len(a)
+    sd = float(a.std(ddof=1)) if n > 1 else float("nan")
+    ci = T95.get(n, 1.96) * sd / math.sqrt(n) if n > 1 else float("nan")
+    return {"mean": float(a.mean()) if n else float("nan"), "std": sd, "ci95": ci, "n": n}
+
+
+def summarize(data: dict) -> dict:
+    recs = [r for r in data["records"].values() if r.get("status") == "ok"
+            and r["servo_strain_rate_per_s"] == RATE]
+    out: dict = {}
+    for g in GRADATIONS:
+        for case in ("sphere", *(f"SAR {x:g}" for x in SARS), "disk", *(f"PGF {k}" for k in PGFS)):
+            sel = [r for r in recs if r["gradation"] == g and r["case"] == case]
+            if not sel:
+                continue
+            out.setdefault(g, {})[case] = {
+                **{q: _stats([r[q] for r in sel]) for q in
+                   ("porosity", "global_porosity", "coordination_number",
+                    "inertial_number_loaded_max", "wall_s", "n_bodies")},
+                "all_equilibrated": all(r["equilibrated"] for r in sel),
+                "seeds": sorted(r["seed"] for r in sel)}
+    ladder = {f"{r['servo_strain_rate_per_s']:g}": {
+        "porosity": r["porosity"], "coordination_number": r["coordination_number"],
+        "inertial_number_loaded_max": r["inertial_number_loaded_max"], "wall_s": r["wall_s"],
+        "steps": r["steps"]}
+        for r in data["records"].values() if r.get("status") == "ok"
+        and (r["scene"], r["case"], r["gradation"], r["seed"]) == LADDER_POINT}
+    failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
+    return {"by_gradation": out, "rate_ladder": ladder, "failed": failed,
+            "trends": trends(out)}
+
+
+def trends(by_g: dict) -> dict:
+    """The method's three statements per gradation, each with the numbers it rests on (only
+    where every point of the statement has at least two seeds)."""
+    res: dict = {}
+    for g, cases in by_g.items():
+        t: dict = {}
+        ell = [cases.get(f"SAR {x:g}", {}).get("porosity") for x in SARS]
+        if all(e is not None and e["n"] >= 2 for e in ell):
+            means = np.array([e["mean"] for e in ell])
+            slope = float(np.polyfit(SARS, means, 1)[0])
+            t["porosity_rises_with_SAR"] = {
+                "slope_per_unit_SAR": slope, "means": means.tolist(),
+                "ci95": [e["ci95"] for e in ell],
+                "rise_beyond_ci": bool(means[-1] - means[0] > ell[0]["ci95"] + ell[-1]["ci95"])}
+        sph = cases.get("sphere", {}).get("porosity")
+        if sph is not None and sph["n"] >= 2 and any(e is not None for e in ell):
+            t["spheres_vs_ellipsoids"] = {
+                "sphere": [sph["mean"], sph["ci95"]],
+                "ellipsoid_minus_sphere": {f"{x:g}": [e["mean"] - sph["mean"],
+                                                      e["ci95"] + sph["ci95"]]
+                                           for x, e in zip(SARS, ell, strict=True)
+                                           if e is not None and e["n"] >= 2}}
+        pg = [cases.get(f"PGF {k}", {}).get("porosity") for k in PGFS]
+        if all(e is not None and e["n"] >= 2 for e in pg):
+            pm = np.array([e["mean"] for e in pg])
+            d = np.diff(pm)
+            i_ext = int(np.argmax(np.abs(pm - 0.5 * (pm[0] + pm[-1]))))
+            ci = [e["ci95"] for e in pg]
+            # non-monotonic beyond noise: an interior point above (or below) both ends by more
+            # than its CI plus theirs
+            above = [bool(pm[i] - max(pm[0], pm[-1]) > ci[i] + max(ci[0], ci[-1]))
+                     for i in range(1, 4)]
+            below = [bool(min(pm[0], pm[-1]) - pm[i] > ci[i] + max(ci[0], ci[-1]))
+                     for i in range(1, 4)]
+            t["porosity_vs_PGF"] = {
+                "means": pm.tolist(), "ci95": ci,
+                "sign_changes": int((np.sign(d[1:]) != np.sign(d[:-1])).sum()),
+                "extreme_at_PGF": PGFS[i_ext], "non_monotonic_beyond_ci": any(above + below),
+                "disk": cases.get("disk", {}).get("porosity")}
+        res[g] = t
+    return res
+
+
+def plot(summary: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for i, (g, cases) in enumerate(summary["by_gradation"].items()):
+        off = (i - 1) * 0.05
+        xs = [x for x in SARS if f"SAR {x:g}" in cases]
+        if xs:
+            m = [cases[f"SAR {x:g}"]["porosity"] for x in xs]
+            a1.errorbar(np.array(xs) + off, [q["mean"] for q in m],
+                        yerr=[0 if q["n"] < 2 else q["ci95"] for q in m], fmt="o-",
+                        capsize=3, label=f"{g} ellipsoids", color=f"C{i}")
+        if "sphere" in cases:
+            q = cases["sphere"]["porosity"]
+            a1.errorbar([1.0 + off], [q["mean"]], yerr=[0 if q["n"] < 2 else q["ci95"]],
+                        fmt="s", capsize=3, color=f"C{i}", mfc="white",
+                        label=f"{g} spheres (at SAR 1)")
+        ks = [k for k in PGFS if f"PGF {k}" in cases]
+        if ks:
+            m = [cases[f"PGF {k}"]["porosity"] for k in ks]
+            a2.errorbar(np.array(ks) + off * 2, [q["mean"] for q in m],
+                        yerr=[0 if q["n"] < 2 else q["ci95"] for q in m], fmt="o-",
+                        capsize=3, label=f"{g} polygons", color=f"C{i}")
+        if "disk" in cases:
+            q = cases["disk"]["porosity"]
+            a2.errorbar([9.0 + off * 2], [q["mean"]], yerr=[0 if q["n"] < 2 else q["ci95"]],
+                        fmt="s", capsize=3, color=f"C{i}", mfc="white",
+                        label=f"{g} disks (at PGF 9)")
+    a1.set_xlabel("SAR")
+    a1.set_ylabel("porosity (measurement region)")
+    a1.set_title("triaxial, 3D, 10 MPa, 100 x 200 mm (mean +- 95 % CI)")
+    a2.set_xlabel("PGF")
+    a2.set_ylabel("porosity (area, measurement region)")
+    a2.set_title("biaxial, 2D, 10 MPa, 100 x 200 mm")
+    for a in (a1, a2):
+        a.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def cmd_plan(args: argparse.Namespace) -> None:
+    data = load()
+    total = known = 0.0
+    missing = 0
+    per_kind: dict[str, list[float]] = {}
+    for job in jobs():
+        k = key(*job)
+        rec = data["records"].get(k)
+        if rec is not None and rec["status"] == "ok":
+            continue
+        missing += 1
+        est = cost_s(data, job)
+        if est is None:
+            continue
+        known += 1
+        total += est
+        per_kind.setdefault(kind(job[0], job[1]), []).append(est)
+    print(f"{len(jobs())} jobs, {missing} to run; {known:.0f} of them with a measured cost: "
+          f"{total / 3600:.1f} core-hours")
+    for kd, xs in per_kind.items():
+        print(f"  {kd}: {len(xs)} runs, {sum(xs) / 3600:.2f} core-hours")
+
+
+def cmd_summarize(args: argparse.Namespace) -> None:
+    data = load()
+    data["summary"] = summarize(data)
+    save(data)
+    plot(data["summary"], RECORD.with_suffix(".png"))
+    print(json.dumps(data["summary"]["trends"], indent=1))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("--commit", action="store_true", help="commit the record file after each run")
+    r.add_argument("--retry-failed", action="store_true")
+    r.add_argument("--deadline", help="HH:MM local time: start no job that would end after it")
+    r.add_argument("--only", nargs="*", help="run only jobs whose key holds one of these")
+    sub.add_parser("plan")
+    sub.add_parser("summarize")
+    args = ap.parse_args()
+    logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(message)s")
+    {"run": cmd_run, "plan": cmd_plan, "summarize": cmd_summarize}[args.cmd](args)
+
+
+if __name__ == "__main__":
+    main()
