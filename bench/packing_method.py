@@ -43,6 +43,10 @@ SARS = (1.5, 2.0, 2.5, 3.0, 3.5)
 PGFS = (4, 5, 6, 7, 8)
 SEEDS = (1, 2, 3, 4, 5)
 RATE = 10.0                     # the scenes' default servo strain rate, 1/s
+#: measurement region inset from the final walls, in largest body sizes: the scenes' default 2
+#: leaves no region in a graded specimen (AC-20: 2 x 22.4 mm inside a final radius of about
+#: 35 mm); half a body size keeps the region clear of the wall-contact layer's centres
+WALL_MARGIN = 0.5
 LADDER = (3.0, 1.0)             # the rate ladder's other rungs, on LADDER_POINT
 LADDER_POINT = ("triaxial", "sphere", "AC-20", 1)
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
@@ -107,11 +111,15 @@ def commit(message: str) -> None:
                    check=True)
 
 
+def job_params(case: str, gradation: str, seed: int, rate: float) -> dict:
+    return {**shape(case), "gradation": gradation, "seed": seed,
+            "servo_strain_rate_per_s": rate, "wall_margin": WALL_MARGIN}
+
+
 def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> dict:
     from lmpdem import runner
 
-    params = {**shape(case), "gradation": gradation, "seed": seed,
-              "servo_strain_rate_per_s": rate}
+    params = job_params(case, gradation, seed, rate)
     out = RUNS / key(scene, case, gradation, seed, rate).replace("|", "_").replace(" ", "")
     rec = {"scene": scene, "case": case, "gradation": gradation, "seed": seed,
            "servo_strain_rate_per_s": rate, "kind": kind(scene, case), "params": params,
@@ -160,7 +168,8 @@ def cmd_run(args: argparse.Namespace) -> None:
     for job in jobs():
         k = key(*job)
         rec = data["records"].get(k)
-        if rec is not None and (rec["status"] == "ok" or not args.retry_failed):
+        same = rec is not None and rec["params"] == job_params(*job[1:])
+        if same and (rec["status"] == "ok" or not args.retry_failed):
             continue
         if args.only and not any(s in k for s in args.only):
             continue
