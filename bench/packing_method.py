@@ -47,6 +47,7 @@ RATE = 10.0                     # the scenes' default servo strain rate, 1/s
 #: leaves no region in a graded specimen (AC-20: 2 x 22.4 mm inside a final radius of about
 #: 35 mm); half a body size keeps the region clear of the wall-contact layer's centres
 WALL_MARGIN = 0.5
+MAX_TIME_S = 0.3                # the scenes' default cap on the simulated time, at RATE
 LADDER = (3.0, 1.0)             # the rate ladder's other rungs, on LADDER_POINT
 LADDER_POINT = ("triaxial", "sphere", "AC-20", 1)
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
@@ -112,8 +113,11 @@ def commit(message: str) -> None:
 
 
 def job_params(case: str, gradation: str, seed: int, rate: float) -> dict:
-    return {**shape(case), "gradation": gradation, "seed": seed,
-            "servo_strain_rate_per_s": rate, "wall_margin": WALL_MARGIN}
+    p = {**shape(case), "gradation": gradation, "seed": seed, "servo_strain_rate_per_s": rate,
+         "wall_margin": WALL_MARGIN}
+    if rate < RATE:  # the loose approach alone takes 0.04 s at 10 /s: the cap grows with 1/rate
+        p["max_time_s"] = MAX_TIME_S * RATE / rate
+    return p
 
 
 def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> dict:
