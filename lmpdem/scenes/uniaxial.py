@@ -32,6 +32,7 @@ import numpy as np
 
 from .. import __version__
 from ..clumps.lammps_io import scale_infile_masses
+from ..contact import wall_gran_modulus
 from ..deck import render
 from ..engine import STOP_NAME
 from ..errors import InputError, RunFolderError
@@ -52,12 +53,12 @@ from ..specimen.mortar import mortar_cylinder
 from ..timestep import (
     CONTACT_OVERLAP_SHARE,
     Limit,
+    contact_damping_ratio,
     hertz_limit,
     hertz_mindlin_tangent,
     propose,
     rayleigh_limit,
     rigid_contact_limit,
-    tsuji_damping_ratio,
 )
 from .base import AnyParams, Outcome, Prepared, Results, Scene
 
@@ -105,9 +106,9 @@ class UniaxialParams(Params):
     mortar_friction: float = param(0.5, doc="mortar contact friction (assumed)", lo=0.0, hi=10.0)
     aggregate_friction: float = param(0.5, doc="aggregate slip-model friction (assumed)",
                                       lo=0.0, hi=10.0)
-    restitution: float = param(0.5, doc="normal restitution of contacts (Tsuji damping; with "
-                               "contact_model=method of the aggregates' slip contacts and the "
-                               "platens)", lo=0.0, hi=1.0, lo_open=True)
+    restitution: float = param(0.5, doc="normal restitution of the Hertz contacts (damping "
+                               "coeff_restitution) and, with contact_model=method, of the "
+                               "aggregates' slip contacts", lo=0.0, hi=1.0, lo_open=True)
     contact_model: str = param("method", doc="method: the method's contacts (mortar-mortar and "
                                "aggregate-mortar the Burger's contact, bonded or not, "
                                "aggregate-aggregate the linear slip model; docs/"
@@ -139,7 +140,7 @@ def bond_lattice_limit(coeffs: dict[str, float], mats: Any, mass_kg: float, radi
     the ``burgers`` bonds of every sphere to its lattice neighbours. Under ``hertz`` the
     Hertz-Mindlin contact that acts beside each bond is added at an overlap of
     ``CONTACT_OVERLAP_SHARE`` of the diameter (the stiffer of mortar-mortar and
-    mortar-aggregate) with its Tsuji damping; under ``method`` nothing acts beside an intact
+    mortar-aggregate) with its damping; under ``method`` nothing acts beside an intact
     bond (the Burger's contact takes over when it breaks, with springs a hundred times softer
     than the parallel bond)."""
     if contact_model == "method":
@@ -154,7 +155,7 @@ def bond_lattice_limit(coeffs: dict[str, float], mats: Any, mass_kg: float, radi
     kn, ks = hertz_mindlin_tangent(max(e_mm, e_ma), max(g_mm, g_ma), radius_m / 2.0,
                                    CONTACT_OVERLAP_SHARE * 2.0 * radius_m)
     bond_kn = coeffs["Kmn"] + coeffs["pb_kn"] * math.pi * (coeffs["lambda"] * radius_m) ** 2
-    zeta = tsuji_damping_ratio(restitution, kn, kn + bond_kn)
+    zeta = contact_damping_ratio(restitution, kn, kn + bond_kn)
     return burgers_lattice_limit(coeffs, mass_kg, radius_m, lattice, contact_kn=kn,
                                  contact_ks=ks, damping_ratio=zeta)
 
@@ -265,9 +266,9 @@ class UniaxialScene(Scene):
             raise InputError(f"rate_speedup = {p.rate_speedup:g} and the time step {dt:.3g} s need "
                              f"{max_step:,} steps to reach strain_max = {p.strain_max}; allowed up "
                              "to 50,000,000: raise rate_speedup or mass_scale.")
-        e_eff = {g: E / (1.0 - nu**2) for g, E, nu in (("mortar", mats.mortar.E, mats.mortar.nu),
-                                                      ("aggregate", mats.limestone.E,
-                                                       mats.limestone.nu))}
+        e_eff = {g: wall_gran_modulus(E, nu)  # steel platens (lmpdem.contact)
+                 for g, E, nu in (("mortar", mats.mortar.E, mats.mortar.nu),
+                                  ("aggregate", mats.limestone.E, mats.limestone.nu))}
         groups = [{"name": "mortar", "E_eff_Pa": e_eff["mortar"], "nu": mats.mortar.nu,
                    "friction": p.mortar_friction}]
         if has_bodies:
