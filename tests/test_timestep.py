@@ -148,3 +148,30 @@ def test_contact_damping_ratio_is_the_decks_dashpot(tmp_path, e):
     old = 0.5 * (1.2728 - 4.2783 * e + 11.087 * e**2 - 22.348 * e**3 + 27.467 * e**4
                  - 18.022 * e**5 + 4.8218 * e**6)
     assert abs(old / measured - 1) > 0.1
+
+
+def test_rigid_contact_limit_matches_hand_solutions():
+    """One contact at a lever arm: the stiffest of the body's modes, by hand."""
+    import math
+
+    import numpy as np
+
+    from lmpdem.timestep import rigid_contact_limit
+
+    m, inertia, kn, arm = 2e-3, 1e-9, 5e6, 2e-3
+    # normal along x, contact point along y: translation x (kn/m) and rotation z (kn arm^2 / I)
+    # couple; the 2x2 problem [[kn, -kn arm], [-kn arm, kn arm^2]] v = w^2 diag(m, I) v has
+    # w^2 = kn (1/m + arm^2/I)
+    lim = rigid_contact_limit("b", np.array([m]), np.array([np.eye(3) * inertia]),
+                              [np.array([[0.0, arm, 0.0]])], [np.array([[1.0, 0.0, 0.0]])],
+                              kn, 0.0, share=0.5)
+    w = math.sqrt(kn * (1 / m + arm**2 / inertia))
+    assert lim.bound_s == pytest.approx(2 / (math.sqrt(2) * w), rel=1e-9)
+    assert lim.dt_s == pytest.approx(0.5 * lim.bound_s)
+    # more contacts can only stiffen the body
+    more = rigid_contact_limit("b", np.array([m]), np.array([np.eye(3) * inertia]),
+                               [np.array([[0.0, arm, 0.0], [0.0, 0.0, arm]])],
+                               [np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])], kn, 0.3 * kn)
+    assert more.bound_s <= lim.bound_s
+    assert rigid_contact_limit("b", np.array([m]), np.array([np.eye(3)]), [np.zeros((0, 3))],
+                               [np.zeros((0, 3))], kn, 0.0) is None
