@@ -41,7 +41,7 @@ from lmpdem import study  # noqa: E402
 RECORDS = HERE / "contact_study"
 WORK = HERE / "out" / "contact_study"
 SIZE = {"specimen_diameter_m": 0.1, "specimen_height_m": 0.1}
-TEST = {"rate_speedup": 1000}
+TEST = {"rate_speedup": 1000, "curve_points_per_check": 25}  # a point every 2e-5 strain
 SEEDS = (1, 2, 3, 4, 5)
 METRICS = ("peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa")
 
