@@ -41,7 +41,11 @@ from lmpdem import study  # noqa: E402
 RECORDS = HERE / "contact_study"
 WORK = HERE / "out" / "contact_study"
 SIZE = {"specimen_diameter_m": 0.1, "specimen_height_m": 0.1}
-TEST = {"rate_speedup": 1000, "curve_points_per_check": 25}  # a point every 2e-5 strain
+#: a point every 2e-5 strain; the test stops at 1.5 % strain at the latest (7x the strain at
+#: peak of AC-16 under the method's model, 0.21 %): a specimen whose stones jam between the
+#: platens (AC-25 seed 1 climbed to 14.6 MPa at 0.61 % and on) is recorded as not reaching its
+#: post-peak, not run to the 5 % default cap (hours)
+TEST = {"rate_speedup": 1000, "curve_points_per_check": 25, "strain_max": 0.015}
 SEEDS = (1, 2, 3, 4, 5)
 METRICS = ("peak_stress_Pa", "strain_at_peak", "initial_modulus_Pa")
 
