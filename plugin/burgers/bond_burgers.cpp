@@ -8,6 +8,7 @@
    Conventions and formulas: docs/bond_burgers.md. */
 
 #include "bond_burgers.h"
+#include "burgers_lanes.h"
 #include "burgers_math.h"
 #include "fix_burgers_state.h"
 #include "pair_burgers_contact.h"
@@ -24,11 +25,15 @@
 
 #include <mpi.h>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 using namespace LAMMPS_NS;
 using namespace BurgersBond;
 using namespace BurgersMath;
+using BurgersLanes::choose;
+using BurgersLanes::lfabs;
+using BurgersLanes::lsqrt;
 
 static const char *const COEFF_NAME[BondBurgers::NCOEFF] = {
     "Kmn", "Cmn", "Kkn", "Ckn", "Kms", "Cms", "Kks", "Cks",
@@ -42,22 +47,25 @@ static const char *const STORE_STYLE = "burgers/state";
 enum { KMN, CMN, KKN, CKN, KMS, CMS, KKS, CKS, PBKN, PBKS, SIGC, TAUC, LAMBDA };
 
 namespace LAMMPS_NS {
-// everything compute() needs of one bond type, computed once per run (and when dt changes)
-struct BurgersType {
-  BurgersMath::BurgersStep n, s;        // Burger's bodies, normal and shear
-  double lambda;             // disc radius factor
-  double pbkn, pbks;         // parallel-bond stiffnesses per area
-  double sigc, tauc;         // strengths (0 = never breaks in that mode)
-  int pb;                    // parallel bond present (pb_kn > 0 or pb_ks > 0)
-  int brk;                   // may break (sigma_c > 0 or tau_c > 0)
+// the constants of a bond type compute() uses (T = double), or those of the bonds advanced
+// together, lane by lane (T = Lanes)
+template <class T> struct BurgersTypeT {
+  BurgersMath::BurgersStepT<T> n, s;    // Burger's bodies, normal and shear
+  T lambda;                             // disc radius factor
+  T pbkn, pbks;                         // parallel-bond stiffnesses per area
+  T sigc, tauc;                         // strengths (0 = never breaks in that mode)
 };
-
+// everything compute() needs of one bond type, computed once per run (and when dt changes)
+struct BurgersType : BurgersTypeT<double> {
+  int pb;     // parallel bond present (pb_kn > 0 or pb_ks > 0)
+  int brk;    // may break (sigma_c > 0 or tau_c > 0)
+};
 }    // namespace LAMMPS_NS
 
 /* ---------------------------------------------------------------------- */
 
 BondBurgers::BondBurgers(LAMMPS *lmp) :
-    Bond(lmp), store(nullptr), contact(nullptr), tc_(nullptr), ntc_(0), tc_dt_(-1.0)
+    Bond(lmp), store(nullptr), contact(nullptr), tc_(nullptr), ntc_(0), tc_dt_(-1.0), lanes_(1)
 {
   for (auto &c : coeff_) c = nullptr;
   partial_flag = 1;    // broken bonds get type 0
@@ -166,6 +174,32 @@ void BondBurgers::init_style()
   // with pair style burgers/contact a broken bond's Burger's body goes on as a contact
   contact = dynamic_cast<PairBurgersContact *>(force->pair_match("burgers/contact", 1, 0));
   set_type_constants(update->dt);
+  lanes_ = lanes_available();
+  if (comm->me == 0)
+    utils::logmesg(lmp, "Bond style burgers: kernel lanes {}\n", lanes_);
+}
+
+// the widest lanes path of this build and CPU (4: AVX, 2, or 1: scalar only), at most what
+// the environment variable LMPDEM_BURGERS_LANES asks for (tests compare the paths with it;
+// all give the same bits)
+int BondBurgers::lanes_available()
+{
+  int w = 1;
+#ifdef LMPDEM_LANES
+  w = 2;
+#ifdef LMPDEM_LANES4
+  if (__builtin_cpu_supports("avx")) w = 4;
+#endif
+#endif
+  const char *env = getenv("LMPDEM_BURGERS_LANES");
+  if (env && *env) {
+    const int ask = atoi(env);
+    if (ask != 1 && ask != 2 && ask != 4)
+      error->all(FLERR, "LMPDEM_BURGERS_LANES = '{}': use 1, 2 or 4 (lanes of the bond kernel)",
+                 env);
+    if (ask < w) w = ask;
+  }
+  return w;
 }
 
 // the per-type constants of the step, for time step dt
@@ -213,6 +247,319 @@ double BondBurgers::bond_energy(int type, const double *s, double area, double i
   return e;
 }
 
+/* ----------------------------------------------------------------------
+   the arithmetic of one bond-step, templated on T: double for one bond, Lanes for two bonds
+   side by side (burgers_lanes.h). Both paths run these same functions, so they give the same
+   bits; compute() chooses the path, the checks and the side effects.
+------------------------------------------------------------------------- */
+
+namespace {
+
+// the state of one record (BurgersBond layout) as values
+template <class T> struct BondState {
+  T rprev, fnb, ukn, fnp, mt;
+  Vec3<T> nprev, fsb, uks, fsp, mb;
+};
+
+// the bond's geometry this step: axis, disc, lever arms
+template <class T> struct Geometry {
+  Vec3<T> n;
+  T R, area, inertia, la, lb;
+};
+
+template <class T>
+LMPDEM_INLINE Geometry<T> geometry(const Vec3<T> &del, T r, T rada, T radb, T lambda)
+{
+  Geometry<T> g;
+  g.n = del * (1.0 / r);
+  g.R = lambda * choose(rada < radb, rada, radb);
+  g.area = M_PI * g.R * g.R;
+  g.inertia = 0.25 * M_PI * g.R * g.R * g.R * g.R;    // I; J = 2 I
+  g.la = r * rada / (rada + radb);
+  g.lb = r - g.la;
+  return g;
+}
+
+// steps 2-4 of a bond-step, after the carry of the stored vectors into the new frame (step 1):
+// increments over the step (normal: approach > 0; shear at the contact point; relative
+// rotation), Burger's bodies, parallel bond (pb: the type has one). Returns the increments
+// for the large-step check.
+template <class T>
+LMPDEM_INLINE void advance_state(const BurgersTypeT<T> &tp, bool pb, double dt,
+                                 const Geometry<T> &g, T r, const Vec3<T> &wa, const Vec3<T> &wb,
+                                 T wan, T wbn, const Vec3<T> &dv, BondState<T> &st, T &dun,
+                                 Vec3<T> &dus)
+{
+  const Vec3<T> &n = g.n;
+  dun = st.rprev - r;
+  const Vec3<T> wxn = cross(wa * g.la + wb * g.lb, n);
+  const Vec3<T> vrel = dv - wxn;
+  const T vn = dot(vrel, n);
+  dus = (vrel - n * vn) * dt;
+
+  tp.n.advance(dun, st.fnb, st.ukn);
+  tp.s.advance(dus.x, st.fsb.x, st.uks.x);
+  tp.s.advance(dus.y, st.fsb.y, st.uks.y);
+  tp.s.advance(dus.z, st.fsb.z, st.uks.z);
+
+  if (pb) {
+    const Vec3<T> dth = (wa - wb) * dt;
+    const T dtt = (wan - wbn) * dt;
+    const T kna = tp.pbkn * g.area, ksa = tp.pbks * g.area;
+    const T kni = tp.pbkn * g.inertia, ksj = tp.pbks * 2.0 * g.inertia;
+    st.fnp += kna * dun;
+    st.fsp = st.fsp + dus * ksa;
+    st.mb = st.mb + (dth - n * dtt) * kni;
+    st.mt += ksj * dtt;
+  }
+  st.rprev = r;
+  st.nprev = n;
+}
+
+// step 5: the disc's stresses, sigma = -F_n/A + |M_b| R/I, tau = |F_s|/A + |M_t| R/J,
+// with R/I = 4/(A R), J = 2 I
+template <class T>
+LMPDEM_INLINE void stresses(const Geometry<T> &g, const BondState<T> &st, T &sig, T &tau)
+{
+  const T q = 1.0 / (g.area * g.R);
+  const T iarea = q * g.R;
+  const Vec3<T> fs = st.fsb + st.fsp;
+  sig = -(st.fnb + st.fnp) * iarea + lsqrt(dot(st.mb, st.mb)) * (4.0 * q);
+  tau = lsqrt(dot(fs, fs)) * iarea + lfabs(st.mt) * (2.0 * q);
+}
+
+// the sum the finiteness check looks at
+template <class T> LMPDEM_INLINE T finite_probe(const BondState<T> &st)
+{
+  return st.fnb + st.fnp + st.fsb.x + st.fsb.y + st.fsb.z + st.mb.x + st.mt;
+}
+
+// forces and torques: on a, normal push along n, shear opposite the resistance vector
+template <class T> struct BondForces {
+  Vec3<T> fa, ta, tb;    // force on a (b gets -fa), torques on a and b
+};
+template <class T>
+LMPDEM_INLINE BondForces<T> bond_forces(const Geometry<T> &g, const BondState<T> &st)
+{
+  const Vec3<T> &n = g.n;
+  const Vec3<T> fsv = st.fsb + st.fsp;
+  BondForces<T> out;
+  out.fa = n * (st.fnb + st.fnp) - fsv;
+  const Vec3<T> nxf = cross(n, fsv);
+  const Vec3<T> ma = st.mb + n * st.mt;
+  out.ta = nxf * g.la - ma;
+  out.tb = nxf * g.lb + ma;
+  return out;
+}
+
+LMPDEM_INLINE void load_state(const double *s, BondState<double> &st)
+{
+  st.rprev = s[RPREV];
+  st.nprev = load3(s + NPREV);
+  st.fnb = s[FNB];
+  st.ukn = s[UKN];
+  st.fsb = load3(s + FSB);
+  st.uks = load3(s + UKS);
+  st.fnp = s[FNP];
+  st.fsp = load3(s + FSP);
+  st.mb = load3(s + MB);
+  st.mt = s[MT];
+}
+
+LMPDEM_INLINE void store_state(double *s, const BondState<double> &st)
+{
+  s[RPREV] = st.rprev;
+  store3(s + NPREV, st.nprev);
+  s[FNB] = st.fnb;
+  s[UKN] = st.ukn;
+  store3(s + FSB, st.fsb);
+  store3(s + UKS, st.uks);
+  s[FNP] = st.fnp;
+  store3(s + FSP, st.fsp);
+  store3(s + MB, st.mb);
+  s[MT] = st.mt;
+}
+
+LMPDEM_INLINE void add3(double *p, const V3 &a) { store3(p, load3(p) + a); }
+LMPDEM_INLINE void sub3(double *p, const V3 &a) { store3(p, load3(p) - a); }
+
+#ifdef LMPDEM_LANES
+using BurgersLanes::LaneT;
+using BurgersLanes::lanes_of;
+// the lambdas of the lanes path must be inlined (into the AVX function, for four lanes)
+#define LMPDEM_LAMBDA __attribute__((always_inline))
+
+// bond-list entries nb ... nb + W - 1 side by side, when all are plain: active, of types with
+// the same parts (parallel bond, breakage), spin in the Taylor range, axis not flipped, no
+// large step, finite forces, no break. Otherwise nothing is written and false returned (the
+// caller takes them through narrower lanes or bond_step(), which does what these would not).
+template <int W>
+LMPDEM_INLINE bool lanes_step(const BondBurgers::Kernel &k, int nb)
+{
+  using L = typename LaneT<W>::V;
+  using M = typename LaneT<W>::M;
+  using L3 = Vec3<L>;
+  const BurgersType *p[W];
+  double *s[W];
+  const BurgersBondRef *q[W];
+  for (int l = 0; l < W; l++) {
+    const int t = k.bondlist[nb + l][2];
+    if (t <= 0) return false;
+    p[l] = k.tc + t;
+    s[l] = k.bstate + static_cast<bigint>(nb + l) * NB;
+    q[l] = k.bref + nb + l;
+  }
+  const int pb = p[0]->pb, brk = p[0]->brk;
+  for (int l = 0; l < W; l++)
+    if (s[l][STATUS] != 1.0 || p[l]->pb != pb || p[l]->brk != brk) return false;
+  const double dt = k.dt;
+
+  // lane vectors of a per-bond value, of a per-atom triple (atom a or b), of a record field
+  auto bonds = [&](auto get) LMPDEM_LAMBDA { return lanes_of<W>(get); };
+  auto atoms3 = [&](const double *arr, bool b) LMPDEM_LAMBDA {
+    auto at = [&](int d) LMPDEM_LAMBDA {
+      return bonds([&](int l) LMPDEM_LAMBDA { return arr[3 * (b ? q[l]->ib : q[l]->ia) + d]; });
+    };
+    return L3{at(0), at(1), at(2)};
+  };
+  auto rec = [&](int f) LMPDEM_LAMBDA { return bonds([&](int l) LMPDEM_LAMBDA { return s[l][f]; }); };
+  auto rec3 = [&](int f) LMPDEM_LAMBDA { return L3{rec(f), rec(f + 1), rec(f + 2)}; };
+
+  // the type constants lane by lane, or one broadcast when all bonds are of one type
+  bool uniform = true;
+  for (int l = 1; l < W; l++) uniform = uniform && p[l] == p[0];
+  auto con = [&](auto get) LMPDEM_LAMBDA {
+    if (uniform) {
+      const double v0 = get(0);
+      return lanes_of<W>([&](int) LMPDEM_LAMBDA { return v0; });
+    }
+    return bonds(get);
+  };
+  BurgersTypeT<L> tp;
+  tp.n.E = con([&](int l) LMPDEM_LAMBDA { return p[l]->n.E; });
+  tp.n.D = con([&](int l) LMPDEM_LAMBDA { return p[l]->n.D; });
+  tp.n.invC = con([&](int l) LMPDEM_LAMBDA { return p[l]->n.invC; });
+  tp.n.BA = con([&](int l) LMPDEM_LAMBDA { return p[l]->n.BA; });
+  tp.n.gA = con([&](int l) LMPDEM_LAMBDA { return p[l]->n.gA; });
+  tp.s.E = con([&](int l) LMPDEM_LAMBDA { return p[l]->s.E; });
+  tp.s.D = con([&](int l) LMPDEM_LAMBDA { return p[l]->s.D; });
+  tp.s.invC = con([&](int l) LMPDEM_LAMBDA { return p[l]->s.invC; });
+  tp.s.BA = con([&](int l) LMPDEM_LAMBDA { return p[l]->s.BA; });
+  tp.s.gA = con([&](int l) LMPDEM_LAMBDA { return p[l]->s.gA; });
+  tp.lambda = con([&](int l) LMPDEM_LAMBDA { return p[l]->lambda; });
+  tp.pbkn = con([&](int l) LMPDEM_LAMBDA { return p[l]->pbkn; });
+  tp.pbks = con([&](int l) LMPDEM_LAMBDA { return p[l]->pbks; });
+  tp.sigc = con([&](int l) LMPDEM_LAMBDA { return p[l]->sigc; });
+  tp.tauc = con([&](int l) LMPDEM_LAMBDA { return p[l]->tauc; });
+
+  const L3 del = atoms3(k.x, false) - atoms3(k.x, true);
+  const L r = BurgersLanes::lsqrt(dot(del, del));
+  if (BurgersLanes::any(r <= 0.0)) return false;
+  const L rada = bonds([&](int l) LMPDEM_LAMBDA { return k.radius[q[l]->ia]; });
+  const L radb = bonds([&](int l) LMPDEM_LAMBDA { return k.radius[q[l]->ib]; });
+  const Geometry<L> g = geometry(del, r, rada, radb, tp.lambda);
+  const L3 &n = g.n;
+
+  BondState<L> st;
+  st.rprev = rec(RPREV);
+  st.nprev = rec3(NPREV);
+  st.fnb = rec(FNB);
+  st.ukn = rec(UKN);
+  st.fsb = rec3(FSB);
+  st.uks = rec3(UKS);
+  st.fnp = rec(FNP);
+  st.fsp = rec3(FSP);
+  st.mb = rec3(MB);
+  st.mt = rec(MT);
+
+  // 1. carry the stored vectors into the bond's new frame
+  const L3 wa = atoms3(k.omega, false), wb = atoms3(k.omega, true);
+  const L wan = dot(wa, n), wbn = dot(wb, n);
+  const L phi = 0.5 * (wan + wbn) * dt;
+  const L c = dot(st.nprev, n);
+  if (!BurgersLanes::all((BurgersLanes::lfabs(phi) < TAYLOR_PHI) & (c > FLIP_COS))) return false;
+  L cs, sn;
+  cos_sin_taylor(phi, cs, sn);
+  FrameCarryT<L> fc;
+  {
+    L3 r0, r1, r2;
+    FrameCarryT<L>::spin(n, cs, sn, r0, r1, r2);
+    fc.rotating(st.nprev, n, c, r0, r1, r2);
+  }
+  st.fsb = fc.apply(st.fsb);
+  st.uks = fc.apply(st.uks);
+  if (pb) {
+    st.fsp = fc.apply(st.fsp);
+    st.mb = fc.apply(st.mb);
+  }
+
+  // 2.-4. increments, Burger's bodies, parallel bond
+  L dun;
+  L3 dus;
+  const L3 dv = atoms3(k.v, false) - atoms3(k.v, true);
+  advance_state<L>(tp, pb, dt, g, r, wa, wb, wan, wbn, dv, st, dun, dus);
+
+  // the checks of bond_step(): large step, finite forces, breakage (5.)
+  M bad = (BurgersLanes::lfabs(dun) > 0.5 * r) | (dot(dus, dus) > 0.25 * r * r);
+  const L probe = finite_probe(st);
+  bad |= ~(probe - probe == 0.0);
+  if (brk) {
+    L sig, tau;
+    stresses(g, st, sig, tau);
+    bad |= ((tp.sigc > 0.0) & (sig > tp.sigc)) | ((tp.tauc > 0.0) & (tau > tp.tauc));
+  }
+  if (BurgersLanes::any(bad)) return false;
+
+  const BondForces<L> fo = bond_forces(g, st);
+  const int nlocal = k.nlocal;
+  auto lane = [](const L3 &a, int l) LMPDEM_LAMBDA { return V3{a.x[l], a.y[l], a.z[l]}; };
+  for (int l = 0; l < W; l++) {    // lane 0 first: the order of additions of bond_step()
+    double *const __restrict sl = s[l];
+    sl[RPREV] = st.rprev[l];
+    store3(sl + NPREV, lane(st.nprev, l));
+    sl[FNB] = st.fnb[l];
+    sl[UKN] = st.ukn[l];
+    store3(sl + FSB, lane(st.fsb, l));
+    store3(sl + UKS, lane(st.uks, l));
+    sl[FNP] = st.fnp[l];
+    store3(sl + FSP, lane(st.fsp, l));
+    store3(sl + MB, lane(st.mb, l));
+    sl[MT] = st.mt[l];
+    const int ia = q[l]->ia, ib = q[l]->ib;
+    const V3 fa = lane(fo.fa, l);
+    if (k.newton_bond || ia < nlocal) {
+      add3(k.f + 3 * ia, fa);
+      add3(k.torque + 3 * ia, lane(fo.ta, l));
+    }
+    if (k.newton_bond || ib < nlocal) {
+      sub3(k.f + 3 * ib, fa);
+      add3(k.torque + 3 * ib, lane(fo.tb, l));
+    }
+  }
+  return true;
+}
+
+bool pair_step(const BondBurgers::Kernel &k, int nb) { return lanes_step<2>(k, nb); }
+
+// the records of bonds nb ... nb + m - 1 into the cache ahead of their use: the records are
+// streamed in order, but the first touch of each one stalled the kernel
+constexpr int PREFETCH_AHEAD = 16;
+LMPDEM_INLINE void prefetch_records(const BondBurgers::Kernel &k, int nb, int m, int nbondlist)
+{
+  if (nb + m > nbondlist) return;
+  const char *p = reinterpret_cast<const char *>(k.bstate + static_cast<bigint>(nb) * NB);
+  for (int b = 0; b < m * NB * 8; b += 64) __builtin_prefetch(p + b, 1);
+}
+#ifdef LMPDEM_LANES4
+__attribute__((target("avx"))) bool quad_step(const BondBurgers::Kernel &k, int nb)
+{
+  return lanes_step<4>(k, nb);
+}
+#endif
+#endif
+
+}    // namespace
+
 /* ---------------------------------------------------------------------- */
 
 void BondBurgers::compute(int eflag, int vflag)
@@ -228,169 +575,165 @@ void BondBurgers::compute(int eflag, int vflag)
   const double dt = update->dt;
   if (dt != tc_dt_) set_type_constants(dt);    // fix dt/reset, or coefficients changed
 
+  Kernel k;
   // per-atom arrays as flat xyz triples (LAMMPS allocates them contiguously)
-  const double *const __restrict x = atom->x[0];
-  const double *const __restrict v = atom->v[0];
-  const double *const __restrict omega = atom->omega[0];
-  double *const __restrict f = atom->f[0];
-  double *const __restrict torque = atom->torque[0];
-  const double *const __restrict radius = atom->radius;
-  const int nlocal = atom->nlocal;
-  const int newton_bond = force->newton_bond;
-  int **bondlist = neighbor->bondlist;
-  const bool advance = !update->setupflag;
-  double *const bstate = store->bstate;
-  const BurgersBondRef *const bref = store->bref;
-  const BurgersType *const tc = tc_;
+  k.x = atom->x[0];
+  k.v = atom->v[0];
+  k.omega = atom->omega[0];
+  k.f = atom->f[0];
+  k.torque = atom->torque[0];
+  k.radius = atom->radius;
+  k.nlocal = atom->nlocal;
+  k.newton_bond = force->newton_bond;
+  k.bondlist = neighbor->bondlist;
+  k.advance = !update->setupflag;
+  k.bstate = store->bstate;
+  k.bref = store->bref;
+  k.dt = dt;
+  k.eflag = eflag;
+  k.tc = tc_;
 
-  for (int nb = 0; nb < nbondlist; nb++) {
-    const int type = bondlist[nb][2];
-    if (type <= 0) continue;
-    const BurgersType &tp = tc[type];
-    const BurgersBondRef &ref = bref[nb];
-    const int ia = ref.ia, ib = ref.ib;    // a = lower atom ID: same arithmetic on every rank
-    double *const __restrict s = bstate + static_cast<bigint>(nb) * NB;
-
-    const V3 del = load3(x + 3 * ia) - load3(x + 3 * ib);
-    const double r = sqrt(dot(del, del));
-    if (r <= 0.0) error->one(FLERR, "Bond style burgers: atoms {} and {} coincide", ref.ta, ref.tb);
-    const V3 n = del * (1.0 / r);
-
-    const double rada = radius[ia], radb = radius[ib];
-    const double R = tp.lambda * ((rada < radb) ? rada : radb);
-    const double area = M_PI * R * R;
-    const double inertia = 0.25 * M_PI * R * R * R * R;    // I; J = 2 I
-    const double la = r * rada / (rada + radb), lb = r - la;
-
-    const double status = s[STATUS];
-    if (status == 0.0) {
-      // fresh bond (or the bond list changed under its slot): start from zero load
-      memset(s, 0, sizeof(double) * NB);
-      s[STATUS] = 1.0;
-      s[RPREV] = r;
-      store3(s + NPREV, n);
-    } else if (status == 2.0) {
-      bondlist[nb][2] = 0;
-      continue;
-    }
-    // the state in registers: Burger's normal force and Kelvin displacement, shear force
-    // and Kelvin displacement vectors, parallel-bond forces and moments
-    double fnb = s[FNB], ukn = s[UKN], fnp = s[FNP], mt = s[MT];
-    V3 fsb = load3(s + FSB), uks = load3(s + UKS), fsp = load3(s + FSP), mb = load3(s + MB);
-
-    const V3 wa = load3(omega + 3 * ia), wb = load3(omega + 3 * ib);
-    if (status != 0.0 && advance) {
-      // 1. carry the stored vectors into the bond's new frame
-      const double wan = dot(wa, n), wbn = dot(wb, n);
-      double cs, sn;
-      cos_sin(0.5 * (wan + wbn) * dt, cs, sn);
-      FrameCarry fc;
-      fc.set(load3(s + NPREV), n, cs, sn);
-      fsb = fc.apply(fsb);
-      uks = fc.apply(uks);
-      if (tp.pb) {    // without a parallel bond its forces and moments stay zero
-        fsp = fc.apply(fsp);
-        mb = fc.apply(mb);
+#ifdef LMPDEM_LANES
+  // four (AVX) or two bonds at a time where all are plain (active, no break, no error, small
+  // spin): the lanes paths; the bonds of a group that is not go through narrower lanes or the
+  // one-bond path, in bond-list order
+  if (k.advance && !evflag && lanes_ >= 2) {
+    auto pair = [&](int b) {
+      if (!pair_step(k, b)) {
+        bond_step(k, b);
+        bond_step(k, b + 1);
       }
-
-      // 2. increments over the step: normal (approach > 0), shear at the contact point,
-      //    relative rotation
-      const double dun = s[RPREV] - r;
-      const V3 wxn = cross(wa * la + wb * lb, n);
-      const V3 vrel = load3(v + 3 * ia) - load3(v + 3 * ib) - wxn;
-      const double vn = dot(vrel, n);
-      const V3 dus = (vrel - n * vn) * dt;
-
-      if (fabs(dun) > 0.5 * r || dot(dus, dus) > 0.25 * r * r)
-        error->one(FLERR, "Bond style burgers: bond {}-{} changed by more than half its length "
-                   "in one step (step {}); the time step {} s is too large for this bond's "
-                   "stiffness (see lmpdem.plugin.burgers_critical_timestep_s)",
-                   ref.ta, ref.tb, update->ntimestep, dt);
-
-      // 3. Burger's bodies
-      tp.n.advance(dun, fnb, ukn);
-      tp.s.advance(dus.x, fsb.x, uks.x);
-      tp.s.advance(dus.y, fsb.y, uks.y);
-      tp.s.advance(dus.z, fsb.z, uks.z);
-
-      // 4. parallel bond
-      if (tp.pb) {
-        const V3 dth = (wa - wb) * dt;
-        const double dtt = (wan - wbn) * dt;
-        const double kna = tp.pbkn * area, ksa = tp.pbks * area;
-        const double kni = tp.pbkn * inertia, ksj = tp.pbks * 2.0 * inertia;
-        fnp += kna * dun;
-        fsp = fsp + dus * ksa;
-        mb = mb + (dth - n * dtt) * kni;
-        mt += ksj * dtt;
-      }
-
-      s[RPREV] = r;
-      store3(s + NPREV, n);
-      s[FNB] = fnb;
-      s[UKN] = ukn;
-      store3(s + FSB, fsb);
-      store3(s + UKS, uks);
-      s[FNP] = fnp;
-      store3(s + FSP, fsp);
-      store3(s + MB, mb);
-      s[MT] = mt;
-      if (!std::isfinite(fnb + fnp + fsb.x + fsb.y + fsb.z + mb.x + mt))
-        error->one(FLERR, "Bond style burgers: force of bond {}-{} is not finite at step {}; "
-                   "the time step {} s is too large for this bond's stiffness (see "
-                   "lmpdem.plugin.burgers_critical_timestep_s)", ref.ta, ref.tb,
-                   update->ntimestep, dt);
-
-      // 5. breakage on the whole bond's forces and moments:
-      //    sigma = -F_n/A + |M_b| R/I, tau = |F_s|/A + |M_t| R/J, with R/I = 4/(A R), J = 2 I
-      if (tp.brk) {
-        const double q = 1.0 / (area * R);
-        const double iarea = q * R;
-        const V3 fs = fsb + fsp;
-        const double sig = -(fnb + fnp) * iarea + sqrt(dot(mb, mb)) * (4.0 * q);
-        const double tau = sqrt(dot(fs, fs)) * iarea + fabs(mt) * (2.0 * q);
-        if ((tp.sigc > 0.0 && sig > tp.sigc) || (tp.tauc > 0.0 && tau > tp.tauc)) {
-          s[STATUS] = 2.0;
-          bondlist[nb][2] = 0;
-          break_in_lists(ref);
-          // write through: a rebuilt bond list may leave the broken bond out
-          if (ia < nlocal) store->gather_atom(ia);
-          if (ib < nlocal) store->gather_atom(ib);
-          if (ia < nlocal) store->nbroken += 1.0;    // counted once, by the lower ID's owner
-          // with pair style burgers/contact the Burger's body goes on as a contact from this
-          // step on: it acts now with the force the contact carries (no step without force)
-          double fsc[3];
-          if (!contact || !contact->take_broken_bond(ia, ib, s, r, fnb, fsc)) continue;
-          fsb = load3(fsc);
-          fnp = mt = 0.0;
-          fsp = mb = V3{0.0, 0.0, 0.0};
+    };
+    int nb = 0;
+#ifdef LMPDEM_LANES4
+    if (lanes_ >= 4)
+      for (; nb + 3 < nbondlist; nb += 4) {
+        prefetch_records(k, nb + PREFETCH_AHEAD, 4, nbondlist);
+        if (!quad_step(k, nb)) {
+          pair(nb);
+          pair(nb + 2);
         }
       }
+#endif
+    for (; nb + 1 < nbondlist; nb += 2) pair(nb);
+    if (nb < nbondlist) bond_step(k, nb);
+    return;
+  }
+#endif
+  for (int nb = 0; nb < nbondlist; nb++) bond_step(k, nb);
+}
+
+// one bond-step of bond-list entry nb: the reference path, and the one for every bond the
+// lanes path leaves (fresh, broken or breaking bonds, errors, the setup, energy and virial)
+void BondBurgers::bond_step(const Kernel &k, int nb)
+{
+  int *const entry = k.bondlist[nb];
+  const int type = entry[2];
+  if (type <= 0) return;
+  const BurgersType &tp = tc_[type];
+  const BurgersBondRef &ref = k.bref[nb];
+  const int ia = ref.ia, ib = ref.ib;    // a = lower atom ID: same arithmetic on every rank
+  double *const __restrict s = k.bstate + static_cast<bigint>(nb) * NB;
+  const double dt = k.dt;
+  const int nlocal = k.nlocal;
+
+  const V3 del = load3(k.x + 3 * ia) - load3(k.x + 3 * ib);
+  const double r = sqrt(dot(del, del));
+  if (r <= 0.0) error->one(FLERR, "Bond style burgers: atoms {} and {} coincide", ref.ta, ref.tb);
+  const double rada = k.radius[ia], radb = k.radius[ib];
+  const Geometry<double> g = geometry(del, r, rada, radb, tp.lambda);
+  const V3 &n = g.n;
+
+  const double status = s[STATUS];
+  if (status == 0.0) {
+    // fresh bond (or the bond list changed under its slot): start from zero load
+    memset(s, 0, sizeof(double) * NB);
+    s[STATUS] = 1.0;
+    s[RPREV] = r;
+    store3(s + NPREV, n);
+  } else if (status == 2.0) {
+    entry[2] = 0;
+    return;
+  }
+  // the state in registers: Burger's normal force and Kelvin displacement, shear force
+  // and Kelvin displacement vectors, parallel-bond forces and moments
+  BondState<double> st;
+  load_state(s, st);
+
+  if (status != 0.0 && k.advance) {
+    const V3 wa = load3(k.omega + 3 * ia), wb = load3(k.omega + 3 * ib);
+    // 1. carry the stored vectors into the bond's new frame
+    const double wan = dot(wa, n), wbn = dot(wb, n);
+    double cs, sn;
+    cos_sin(0.5 * (wan + wbn) * dt, cs, sn);
+    FrameCarry fc;
+    fc.set(st.nprev, n, cs, sn);
+    st.fsb = fc.apply(st.fsb);
+    st.uks = fc.apply(st.uks);
+    if (tp.pb) {    // without a parallel bond its forces and moments stay zero
+      st.fsp = fc.apply(st.fsp);
+      st.mb = fc.apply(st.mb);
     }
 
-    // forces and torques: on a, normal push along n, shear opposite the resistance vector
-    const V3 fsv = fsb + fsp;
-    const V3 fa = n * (fnb + fnp) - fsv;
-    const V3 nxf = cross(n, fsv);
-    const V3 ma = mb + n * mt;
+    // 2.-4. increments, Burger's bodies, parallel bond
+    double dun;
+    V3 dus;
+    const V3 dv = load3(k.v + 3 * ia) - load3(k.v + 3 * ib);
+    advance_state<double>(tp, tp.pb, dt, g, r, wa, wb, wan, wbn, dv, st, dun, dus);
 
-    if (newton_bond || ia < nlocal) {
-      double *const fi = f + 3 * ia, *const ti = torque + 3 * ia;
-      store3(fi, load3(fi) + fa);
-      store3(ti, load3(ti) + (nxf * la - ma));
-    }
-    if (newton_bond || ib < nlocal) {
-      double *const fi = f + 3 * ib, *const ti = torque + 3 * ib;
-      store3(fi, load3(fi) - fa);
-      store3(ti, load3(ti) + (nxf * lb + ma));
-    }
+    if (fabs(dun) > 0.5 * r || dot(dus, dus) > 0.25 * r * r)
+      error->one(FLERR, "Bond style burgers: bond {}-{} changed by more than half its length "
+                 "in one step (step {}); the time step {} s is too large for this bond's "
+                 "stiffness (see lmpdem.plugin.burgers_critical_timestep_s)",
+                 ref.ta, ref.tb, update->ntimestep, dt);
 
-    if (evflag) {
-      const double e = eflag ? bond_energy(type, s, area, inertia) : 0.0;
-      ev_tally_xyz(ia, ib, nlocal, newton_bond, e, fa.x, fa.y, fa.z, del.x, del.y, del.z);
+    store_state(s, st);
+    if (!std::isfinite(finite_probe(st)))
+      error->one(FLERR, "Bond style burgers: force of bond {}-{} is not finite at step {}; "
+                 "the time step {} s is too large for this bond's stiffness (see "
+                 "lmpdem.plugin.burgers_critical_timestep_s)", ref.ta, ref.tb,
+                 update->ntimestep, dt);
+
+    // 5. breakage on the whole bond's forces and moments
+    if (tp.brk) {
+      double sig, tau;
+      stresses(g, st, sig, tau);
+      if ((tp.sigc > 0.0 && sig > tp.sigc) || (tp.tauc > 0.0 && tau > tp.tauc)) {
+        s[STATUS] = 2.0;
+        entry[2] = 0;
+        break_in_lists(ref);
+        // write through: a rebuilt bond list may leave the broken bond out
+        if (ia < nlocal) store->gather_atom(ia);
+        if (ib < nlocal) store->gather_atom(ib);
+        if (ia < nlocal) store->nbroken += 1.0;    // counted once, by the lower ID's owner
+        // with pair style burgers/contact the Burger's body goes on as a contact from this
+        // step on: it acts now with the force the contact carries (no step without force)
+        double fsc[3];
+        if (!contact || !contact->take_broken_bond(ia, ib, s, r, st.fnb, fsc)) return;
+        st.fsb = load3(fsc);
+        st.fnp = st.mt = 0.0;
+        st.fsp = st.mb = V3{0.0, 0.0, 0.0};
+      }
     }
   }
+
+  const BondForces<double> fo = bond_forces(g, st);
+  if (k.newton_bond || ia < nlocal) {
+    add3(k.f + 3 * ia, fo.fa);
+    add3(k.torque + 3 * ia, fo.ta);
+  }
+  if (k.newton_bond || ib < nlocal) {
+    sub3(k.f + 3 * ib, fo.fa);
+    add3(k.torque + 3 * ib, fo.tb);
+  }
+
+  if (evflag) {
+    const double e = k.eflag ? bond_energy(type, s, g.area, g.inertia) : 0.0;
+    ev_tally_xyz(ia, ib, nlocal, k.newton_bond, e, fo.fa.x, fo.fa.y, fo.fa.z, del.x, del.y,
+                 del.z);
+  }
 }
+
 
 // a bond broke: give it type 0 in the bond lists of its owned atoms
 void BondBurgers::break_in_lists(const BurgersBondRef &ref)

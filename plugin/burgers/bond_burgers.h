@@ -31,6 +31,20 @@ class BondBurgers : public Bond {
 
   enum { NCOEFF = 13, NEXTRA = 16 };
 
+  // what one call of compute() hands to the per-bond code
+  struct Kernel {
+    const double *x, *v, *omega;    // per-atom xyz triples
+    double *f, *torque;
+    const double *radius;
+    int nlocal, newton_bond, eflag;
+    int **bondlist;
+    bool advance;                   // not the setup of a run: advance the state
+    double *bstate;                 // the working copy (FixBurgersState)
+    const BurgersBondRef *bref;
+    const BurgersType *tc;          // per-type constants
+    double dt;
+  };
+
  protected:
   // coeff[k][type], k in the order of the bond_coeff command
   double *coeff_[NCOEFF];
@@ -42,6 +56,10 @@ class BondBurgers : public Bond {
   int ntc_;            // entries of tc_
   double tc_dt_;       // time step tc_ was computed for (< 0: stale)
   void set_type_constants(double dt);
+
+  void bond_step(const Kernel &, int nb);    // one bond, every case
+  int lanes_;    // widest lanes path compute() takes: 1, 2 or 4
+  int lanes_available();
   void break_in_lists(const BurgersBondRef &);
   double bond_energy(int type, const double *s, double area, double inertia) const;
 };
