@@ -399,19 +399,21 @@ LMPDEM_INLINE bool lanes_step(const BondBurgers::Kernel &k, int nb)
   using L = typename LaneT<W>::V;
   using M = typename LaneT<W>::M;
   using L3 = Vec3<L>;
+  static_assert(W <= BurgersBond::BLOCK && BurgersBond::BLOCK % W == 0, "lanes within a block");
   const BurgersType *p[W];
-  double *s[W];
   const BurgersBondRef *q[W];
   for (int l = 0; l < W; l++) {
     const int t = k.bondlist[nb + l][2];
     if (t <= 0) return false;
     p[l] = k.tc + t;
-    s[l] = k.bstate + static_cast<bigint>(nb + l) * NB;
     q[l] = k.bref + nb + l;
   }
+  // field f of the W records (nb is a multiple of W): W consecutive doubles at s + f * BLOCK
+  double *const __restrict s = BurgersBond::at(k.bstate, nb);
+  constexpr int BL = BurgersBond::BLOCK;
   const int pb = p[0]->pb, brk = p[0]->brk;
   for (int l = 0; l < W; l++)
-    if (s[l][STATUS] != 1.0 || p[l]->pb != pb || p[l]->brk != brk) return false;
+    if (s[STATUS * BL + l] != 1.0 || p[l]->pb != pb || p[l]->brk != brk) return false;
   const double dt = k.dt;
 
   // lane vectors of a per-bond value, of a per-atom triple (atom a or b), of a record field
@@ -422,7 +424,11 @@ LMPDEM_INLINE bool lanes_step(const BondBurgers::Kernel &k, int nb)
     };
     return L3{at(0), at(1), at(2)};
   };
-  auto rec = [&](int f) LMPDEM_LAMBDA { return bonds([&](int l) LMPDEM_LAMBDA { return s[l][f]; }); };
+  auto rec = [&](int f) LMPDEM_LAMBDA {
+    L v;
+    memcpy(&v, s + f * BL, sizeof(L));
+    return v;
+  };
   auto rec3 = [&](int f) LMPDEM_LAMBDA { return L3{rec(f), rec(f + 1), rec(f + 2)}; };
 
   // the type constants lane by lane, or one broadcast when all bonds are of one type
@@ -513,18 +519,23 @@ LMPDEM_INLINE bool lanes_step(const BondBurgers::Kernel &k, int nb)
   const BondForces<L> fo = bond_forces(g, st);
   const int nlocal = k.nlocal;
   auto lane = [](const L3 &a, int l) LMPDEM_LAMBDA { return V3{a.x[l], a.y[l], a.z[l]}; };
+  auto put = [&](int f, const L &v) LMPDEM_LAMBDA { memcpy(s + f * BL, &v, sizeof(L)); };
+  auto put3 = [&](int f, const L3 &v) LMPDEM_LAMBDA {
+    put(f, v.x);
+    put(f + 1, v.y);
+    put(f + 2, v.z);
+  };
+  put(RPREV, st.rprev);
+  put3(NPREV, st.nprev);
+  put(FNB, st.fnb);
+  put(UKN, st.ukn);
+  put3(FSB, st.fsb);
+  put3(UKS, st.uks);
+  put(FNP, st.fnp);
+  put3(FSP, st.fsp);
+  put3(MB, st.mb);
+  put(MT, st.mt);
   for (int l = 0; l < W; l++) {    // lane 0 first: the order of additions of bond_step()
-    double *const __restrict sl = s[l];
-    sl[RPREV] = st.rprev[l];
-    store3(sl + NPREV, lane(st.nprev, l));
-    sl[FNB] = st.fnb[l];
-    sl[UKN] = st.ukn[l];
-    store3(sl + FSB, lane(st.fsb, l));
-    store3(sl + UKS, lane(st.uks, l));
-    sl[FNP] = st.fnp[l];
-    store3(sl + FSP, lane(st.fsp, l));
-    store3(sl + MB, lane(st.mb, l));
-    sl[MT] = st.mt[l];
     const int ia = q[l]->ia, ib = q[l]->ib;
     const V3 fa = lane(fo.fa, l);
     if (k.newton_bond || ia < nlocal) {
@@ -541,14 +552,15 @@ LMPDEM_INLINE bool lanes_step(const BondBurgers::Kernel &k, int nb)
 
 bool pair_step(const BondBurgers::Kernel &k, int nb) { return lanes_step<2>(k, nb); }
 
-// the records of bonds nb ... nb + m - 1 into the cache ahead of their use: the records are
-// streamed in order, but the first touch of each one stalled the kernel
+// the block of records nb ... nb + BLOCK - 1 (nb a multiple of BLOCK) into the cache ahead of
+// its use: the records are streamed in order, but the first touch of each one stalled the
+// kernel
 constexpr int PREFETCH_AHEAD = 16;
-LMPDEM_INLINE void prefetch_records(const BondBurgers::Kernel &k, int nb, int m, int nbondlist)
+LMPDEM_INLINE void prefetch_block(const BondBurgers::Kernel &k, int nb, int nbondlist)
 {
-  if (nb + m > nbondlist) return;
-  const char *p = reinterpret_cast<const char *>(k.bstate + static_cast<bigint>(nb) * NB);
-  for (int b = 0; b < m * NB * 8; b += 64) __builtin_prefetch(p + b, 1);
+  if (nb + BurgersBond::BLOCK > nbondlist) return;
+  const char *p = reinterpret_cast<const char *>(BurgersBond::at(k.bstate, nb));
+  for (int b = 0; b < BurgersBond::BLOCK * NB * 8; b += 64) __builtin_prefetch(p + b, 1);
 }
 #ifdef LMPDEM_LANES4
 __attribute__((target("avx"))) bool quad_step(const BondBurgers::Kernel &k, int nb)
@@ -608,7 +620,7 @@ void BondBurgers::compute(int eflag, int vflag)
 #ifdef LMPDEM_LANES4
     if (lanes_ >= 4)
       for (; nb + 3 < nbondlist; nb += 4) {
-        prefetch_records(k, nb + PREFETCH_AHEAD, 4, nbondlist);
+        prefetch_block(k, nb + PREFETCH_AHEAD, nbondlist);
         if (!quad_step(k, nb)) {
           pair(nb);
           pair(nb + 2);
@@ -633,7 +645,10 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
   const BurgersType &tp = tc_[type];
   const BurgersBondRef &ref = k.bref[nb];
   const int ia = ref.ia, ib = ref.ib;    // a = lower atom ID: same arithmetic on every rank
-  double *const __restrict s = k.bstate + static_cast<bigint>(nb) * NB;
+  // the record as NB consecutive doubles (the working copy is blocked: fix_burgers_state.h),
+  // written back wherever it changes
+  double s[NB];
+  BurgersBond::get(k.bstate, nb, s);
   const double dt = k.dt;
   const int nlocal = k.nlocal;
 
@@ -651,6 +666,7 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
     s[STATUS] = 1.0;
     s[RPREV] = r;
     store3(s + NPREV, n);
+    BurgersBond::put(k.bstate, nb, s);
   } else if (status == 2.0) {
     entry[2] = 0;
     return;
@@ -688,6 +704,7 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
                  ref.ta, ref.tb, update->ntimestep, dt);
 
     store_state(s, st);
+    BurgersBond::put(k.bstate, nb, s);
     if (!std::isfinite(finite_probe(st)))
       error->one(FLERR, "Bond style burgers: force of bond {}-{} is not finite at step {}; "
                  "the time step {} s is too large for this bond's stiffness (see "
@@ -700,6 +717,7 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
       stresses(g, st, sig, tau);
       if ((tp.sigc > 0.0 && sig > tp.sigc) || (tp.tauc > 0.0 && tau > tp.tauc)) {
         s[STATUS] = 2.0;
+        BurgersBond::put(k.bstate, nb, s);
         entry[2] = 0;
         break_in_lists(ref);
         // write through: a rebuilt bond list may leave the broken bond out

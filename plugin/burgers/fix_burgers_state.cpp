@@ -7,7 +7,9 @@
      migration to other ranks (grow/copy/exchange callbacks) and restart files (restart
      callback). With newton_bond off both owned atoms of a bond hold the same state.
    - the working copy: one record of BurgersBond::NB doubles per entry of neighbor->bondlist,
-     in bond-list order, which is all that BondBurgers::compute() reads and writes. A per-atom
+     in bond-list order, which is all that BondBurgers::compute() reads and writes. Records
+     are stored in blocks of BurgersBond::BLOCK, field by field (fix_burgers_state.h), so the
+     kernel moves each field of four bonds as one vector. A per-atom
      map slot2bond[i][m] names the record of slot m of owned atom i; it moves with the atom
      when LAMMPS copies atoms within the rank (sorting, holes left by departed atoms).
 
@@ -101,7 +103,7 @@ void FixBurgersState::gather_atom(int i)
     if (ba[m] != partner) continue;    // the bond list was edited under this slot
     double *dst = state[i] + m * NS;
     dst[BurgersSlot::TAG] = static_cast<double>(partner);
-    memcpy(dst + 1, bstate + static_cast<bigint>(n) * NB, sizeof(double) * NB);
+    BurgersBond::get(bstate, n, dst + 1);
   }
 }
 
@@ -143,7 +145,7 @@ void FixBurgersState::scatter(bool from_live)
   nbstate_old = from_live ? nbstate : 0;
   if (nbl > maxbstate) {
     maxbstate = nbl + nbl / 8 + 16;
-    const bigint nd = static_cast<bigint>(maxbstate) * NB;
+    const bigint nd = BurgersBond::doubles_for(maxbstate);
     bstate = static_cast<double *>(memory->srealloc(bstate, sizeof(double) * nd, "burgers/state:bstate"));
     bstate_old = static_cast<double *>(
         memory->srealloc(bstate_old, sizeof(double) * nd, "burgers/state:bstate"));
@@ -192,21 +194,24 @@ void FixBurgersState::scatter(bool from_live)
   if (inplace) std::swap(bstate, bstate_old);
 
   for (int n = 0; n < nbl; n++) {
-    double *rec = bstate + static_cast<bigint>(n) * NB;
     const int from = source[n];
     if (from >= 0) {
-      if (!inplace) memcpy(rec, bstate_old + static_cast<bigint>(from) * NB, sizeof(double) * NB);
+      if (!inplace) {
+        double rec[NB];
+        BurgersBond::get(bstate_old, from, rec);
+        BurgersBond::put(bstate, n, rec);
+      }
     } else if (from == NO_SLOT) {
-      memset(rec, 0, sizeof(double) * NB);
+      BurgersBond::zero(bstate, n);
     } else {
       const BurgersBondRef &b = bref[n];
       const bool own_a = b.ma >= 0;
       const double *src = own_a ? state[b.ia] + b.ma * NS : state[b.ib] + b.mb * NS;
       if (static_cast<tagint>(src[BurgersSlot::TAG]) != (own_a ? b.tb : b.ta))
         // the slot belongs to another bond (fresh bond, or the bond list changed under it)
-        memset(rec, 0, sizeof(double) * NB);
+        BurgersBond::zero(bstate, n);
       else
-        memcpy(rec, src + 1, sizeof(double) * NB);
+        BurgersBond::put(bstate, n, src + 1);
     }
   }
 
@@ -236,7 +241,7 @@ bool FixBurgersState::lookup(int i, tagint partner, double *slot) const
     const int n = live ? slot2bond[i][m] : -1;
     if (n >= 0 && n < nbstate) {
       slot[BurgersSlot::TAG] = static_cast<double>(partner);
-      memcpy(slot + 1, bstate + static_cast<bigint>(n) * NB, sizeof(double) * NB);
+      BurgersBond::get(bstate, n, slot + 1);
     } else {
       memcpy(slot, state[i] + m * NS, sizeof(double) * NS);
     }
@@ -330,6 +335,7 @@ double FixBurgersState::compute_scalar()
 double FixBurgersState::memory_usage()
 {
   return static_cast<double>(nmax_alloc) * (width * sizeof(double) + maxbond * sizeof(int)) +
-      2.0 * maxbstate * (NB * sizeof(double) + sizeof(BurgersBondRef)) +
+      2.0 * (BurgersBond::doubles_for(maxbstate) * sizeof(double) +
+             maxbstate * sizeof(BurgersBondRef)) +
       static_cast<double>(source.capacity()) * sizeof(int);
 }

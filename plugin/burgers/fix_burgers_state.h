@@ -48,6 +48,38 @@ namespace BurgersBond {
     MT = BurgersSlot::MT - 1,
     NB = BurgersSlot::NS - 1    // doubles per record
   };
+
+  // The working copy is laid out in blocks of BLOCK records, field by field: field k of
+  // record n is at bstate[(n / BLOCK) * NB * BLOCK + k * BLOCK + n % BLOCK], so the kernel reads
+  // and writes a field of four consecutive bonds as one vector. at(base, n) points at field 0
+  // of record n; its field k is at(base, n)[k * BLOCK].
+  constexpr int BLOCK = 4;
+  inline double *at(double *base, bigint n)
+  {
+    return base + (n / BLOCK) * (NB * BLOCK) + n % BLOCK;
+  }
+  inline const double *at(const double *base, bigint n)
+  {
+    return base + (n / BLOCK) * (NB * BLOCK) + n % BLOCK;
+  }
+  // record n copied out of / into the blocked layout, as NB consecutive doubles
+  inline void get(const double *base, bigint n, double *rec)
+  {
+    const double *p = at(base, n);
+    for (int k = 0; k < NB; k++) rec[k] = p[k * BLOCK];
+  }
+  inline void put(double *base, bigint n, const double *rec)
+  {
+    double *p = at(base, n);
+    for (int k = 0; k < NB; k++) p[k * BLOCK] = rec[k];
+  }
+  inline void zero(double *base, bigint n)
+  {
+    double *p = at(base, n);
+    for (int k = 0; k < NB; k++) p[k * BLOCK] = 0.0;
+  }
+  // doubles to hold n records
+  inline bigint doubles_for(bigint n) { return (n + BLOCK - 1) / BLOCK * BLOCK * NB; }
 }
 
 // one entry of neighbor->bondlist as the bond style sees it
@@ -89,7 +121,7 @@ class FixBurgersState : public Fix {
   double nbroken;    // bonds broken on this rank (counted once per bond)
 
   // working copy, valid while 'live': record n belongs to neighbor->bondlist[n]
-  double *bstate;            // bstate[n*NB + k]
+  double *bstate;            // record n: BurgersBond::at(bstate, n), blocked layout
   BurgersBondRef *bref;      // bref[n]
   int nbstate;               // records in use (= neighbor->nbondlist when built)
   bool live;                 // working copy is newer than the per-atom store
