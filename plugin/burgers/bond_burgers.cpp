@@ -352,32 +352,42 @@ LMPDEM_INLINE BondForces<T> bond_forces(const Geometry<T> &g, const BondState<T>
   return out;
 }
 
+// one record in the blocked working copy: field k at s[k * BLOCK] (fix_burgers_state.h)
+constexpr int BL = BurgersBond::BLOCK;
+LMPDEM_INLINE V3 load3b(const double *s) { return {s[0], s[BL], s[2 * BL]}; }
+LMPDEM_INLINE void store3b(double *s, const V3 &a)
+{
+  s[0] = a.x;
+  s[BL] = a.y;
+  s[2 * BL] = a.z;
+}
+
 LMPDEM_INLINE void load_state(const double *s, BondState<double> &st)
 {
-  st.rprev = s[RPREV];
-  st.nprev = load3(s + NPREV);
-  st.fnb = s[FNB];
-  st.ukn = s[UKN];
-  st.fsb = load3(s + FSB);
-  st.uks = load3(s + UKS);
-  st.fnp = s[FNP];
-  st.fsp = load3(s + FSP);
-  st.mb = load3(s + MB);
-  st.mt = s[MT];
+  st.rprev = s[RPREV * BL];
+  st.nprev = load3b(s + NPREV * BL);
+  st.fnb = s[FNB * BL];
+  st.ukn = s[UKN * BL];
+  st.fsb = load3b(s + FSB * BL);
+  st.uks = load3b(s + UKS * BL);
+  st.fnp = s[FNP * BL];
+  st.fsp = load3b(s + FSP * BL);
+  st.mb = load3b(s + MB * BL);
+  st.mt = s[MT * BL];
 }
 
 LMPDEM_INLINE void store_state(double *s, const BondState<double> &st)
 {
-  s[RPREV] = st.rprev;
-  store3(s + NPREV, st.nprev);
-  s[FNB] = st.fnb;
-  s[UKN] = st.ukn;
-  store3(s + FSB, st.fsb);
-  store3(s + UKS, st.uks);
-  s[FNP] = st.fnp;
-  store3(s + FSP, st.fsp);
-  store3(s + MB, st.mb);
-  s[MT] = st.mt;
+  s[RPREV * BL] = st.rprev;
+  store3b(s + NPREV * BL, st.nprev);
+  s[FNB * BL] = st.fnb;
+  s[UKN * BL] = st.ukn;
+  store3b(s + FSB * BL, st.fsb);
+  store3b(s + UKS * BL, st.uks);
+  s[FNP * BL] = st.fnp;
+  store3b(s + FSP * BL, st.fsp);
+  store3b(s + MB * BL, st.mb);
+  s[MT * BL] = st.mt;
 }
 
 LMPDEM_INLINE void add3(double *p, const V3 &a) { store3(p, load3(p) + a); }
@@ -410,7 +420,6 @@ LMPDEM_INLINE bool lanes_step(const BondBurgers::Kernel &k, int nb)
   }
   // field f of the W records (nb is a multiple of W): W consecutive doubles at s + f * BLOCK
   double *const __restrict s = BurgersBond::at(k.bstate, nb);
-  constexpr int BL = BurgersBond::BLOCK;
   const int pb = p[0]->pb, brk = p[0]->brk;
   for (int l = 0; l < W; l++)
     if (s[STATUS * BL + l] != 1.0 || p[l]->pb != pb || p[l]->brk != brk) return false;
@@ -645,28 +654,28 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
   const BurgersType &tp = tc_[type];
   const BurgersBondRef &ref = k.bref[nb];
   const int ia = ref.ia, ib = ref.ib;    // a = lower atom ID: same arithmetic on every rank
-  // the record as NB consecutive doubles (the working copy is blocked: fix_burgers_state.h),
-  // written back wherever it changes
-  double s[NB];
-  BurgersBond::get(k.bstate, nb, s);
+  // the record in the blocked working copy: field f at s[f * BL]
+  double *const __restrict s = BurgersBond::at(k.bstate, nb);
   const double dt = k.dt;
   const int nlocal = k.nlocal;
+  const double *const __restrict x = k.x;
+  const double *const __restrict v = k.v;
+  const double *const __restrict omega = k.omega;
 
-  const V3 del = load3(k.x + 3 * ia) - load3(k.x + 3 * ib);
+  const V3 del = load3(x + 3 * ia) - load3(x + 3 * ib);
   const double r = sqrt(dot(del, del));
   if (r <= 0.0) error->one(FLERR, "Bond style burgers: atoms {} and {} coincide", ref.ta, ref.tb);
   const double rada = k.radius[ia], radb = k.radius[ib];
   const Geometry<double> g = geometry(del, r, rada, radb, tp.lambda);
   const V3 &n = g.n;
 
-  const double status = s[STATUS];
+  const double status = s[STATUS * BL];
   if (status == 0.0) {
     // fresh bond (or the bond list changed under its slot): start from zero load
-    memset(s, 0, sizeof(double) * NB);
-    s[STATUS] = 1.0;
-    s[RPREV] = r;
-    store3(s + NPREV, n);
-    BurgersBond::put(k.bstate, nb, s);
+    BurgersBond::zero(k.bstate, nb);
+    s[STATUS * BL] = 1.0;
+    s[RPREV * BL] = r;
+    store3b(s + NPREV * BL, n);
   } else if (status == 2.0) {
     entry[2] = 0;
     return;
@@ -677,7 +686,7 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
   load_state(s, st);
 
   if (status != 0.0 && k.advance) {
-    const V3 wa = load3(k.omega + 3 * ia), wb = load3(k.omega + 3 * ib);
+    const V3 wa = load3(omega + 3 * ia), wb = load3(omega + 3 * ib);
     // 1. carry the stored vectors into the bond's new frame
     const double wan = dot(wa, n), wbn = dot(wb, n);
     double cs, sn;
@@ -694,7 +703,7 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
     // 2.-4. increments, Burger's bodies, parallel bond
     double dun;
     V3 dus;
-    const V3 dv = load3(k.v + 3 * ia) - load3(k.v + 3 * ib);
+    const V3 dv = load3(v + 3 * ia) - load3(v + 3 * ib);
     advance_state<double>(tp, tp.pb, dt, g, r, wa, wb, wan, wbn, dv, st, dun, dus);
 
     if (fabs(dun) > 0.5 * r || dot(dus, dus) > 0.25 * r * r)
@@ -704,7 +713,6 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
                  ref.ta, ref.tb, update->ntimestep, dt);
 
     store_state(s, st);
-    BurgersBond::put(k.bstate, nb, s);
     if (!std::isfinite(finite_probe(st)))
       error->one(FLERR, "Bond style burgers: force of bond {}-{} is not finite at step {}; "
                  "the time step {} s is too large for this bond's stiffness (see "
@@ -716,8 +724,7 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
       double sig, tau;
       stresses(g, st, sig, tau);
       if ((tp.sigc > 0.0 && sig > tp.sigc) || (tp.tauc > 0.0 && tau > tp.tauc)) {
-        s[STATUS] = 2.0;
-        BurgersBond::put(k.bstate, nb, s);
+        s[STATUS * BL] = 2.0;
         entry[2] = 0;
         break_in_lists(ref);
         // write through: a rebuilt bond list may leave the broken bond out
@@ -726,8 +733,9 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
         if (ia < nlocal) store->nbroken += 1.0;    // counted once, by the lower ID's owner
         // with pair style burgers/contact the Burger's body goes on as a contact from this
         // step on: it acts now with the force the contact carries (no step without force)
-        double fsc[3];
-        if (!contact || !contact->take_broken_bond(ia, ib, s, r, st.fnb, fsc)) return;
+        double fsc[3], rec[NB];
+        BurgersBond::get(k.bstate, nb, rec);
+        if (!contact || !contact->take_broken_bond(ia, ib, rec, r, st.fnb, fsc)) return;
         st.fsb = load3(fsc);
         st.fnp = st.mt = 0.0;
         st.fsp = st.mb = V3{0.0, 0.0, 0.0};
@@ -746,7 +754,12 @@ void BondBurgers::bond_step(const Kernel &k, int nb)
   }
 
   if (evflag) {
-    const double e = k.eflag ? bond_energy(type, s, g.area, g.inertia) : 0.0;
+    double e = 0.0;
+    if (k.eflag) {
+      double rec[NB];
+      BurgersBond::get(k.bstate, nb, rec);
+      e = bond_energy(type, rec, g.area, g.inertia);
+    }
     ev_tally_xyz(ia, ib, nlocal, k.newton_bond, e, fo.fa.x, fo.fa.y, fo.fa.z, del.x, del.y,
                  del.z);
   }
