@@ -51,8 +51,11 @@ log = logging.getLogger(__name__)
 PLUGIN_NAME = "lmpdemplugin.so"
 STAMP_NAME = "sources.sha256"
 
-#: compiler flags checked against the lammps 2025.7.22 wheel (see docs/engine.md, "Plugins")
-CXXFLAGS = ("-std=c++17", "-O2", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG")
+#: compiler flags checked against the lammps 2025.7.22 wheel (see docs/engine.md, "Plugins");
+#: -ffp-contract=off: no fused multiply-adds where the baseline target has them (aarch64,
+#: ppc64le; x86-64's has none, its code is unchanged), so the bond kernel's lanes and its
+#: one-bond path round alike (docs/bond_burgers.md)
+CXXFLAGS = ("-std=c++17", "-O2", "-ffp-contract=off", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG")
 
 #: order of the ``bond_coeff`` values after the bond type (units in :data:`COEFF_UNITS`)
 COEFF_NAMES = ("Kmn", "Cmn", "Kkn", "Ckn", "Kms", "Cms", "Kks", "Cks",
