@@ -5,8 +5,8 @@ Not part of the test suite: hours of runs. Each point builds a 100 x 100 mm spec
 through :func:`lmpdem.study.run_specimens`, in ``bench/out/contact_study/<set>/<point>``.
 Each finished test's record (results, cost, a decimated stress-strain curve) is written to
 ``bench/contact_study/<set>/<point>.json`` (and committed with ``--commit``) as it lands; a
-point with a record is skipped, so an interrupted study carries on where it stopped, in this
-session or the next. ``--lane K/N`` takes every N-th point from the K-th: run two lanes, one
+point with a record is skipped, and a test killed part-way resumes from its last restart, so an
+interrupted study carries on where it stopped, in this session or the next. ``--lane K/N`` takes every N-th point from the K-th: run two lanes, one
 per core. ``--summarize`` reads the records only and writes ``bench/contact_study.json`` and
 ``bench/contact_study.png`` (mean, std, 95 % CI per setting, one curve per setting, and each
 of the method's findings: reproduced, reversed or not resolved).
