@@ -40,3 +40,21 @@ def golden():
                                           "LMPDEM_REGEN_GOLDEN=1 rewrites it")
 
     return check
+
+
+@pytest.fixture(scope="session")
+def slurm(tmp_path_factory):
+    """A real single-node SLURM (slurmctld + slurmd + munged, 2 CPUs) on localhost for the
+    session, configured in a temporary folder (``tests/slurm_cluster.py``); every daemon it
+    started is stopped at the end. Skipped, with the reason, without slurm-wlm and munge."""
+    from slurm_cluster import SlurmCluster, missing
+
+    why = missing()
+    if why:
+        pytest.skip(why)
+    cluster = SlurmCluster(tmp_path_factory.mktemp("slurm"))
+    try:
+        cluster.start()
+        yield cluster
+    finally:
+        cluster.stop()
