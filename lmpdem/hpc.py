@@ -147,7 +147,9 @@ def submit(script: str | Path, scheduler: str) -> Submission:
         SchedulerError: the scheduler refused the job (its own message is quoted).
     """
     exe = SUBMIT_COMMAND[scheduler]
-    script = Path(script)
+    # absolute: the scheduler runs in the script's folder (its working directory for the job),
+    # where a path relative to the caller's folder names nothing
+    script = Path(script).resolve()
     found = shutil.which(exe)
     if found is None:
         return Submission(script, [exe, str(script)], None)

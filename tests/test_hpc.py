@@ -68,6 +68,18 @@ def test_fake_scheduler_accepts_and_refuses(tmp_path, monkeypatch):
         submit(write_job(JobSpec(scheduler="pbs"), [tmp_path], tmp_path), "pbs")
 
 
+def test_submit_passes_a_path_the_scheduler_can_open(tmp_path, monkeypatch):
+    # sbatch runs in the script's folder (the job's working directory): a script path
+    # relative to the caller's folder must reach it as a path that opens from there
+    bindir = tmp_path / "bin"
+    _fake_scheduler(bindir, "sbatch", '[ -f "$1" ] || { echo "sbatch: error: Unable to open '
+                                      'file $1" >&2; exit 1; }\necho "Submitted batch job 7"\n')
+    monkeypatch.setenv("PATH", f"{bindir}:{os.environ['PATH']}")
+    write_job(JobSpec(), [tmp_path / "r"], tmp_path / "sw")
+    monkeypatch.chdir(tmp_path)
+    assert submit(Path("sw/job.slurm"), "slurm").job_id == "7"
+
+
 def test_no_scheduler_prints_the_command(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path))
     sub = submit(write_job(JobSpec(), [tmp_path], tmp_path), "slurm")
