@@ -81,13 +81,27 @@ def _bin(name: str) -> str:
 LAUNCHERS = ("mpiexec", "srun")
 
 
+#: the PMI that ``srun`` gives the ranks unless ``SLURM_MPI_TYPE`` names another: SLURM's own
+#: default (``MpiDefault``) is often ``none``, under which the ``mpich`` wheel's ranks each
+#: start alone (N one-rank copies of the deck); every SLURM build has ``pmi2``, and MPICH
+#: speaks it
+SRUN_MPI = "pmi2"
+
+
 def launcher_command(name: str, np: int) -> list[str]:
     """The MPI launcher prefix for ``np`` ranks: this environment's ``mpiexec`` or SLURM's
-    ``srun``."""
+    ``srun`` (with ``--mpi=pmi2`` unless ``SLURM_MPI_TYPE`` is set, which srun then reads).
+
+    Example:
+        >>> launcher_command("srun", 4)[1:] if "SLURM_MPI_TYPE" not in os.environ else None
+        ['--mpi=pmi2', '-n', '4']
+    """
     if name not in LAUNCHERS:
         raise InputError(f"launcher = {name!r} is not one of: {', '.join(LAUNCHERS)}.")
-    exe = _bin("mpiexec") if name == "mpiexec" else (shutil.which("srun") or "srun")
-    return [exe, "-n", str(np)]
+    if name == "mpiexec":
+        return [_bin("mpiexec"), "-n", str(np)]
+    mpi = [] if os.environ.get("SLURM_MPI_TYPE") else [f"--mpi={SRUN_MPI}"]
+    return [shutil.which("srun") or "srun", *mpi, "-n", str(np)]
 
 
 def _ensure_plugin() -> None:

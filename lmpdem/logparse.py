@@ -33,6 +33,8 @@ class LogSummary:
     loop_time_s: float = 0.0
     steps: int = 0
     version: str = ""
+    #: the MPI ranks LAMMPS ran on (its "Loop time of ... on N procs" lines; 0 before a run)
+    ranks: int = 0
 
 
 def _floats(tokens: list[str]) -> list[float] | None:
@@ -94,6 +96,7 @@ def parse_text(text: str) -> LogSummary:
             if m:
                 out.loop_time_s += float(m.group(1))
                 out.steps += int(m.group(3))
+                out.ranks = int(m.group(2))
                 close_table()
                 continue
             toks = line.split()

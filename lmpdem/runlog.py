@@ -60,6 +60,8 @@ def read_output(deck_path: Path, workdir: Path, log_name: str = LOG_NAME, *, mod
         last = summary.last_command or _last_echoed_command(deck_path, log_path)
         raise _engine_error(error, last, deck_path, workdir, log_name)
     _check_finite(summary, deck_path, workdir)
+    if mode == "mpiexec":  # a deck run by hand (`lmpdem analyze`) may have had any launcher
+        _check_ranks(summary, np, deck_path, workdir, log_name)
     return RunOutput(
         thermo=summary.thermo,
         log_path=log_path,
@@ -134,6 +136,23 @@ def _hint(msg: str) -> str:
     if "unrecognized" in low:
         return "this LAMMPS build lacks the style; check `lmpdem.engine.lammps_info()`."
     return ""
+
+
+def _check_ranks(summary: LogSummary, np: int, deck_path: Path, workdir: Path,
+                 log_name: str) -> None:
+    """LAMMPS ran on the ``np`` ranks asked for. A launcher that gives the processes no common
+    MPI world (``srun`` without a PMI plugin the MPI library speaks) starts ``np`` one-rank
+    copies of the deck, which all write the same files."""
+    if summary.ranks and summary.ranks != np:
+        raise EngineError(
+            f"LAMMPS ran {deck_path.name} on {summary.ranks} MPI rank(s), not the np = {np} "
+            f"asked for (its log {log_name} says 'on {summary.ranks} procs'): the launcher "
+            f"started {np} separate {summary.ranks}-rank copies, whose outputs overwrite one "
+            "another.\n  What to do: give the launcher the MPI library's process manager "
+            "interface (under SLURM: `srun --mpi=pmi2`, or export SLURM_MPI_TYPE=pmi2; "
+            "`srun --mpi=list` shows what the site has), then rerun the folder.\n"
+            f"  Run folder: {workdir}",
+            deck_line=None, lammps_message=f"on {summary.ranks} procs", run_dir=str(workdir))
 
 
 def _check_finite(summary: LogSummary, deck_path: Path, workdir: Path) -> None:

@@ -1,4 +1,5 @@
-"""Batch scripts: golden files, bash syntax, a fake scheduler, and one real 2-rank run."""
+"""Batch scripts: golden files, bash syntax, a fake scheduler, and one real 2-rank run. PBS is
+tested here only (no PBS server is packaged); SLURM also for real in tests/test_slurm.py."""
 
 from __future__ import annotations
 
@@ -10,8 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from lmpdem.errors import InputError, SchedulerError
+from lmpdem.engine import launcher_command
+from lmpdem.errors import EngineError, InputError, SchedulerError
 from lmpdem.hpc import JobSpec, render_job, submit, write_job
+from lmpdem.runlog import read_output
 
 LMPDEM = [sys.executable, "-m", "lmpdem.cli"]
 
@@ -78,6 +81,26 @@ def test_submit_passes_a_path_the_scheduler_can_open(tmp_path, monkeypatch):
     write_job(JobSpec(), [tmp_path / "r"], tmp_path / "sw")
     monkeypatch.chdir(tmp_path)
     assert submit(Path("sw/job.slurm"), "slurm").job_id == "7"
+
+
+def test_srun_asks_for_pmi2_unless_the_site_says(monkeypatch):
+    monkeypatch.delenv("SLURM_MPI_TYPE", raising=False)
+    assert launcher_command("srun", 2)[1:] == ["--mpi=pmi2", "-n", "2"]
+    monkeypatch.setenv("SLURM_MPI_TYPE", "pmix")  # srun reads it itself
+    assert launcher_command("srun", 2)[1:] == ["-n", "2"]
+
+
+def test_ranks_that_are_not_one_mpi_world_are_an_error(tmp_path):
+    # what `srun -n 2` without PMI leaves: two one-rank copies of the deck, one log
+    (tmp_path / "in.lmp").write_text("run 10\n")
+    (tmp_path / "log.lammps").write_text(
+        "Per MPI rank memory allocation (min/avg/max) = 1 | 1 | 1 Mbytes\n   Step    KinEng\n"
+        "         0   0\n        10   0\nLoop time of 0.01 on 1 procs for 10 steps with 1 atoms\n")
+    with pytest.raises(EngineError, match=r"(?s)on 1 MPI rank\(s\), not the np = 2.*--mpi=pmi2"):
+        read_output(tmp_path / "in.lmp", tmp_path, mode="mpiexec", np=2)
+    assert read_output(tmp_path / "in.lmp", tmp_path, mode="mpiexec", np=1).np == 1
+    # a deck run by hand and analysed afterwards (`lmpdem analyze`) ran on whatever it was given
+    assert read_output(tmp_path / "in.lmp", tmp_path, mode="lmp", np=1).np == 1
 
 
 def test_no_scheduler_prints_the_command(tmp_path, monkeypatch):
