@@ -110,22 +110,36 @@ def render_job(spec: JobSpec, run_dirs: Sequence[str | Path], *, lmpdem: str | N
     if not run_dirs:
         raise InputError("a job needs at least one run folder.")
     runs = [str(Path(r).resolve()) for r in run_dirs]
-    default_log = "lmpdem-%A_%a.out" if spec.scheduler == "slurm" else "lmpdem.out"
     launcher = spec.launcher if spec.launcher != "auto" else (
         "srun" if spec.scheduler == "slurm" else "mpiexec")
     ctx = {**spec.to_dict(), "launcher": launcher, "runs": runs,
            "walltime_hours": _hours(spec.walltime), "lmpdem_version": __version__,
            "tasks_per_node": -(-spec.ntasks // spec.nodes), "last_index": len(runs) - 1,
            "lmpdem": lmpdem or str(Path(sys.executable).parent / "lmpdem"),
-           "log_pattern": log_pattern or str(Path(runs[0]).parent / default_log),
+           "log_pattern": log_pattern or str(Path(runs[0]).parent / log_name(spec, len(runs))),
            "followup": followup}
     return render(f"batch/{spec.scheduler}.sh.j2", ctx)
 
 
+def log_name(spec: JobSpec, n_runs: int) -> str:
+    """The job's output file name: per array task on SLURM (``%A_%a``; a job that is no array
+    has no ``%a``, which SLURM would print as 4294967294, so ``%j``); one file on PBS.
+
+    Example:
+        >>> log_name(JobSpec(), 3), log_name(JobSpec(), 1)
+        ('lmpdem-%A_%a.out', 'lmpdem-%j.out')
+    """
+    if spec.scheduler == "pbs":
+        return "lmpdem.out"
+    return "lmpdem-%A_%a.out" if n_runs > 1 else "lmpdem-%j.out"
+
+
 def write_job(spec: JobSpec, run_dirs: Sequence[str | Path], script_dir: str | Path,
               **kw: Any) -> Path:
-    """Write the script into ``script_dir`` (atomically) and return its path."""
+    """Write the script into ``script_dir`` (atomically) and return its path; the job's output
+    goes into the same folder unless ``log_pattern`` says where."""
     path = Path(script_dir) / SCRIPT_NAME[spec.scheduler]
+    kw.setdefault("log_pattern", str(Path(script_dir).resolve() / log_name(spec, len(run_dirs))))
     write_atomic(path, render_job(spec, run_dirs, **kw))
     path.chmod(0o755)
     return path

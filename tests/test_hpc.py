@@ -103,6 +103,15 @@ def test_ranks_that_are_not_one_mpi_world_are_an_error(tmp_path):
     assert read_output(tmp_path / "in.lmp", tmp_path, mode="lmp", np=1).np == 1
 
 
+def test_job_output_goes_beside_the_script(tmp_path):
+    text = (write_job(JobSpec(), [tmp_path / "a" / "r1"], tmp_path / "job")).read_text()
+    assert f"#SBATCH --output={tmp_path / 'job'}/lmpdem-%j.out" in text
+    text = write_job(JobSpec(), [tmp_path / "a" / "r1", tmp_path / "b" / "r2"],
+                     tmp_path / "job").read_text()
+    assert f"#SBATCH --output={tmp_path / 'job'}/lmpdem-%A_%a.out" in text
+    assert "#SBATCH --open-mode=append" in text
+
+
 def test_no_scheduler_prints_the_command(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path))
     sub = submit(write_job(JobSpec(), [tmp_path], tmp_path), "slurm")

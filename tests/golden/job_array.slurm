@@ -6,6 +6,8 @@
 #SBATCH --partition=cpu,long
 #SBATCH --account=proj-1.a
 #SBATCH --output=/scratch/job.out
+# a requeued task writes after its first run's lines instead of over them
+#SBATCH --open-mode=append
 #SBATCH --array=0-1
 # lmpdem 0.1.0 batch job: 2 run folder(s); written by `lmpdem submit`
 set -euo pipefail
