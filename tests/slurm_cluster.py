@@ -184,16 +184,15 @@ class SlurmCluster:
                 tasks[int(task)] = fields
         return tasks
 
-    def wait(self, job_id: str, timeout_s: float = 120, *, state: str | None = None
-             ) -> dict[int, dict[str, str]]:
-        """Wait until every task of ``job_id`` has ended (or is in ``state``)."""
+    def wait(self, job_id: str, timeout_s: float = 120) -> dict[int, dict[str, str]]:
+        """Wait until every task of ``job_id`` has ended; its tasks as :meth:`tasks`."""
         ended = {"COMPLETED", "FAILED", "CANCELLED", "TIMEOUT", "NODE_FAIL", "OUT_OF_MEMORY",
                  "BOOT_FAIL", "DEADLINE", "PREEMPTED"}
         deadline = time.monotonic() + timeout_s
         while True:
             tasks = self.tasks(job_id)
             states = {t["JobState"] for t in tasks.values()}
-            if tasks and (states == {state} if state else states <= ended):
+            if tasks and states <= ended:
                 return tasks
             if time.monotonic() > deadline:
                 raise AssertionError(f"job {job_id} still {states} after {timeout_s:.0f} s:\n"

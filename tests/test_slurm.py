@@ -18,7 +18,7 @@ import pytest
 pytestmark = [pytest.mark.engine, pytest.mark.slurm]
 
 LMPDEM = [sys.executable, "-m", "lmpdem.cli"]
-#: a 10 mm mortar cylinder: 72 spheres; at rate_speedup 2000 about 2,700 steps, under a second
+#: a 10 mm mortar cylinder: 72 spheres; at rate_speedup 3000 about 1,900 steps, under a second
 #: (two ranks of a 2-core machine that is busy with other work can take 10x that: MPI ranks wait
 #: for each other's time slices, so the 2-rank runs are kept shortest)
 TINY = ["--set", "diameter_m=0.01", "--set", "height_m=0.01", "--set", "fill_diameter_m=0.002"]
@@ -71,13 +71,13 @@ def _check_accounting(slurm, tasks: dict[int, dict[str, str]], codes: dict[int, 
 @pytest.mark.parametrize("ranks", [1, 2])
 def test_submit_sweep_runs_as_an_array_like_locally(slurm, tmp_path, ranks):
     # a relative --out, as typed at a prompt
-    r = _lmpdem("submit", "uniaxial", "--out", "sw", "--sweep", "rate_speedup=2000,3000", *TINY,
+    r = _lmpdem("submit", "uniaxial", "--out", "sw", "--sweep", "rate_speedup=3000,5000", *TINY,
                 "--ntasks", str(ranks), "--walltime", "00:05:00", cwd=tmp_path)
     job = _job_id(r.stdout)
     tasks = slurm.wait(job)
     assert sorted(tasks) == [0, 1]
     _check_accounting(slurm, tasks, {0: "0:0", 1: "0:0"})
-    for i, v in enumerate((2000, 3000)):
+    for i, v in enumerate((3000, 5000)):
         folder = tmp_path / "sw" / f"rate_speedup-{v}"
         _check_ran_under_srun(folder, ranks)
         assert (tmp_path / "sw" / f"lmpdem-{job}_{i}.out").is_file()
@@ -134,6 +134,8 @@ def test_a_failing_task_exits_non_zero_in_sacct(slurm, tmp_path):
 
 
 def test_cancelled_task_resumes_from_its_restart_when_requeued(slurm, tmp_path):
+    """scancel mid-run, scontrol requeue: the task resumes; a second submission of the same
+    script then leaves every complete folder alone."""
     # a test of ~90,000 steps with a restart every 10,000 (about 4 s); the other task is short
     r = _lmpdem("submit", "uniaxial", "--out", "rq", "--sweep", "rate_speedup=60,3000", *TINY,
                 "--set", "restart_every=10000", "--walltime", "00:05:00", cwd=tmp_path)
@@ -162,6 +164,12 @@ def test_cancelled_task_resumes_from_its_restart_when_requeued(slurm, tmp_path):
     # the first attempt's log is kept beside the second's
     log = (tmp_path / "rq" / f"lmpdem-{job}_0.out").read_text()
     assert "CANCELLED" in log and "uniaxial complete" in log, log
+    # the same script submitted again leaves both complete folders as they are
+    done = {p: _values(p) for p in (folder, tmp_path / "rq" / "rate_speedup-3000")}
+    again = slurm.wait(_job_id(slurm.run("sbatch", "rq/job.slurm", cwd=tmp_path).stdout))
+    _check_accounting(slurm, again, {0: "0:0", 1: "0:0"})
+    assert {p: _values(p) for p in done} == done
+    assert len(json.loads((folder / "manifest.json").read_text())["resumed"]) == 1
     # and the joined test ends where an uninterrupted one does (granular contacts do not
     # restart bit for bit: within 1 %)
     _lmpdem("run", "uniaxial", "--out", "whole", "--set", "rate_speedup=60", *TINY,
