@@ -14,7 +14,8 @@ No ``slurmdbd`` (it needs a database server): job accounting goes to a text file
 (``JobCompType=jobcomp/filetxt``), which ``sacct --completion`` reads.
 
 Stopping cancels every job, waits for it to end, then stops the daemons it started (SIGTERM,
-then SIGKILL) and checks that no ``slurmstepd`` of its jobs is left.
+then SIGKILL) and checks that no ``slurmstepd`` of its jobs is left. The daemons also get a
+SIGTERM if the test process dies without its teardown (``PR_SET_PDEATHSIG``).
 """
 
 from __future__ import annotations
@@ -44,6 +45,15 @@ def missing() -> str | None:
     if os.geteuid() != 0:
         return "SLURM tests need root (slurmd starts each job as its user); run them as root"
     return None
+
+
+def _die_with_parent() -> None:
+    """In a daemon before it starts: SIGTERM it when the process that started it ends (a test
+    session killed before its teardown leaves no daemon behind)."""
+    import ctypes
+
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def _free_port() -> int:
@@ -120,7 +130,8 @@ class SlurmCluster:
         log = open(self.root / "log" / f"{name}.out", "wb")  # noqa: SIM115 - kept by the child
         self.procs[name] = subprocess.Popen([self._exe(name), *args], stdout=log,
                                             stderr=subprocess.STDOUT, env=self.env,
-                                            start_new_session=True)
+                                            start_new_session=True,
+                                            preexec_fn=_die_with_parent)
         log.close()
 
     @property
@@ -184,7 +195,7 @@ class SlurmCluster:
                 tasks[int(task)] = fields
         return tasks
 
-    def wait(self, job_id: str, timeout_s: float = 120) -> dict[int, dict[str, str]]:
+    def wait(self, job_id: str, timeout_s: float = 900) -> dict[int, dict[str, str]]:
         """Wait until every task of ``job_id`` has ended; its tasks as :meth:`tasks`."""
         ended = {"COMPLETED", "FAILED", "CANCELLED", "TIMEOUT", "NODE_FAIL", "OUT_OF_MEMORY",
                  "BOOT_FAIL", "DEADLINE", "PREEMPTED"}

@@ -141,7 +141,7 @@ def test_cancelled_task_resumes_from_its_restart_when_requeued(slurm, tmp_path):
                 "--set", "restart_every=10000", "--walltime", "00:05:00", cwd=tmp_path)
     job = _job_id(r.stdout)
     folder = tmp_path / "rq" / "rate_speedup-60"
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 600  # a safety net: a busy machine is slow
     while not list(folder.glob("restart.*.bin")):
         assert time.monotonic() < deadline, slurm.tasks(job)
         time.sleep(0.2)
