@@ -15,7 +15,8 @@ record into ``bench/packing_method.json`` (atomically) and, with ``--commit``, c
 file alone. A rerun skips every recorded job (``--retry-failed`` reruns the failed ones), so
 an interrupted study carries on where it stopped. ``--deadline HH:MM`` (local time) starts no
 job whose measured cost (same case, else same kind) would end after it. Run folders go under
-``runs/packing_method/`` (not committed).
+``runs/packing_method/`` (not committed); ``touch runs/packing_method/STOP`` ends the lane after
+its current job.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from common import machine  # noqa: E402
 
 RECORD = HERE / "packing_method.json"
 RUNS = Path("runs/packing_method")
+STOP = RUNS / "STOP"  # `touch` it: the lane ends after its current job (and removes it)
 GRADATIONS = ("AC-16", "AC-20", "AC-25")
 SARS = (1.5, 2.0, 2.5, 3.0, 3.5)
 PGFS = (4, 5, 6, 7, 8)
@@ -82,11 +84,15 @@ def jobs() -> list[tuple[str, str, str, int, float]]:
     out = [("triaxial", "sphere", "AC-20", 1, RATE), ("biaxial", "disk", "AC-20", 1, RATE),
            ("biaxial", "PGF 6", "AC-20", 1, RATE), ("triaxial", "SAR 2.5", "AC-20", 1, RATE)]
     out += [(*LADDER_POINT, r) for r in LADDER]
+    # cheapest first (bodies are lone spheres and disks), then every shape of one gradation
+    # (AC-20, the method's specimen's) before the others: a whole curve over shape comes first
     out += [("triaxial", "sphere", g, s, RATE) for g in GRADATIONS for s in SEEDS]
-    out += [("biaxial", c, g, s, RATE) for c in ("disk", *(f"PGF {k}" for k in PGFS))
-            for g in GRADATIONS for s in SEEDS]
-    out += [("triaxial", f"SAR {x:g}", g, s, RATE) for x in SARS for g in GRADATIONS
-            for s in SEEDS]
+    out += [("biaxial", "disk", g, s, RATE) for g in GRADATIONS for s in SEEDS]
+    by_grad = ("AC-20", "AC-16", "AC-25")
+    for g in by_grad:
+        out += [("biaxial", f"PGF {k}", g, s, RATE) for s in SEEDS for k in PGFS]
+    for g in by_grad:
+        out += [("triaxial", f"SAR {x:g}", g, s, RATE) for s in SEEDS for x in SARS]
     unique: dict[str, tuple[str, str, str, int, float]] = {}
     for j in out:  # the probes come again in their sets: keep the first place
         unique.setdefault(key(*j), j)
@@ -170,6 +176,10 @@ def cmd_run(args: argparse.Namespace) -> None:
         now = time.localtime()
         deadline = time.mktime((now.tm_year, now.tm_mon, now.tm_mday, hh, mm, 0, 0, 0, -1))
     for job in jobs():
+        if STOP.exists():
+            logging.warning("%s exists: stopping before the next job", STOP)
+            STOP.unlink()
+            return
         k = key(*job)
         rec = data["records"].get(k)
         same = rec is not None and rec["params"] == job_params(*job[1:])
@@ -323,6 +333,10 @@ def cmd_plan(args: argparse.Namespace) -> None:
     missing = 0
     per_kind: dict[str, list[float]] = {}
     for job in jobs():
+        if STOP.exists():
+            logging.warning("%s exists: stopping before the next job", STOP)
+            STOP.unlink()
+            return
         k = key(*job)
         rec = data["records"].get(k)
         if rec is not None and rec["status"] == "ok":
