@@ -8,6 +8,7 @@ Not part of the test suite. One lane, resumable:
     nice -n 10 .venv/bin/python bench/packing_method.py run --commit   # runs what is missing
     .venv/bin/python bench/packing_method.py plan                      # jobs, cost, core-hours
     .venv/bin/python bench/packing_method.py summarize                 # statistics, figure
+                                          # -> bench/packing_method_summary.json, .png
 
 ``run`` goes through the jobs in priority order (one run of each kind first, to measure the
 cost; the rate ladder; then spheres, 2D, ellipsoids) and, after each finished run, writes its
@@ -26,6 +27,7 @@ import json
 import logging
 import math
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -38,6 +40,7 @@ sys.path.insert(0, str(HERE))
 from common import machine  # noqa: E402
 
 RECORD = HERE / "packing_method.json"
+SUMMARY = HERE / "packing_method_summary.json"
 RUNS = Path("runs/packing_method")
 STOP = RUNS / "STOP"  # `touch` it: the lane ends after its current job (and removes it)
 GRADATIONS = ("AC-16", "AC-20", "AC-25")
@@ -135,11 +138,16 @@ def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> di
            "servo_strain_rate_per_s": rate, "kind": kind(scene, case), "params": params,
            "run_dir": str(out)}
     t0 = time.perf_counter()
+    # the run is in-process (one rank): this process's CPU time is the run's, whatever else the
+    # shared machine is doing (its wall time is not)
+    c0 = resource.getrusage(resource.RUSAGE_SELF)
     try:
         res = runner.run(scene, params, out=out, overwrite=True)
     except Exception as exc:  # noqa: BLE001 - a failed replicate is recorded with its message
         rec.update(status="failed", error=str(exc), wall_s=time.perf_counter() - t0)
         return rec
+    c1 = resource.getrusage(resource.RUSAGE_SELF)
+    rec["cpu_s"] = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
     v = res.values
     man = res.manifest
     rec.update(status="ok", wall_s=time.perf_counter() - t0,
@@ -154,8 +162,8 @@ def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> di
 
 
 def cost_s(data: dict, job: tuple) -> float | None:
-    """Measured wall time of a job: the mean of recorded runs of its case, else of its kind,
-    scaled by the body count of its gradation when that is known."""
+    """Measured cost (s) of a job: the mean CPU time (wall time for records without it) of the
+    recorded runs of its case at its rate, else of its kind."""
     recs = [r for r in data["records"].values() if r.get("status") == "ok"]
     scene, case = job[0], job[1]
     same = [r for r in recs if r["scene"] == scene and r["case"] == case
@@ -165,7 +173,7 @@ def cost_s(data: dict, job: tuple) -> float | None:
                 and r["servo_strain_rate_per_s"] == job[4]]
     if not same:
         return None
-    return float(np.mean([r["wall_s"] for r in same]))
+    return float(np.mean([r.get("cpu_s", r["wall_s"]) for r in same]))
 
 
 def cmd_run(args: argparse.Namespace) -> None:
@@ -355,11 +363,11 @@ def cmd_plan(args: argparse.Namespace) -> None:
 
 
 def cmd_summarize(args: argparse.Namespace) -> None:
-    data = load()
-    data["summary"] = summarize(data)
-    save(data)
-    plot(data["summary"], RECORD.with_suffix(".png"))
-    print(json.dumps(data["summary"]["trends"], indent=1))
+    """Statistics into ``packing_method_summary.json`` (the lane alone writes the records)."""
+    summary = summarize(load())
+    SUMMARY.write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")
+    plot(summary, RECORD.with_suffix(".png"))
+    print(json.dumps(summary["trends"], indent=1))
 
 
 def main() -> None:
