@@ -52,6 +52,10 @@ RATE = 10.0                     # the scenes' default servo strain rate, 1/s
 #: leaves no region in a graded specimen (AC-20: 2 x 22.4 mm inside a final radius of about
 #: 35 mm); half a body size keeps the region clear of the wall-contact layer's centres
 WALL_MARGIN = 0.5
+#: the same in 2D, a quarter: the rectangle compacts to about half its width (area fraction 0.2
+#: -> 0.8) against 0.69 of the cylinder's, and half a body in leaves AC-25's rectangle (24 mm)
+#: narrower than its largest body (28.9 mm)
+WALL_MARGIN_2D = 0.25
 MAX_TIME_S = 0.3                # the scenes' default cap on the simulated time, at RATE
 LADDER = (3.0, 1.0)             # the rate ladder's other rungs, on LADDER_POINT
 LADDER_POINT = ("triaxial", "sphere", "AC-20", 1)
@@ -123,7 +127,8 @@ def commit(message: str) -> None:
 
 def job_params(case: str, gradation: str, seed: int, rate: float) -> dict:
     p = {**shape(case), "gradation": gradation, "seed": seed, "servo_strain_rate_per_s": rate,
-         "wall_margin": WALL_MARGIN}
+         "wall_margin": WALL_MARGIN_2D if case == "disk" or case.startswith("PGF") else
+         WALL_MARGIN}
     if rate < RATE:  # the loose approach alone takes 0.04 s at 10 /s: the cap grows with 1/rate
         p["max_time_s"] = MAX_TIME_S * RATE / rate
     return p
@@ -154,7 +159,7 @@ def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> di
                lammps_s=float(man.get("timings_s", {}).get("lammps", float("nan"))),
                timestep_s=float(man["timestep"]["dt_s"]),
                global_porosity=1.0 - v.get("global_packing_fraction",
-                                           v.get("solid_area_fraction", float("nan"))),
+                                           v.get("global_area_fraction", float("nan"))),
                **{k: v[k] for k in VALUES if k in v and k != "global_porosity"})
     rec["simulated_time_s"] = rec["steps"] * rec["timestep_s"]
     rec["atom_steps_per_s"] = rec["n_spheres"] * rec["steps"] / rec["lammps_s"]

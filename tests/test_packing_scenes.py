@@ -162,6 +162,8 @@ def test_biaxial_disks_reach_equilibrium_in_2d(tmp_path):
     assert res["equilibrated"], res.values
     assert res["pressure_error"] < BiaxialParams().pressure_tolerance
     assert 0.75 <= res["area_fraction"] <= 0.907  # below the hexagonal crystal
+    # all the disks over the walls' rectangle: loosened by the walls
+    assert 0.6 < res["global_area_fraction"] < res["area_fraction"]
     assert 2.5 < res["coordination_number"] < 4.5
 
 

@@ -158,6 +158,9 @@ class BiaxialScene(Scene):
         in_region = ids[inside]
         areas = np.array(prepared.derived["template_solid_area_m2"])
         solid_area = areas[0] * inside.sum() if len(areas) == 1 else float("nan")
+        # every body's solid (disk or polygon) over the area the walls enclose
+        solid_all = sum(n * a for n, a in zip(prepared.derived["bodies_per_class"], areas,
+                                              strict=True))
         pairs, ov = measure.body_contacts(np.column_stack([xy, np.zeros(len(r))]), r, mol)
         z_mean, rattlers = measure.coordination(pairs, in_region)
         steps = int(last["Step"][-1])
@@ -169,6 +172,7 @@ class BiaxialScene(Scene):
             "area_fraction": phi,
             "porosity": 1.0 - phi,
             "solid_area_fraction": solid_area / (4 * ax * ay),
+            "global_area_fraction": solid_all / (4 * xw * yw),
             "measurement": {"method": method, "half_width_m": ax, "half_height_m": ay,
                             "bodies_in_region": int(len(in_region)),
                             "solid_area_fraction": "body solids (disk or polygon) counted by "

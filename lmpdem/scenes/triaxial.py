@@ -143,7 +143,7 @@ class TriaxialScene(Scene):
         d_max = prepared.derived["d_max_m"]
         m = p.wall_margin * d_max
         rm, z_lo, z_hi = radius - m, m, ztop - m
-        if rm < d_max or z_hi - z_lo < 2 * d_max:
+        if 2 * rm < d_max or z_hi - z_lo < 2 * d_max:
             raise InputError(
                 f"the measurement region (radius {rm * 1e3:.1f} mm, height "
                 f"{(z_hi - z_lo) * 1e3:.1f} mm) is smaller than the bodies ({d_max * 1e3:.1f} mm); "
