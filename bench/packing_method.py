@@ -8,6 +8,7 @@ Not part of the test suite. One lane, resumable:
     nice -n 10 .venv/bin/python bench/packing_method.py run --commit   # runs what is missing
     .venv/bin/python bench/packing_method.py plan                      # jobs, cost, core-hours
     .venv/bin/python bench/packing_method.py summarize                 # statistics, figure
+                                          # -> bench/packing_method_summary.json, .png
 
 ``run`` goes through the jobs in priority order (one run of each kind first, to measure the
 cost; the rate ladder; then spheres, 2D, ellipsoids) and, after each finished run, writes its
@@ -15,7 +16,8 @@ record into ``bench/packing_method.json`` (atomically) and, with ``--commit``, c
 file alone. A rerun skips every recorded job (``--retry-failed`` reruns the failed ones), so
 an interrupted study carries on where it stopped. ``--deadline HH:MM`` (local time) starts no
 job whose measured cost (same case, else same kind) would end after it. Run folders go under
-``runs/packing_method/`` (not committed).
+``runs/packing_method/`` (not committed); ``touch runs/packing_method/STOP`` ends the lane after
+its current job.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import json
 import logging
 import math
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -37,7 +40,9 @@ sys.path.insert(0, str(HERE))
 from common import machine  # noqa: E402
 
 RECORD = HERE / "packing_method.json"
+SUMMARY = HERE / "packing_method_summary.json"
 RUNS = Path("runs/packing_method")
+STOP = RUNS / "STOP"  # `touch` it: the lane ends after its current job (and removes it)
 GRADATIONS = ("AC-16", "AC-20", "AC-25")
 SARS = (1.5, 2.0, 2.5, 3.0, 3.5)
 PGFS = (4, 5, 6, 7, 8)
@@ -47,6 +52,10 @@ RATE = 10.0                     # the scenes' default servo strain rate, 1/s
 #: leaves no region in a graded specimen (AC-20: 2 x 22.4 mm inside a final radius of about
 #: 35 mm); half a body size keeps the region clear of the wall-contact layer's centres
 WALL_MARGIN = 0.5
+#: the same in 2D, a quarter: the rectangle compacts to about half its width (area fraction 0.2
+#: -> 0.8) against 0.69 of the cylinder's, and half a body in leaves AC-25's rectangle (24 mm)
+#: narrower than its largest body (28.9 mm)
+WALL_MARGIN_2D = 0.25
 MAX_TIME_S = 0.3                # the scenes' default cap on the simulated time, at RATE
 LADDER = (3.0, 1.0)             # the rate ladder's other rungs, on LADDER_POINT
 LADDER_POINT = ("triaxial", "sphere", "AC-20", 1)
@@ -82,11 +91,15 @@ def jobs() -> list[tuple[str, str, str, int, float]]:
     out = [("triaxial", "sphere", "AC-20", 1, RATE), ("biaxial", "disk", "AC-20", 1, RATE),
            ("biaxial", "PGF 6", "AC-20", 1, RATE), ("triaxial", "SAR 2.5", "AC-20", 1, RATE)]
     out += [(*LADDER_POINT, r) for r in LADDER]
+    # cheapest first (bodies are lone spheres and disks), then every shape of one gradation
+    # (AC-20, the method's specimen's) before the others: a whole curve over shape comes first
     out += [("triaxial", "sphere", g, s, RATE) for g in GRADATIONS for s in SEEDS]
-    out += [("biaxial", c, g, s, RATE) for c in ("disk", *(f"PGF {k}" for k in PGFS))
-            for g in GRADATIONS for s in SEEDS]
-    out += [("triaxial", f"SAR {x:g}", g, s, RATE) for x in SARS for g in GRADATIONS
-            for s in SEEDS]
+    out += [("biaxial", "disk", g, s, RATE) for g in GRADATIONS for s in SEEDS]
+    by_grad = ("AC-20", "AC-16", "AC-25")
+    for g in by_grad:
+        out += [("biaxial", f"PGF {k}", g, s, RATE) for s in SEEDS for k in PGFS]
+    for g in by_grad:
+        out += [("triaxial", f"SAR {x:g}", g, s, RATE) for s in SEEDS for x in SARS]
     unique: dict[str, tuple[str, str, str, int, float]] = {}
     for j in out:  # the probes come again in their sets: keep the first place
         unique.setdefault(key(*j), j)
@@ -114,7 +127,8 @@ def commit(message: str) -> None:
 
 def job_params(case: str, gradation: str, seed: int, rate: float) -> dict:
     p = {**shape(case), "gradation": gradation, "seed": seed, "servo_strain_rate_per_s": rate,
-         "wall_margin": WALL_MARGIN}
+         "wall_margin": WALL_MARGIN_2D if case == "disk" or case.startswith("PGF") else
+         WALL_MARGIN}
     if rate < RATE:  # the loose approach alone takes 0.04 s at 10 /s: the cap grows with 1/rate
         p["max_time_s"] = MAX_TIME_S * RATE / rate
     return p
@@ -129,18 +143,23 @@ def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> di
            "servo_strain_rate_per_s": rate, "kind": kind(scene, case), "params": params,
            "run_dir": str(out)}
     t0 = time.perf_counter()
+    # the run is in-process (one rank): this process's CPU time is the run's, whatever else the
+    # shared machine is doing (its wall time is not)
+    c0 = resource.getrusage(resource.RUSAGE_SELF)
     try:
         res = runner.run(scene, params, out=out, overwrite=True)
     except Exception as exc:  # noqa: BLE001 - a failed replicate is recorded with its message
         rec.update(status="failed", error=str(exc), wall_s=time.perf_counter() - t0)
         return rec
+    c1 = resource.getrusage(resource.RUSAGE_SELF)
+    rec["cpu_s"] = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
     v = res.values
     man = res.manifest
     rec.update(status="ok", wall_s=time.perf_counter() - t0,
                lammps_s=float(man.get("timings_s", {}).get("lammps", float("nan"))),
                timestep_s=float(man["timestep"]["dt_s"]),
                global_porosity=1.0 - v.get("global_packing_fraction",
-                                           v.get("solid_area_fraction", float("nan"))),
+                                           v.get("global_area_fraction", float("nan"))),
                **{k: v[k] for k in VALUES if k in v and k != "global_porosity"})
     rec["simulated_time_s"] = rec["steps"] * rec["timestep_s"]
     rec["atom_steps_per_s"] = rec["n_spheres"] * rec["steps"] / rec["lammps_s"]
@@ -148,8 +167,8 @@ def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> di
 
 
 def cost_s(data: dict, job: tuple) -> float | None:
-    """Measured wall time of a job: the mean of recorded runs of its case, else of its kind,
-    scaled by the body count of its gradation when that is known."""
+    """Measured cost (s) of a job: the mean CPU time (wall time for records without it) of the
+    recorded runs of its case at its rate, else of its kind."""
     recs = [r for r in data["records"].values() if r.get("status") == "ok"]
     scene, case = job[0], job[1]
     same = [r for r in recs if r["scene"] == scene and r["case"] == case
@@ -159,7 +178,7 @@ def cost_s(data: dict, job: tuple) -> float | None:
                 and r["servo_strain_rate_per_s"] == job[4]]
     if not same:
         return None
-    return float(np.mean([r["wall_s"] for r in same]))
+    return float(np.mean([r.get("cpu_s", r["wall_s"]) for r in same]))
 
 
 def cmd_run(args: argparse.Namespace) -> None:
@@ -170,6 +189,10 @@ def cmd_run(args: argparse.Namespace) -> None:
         now = time.localtime()
         deadline = time.mktime((now.tm_year, now.tm_mon, now.tm_mday, hh, mm, 0, 0, 0, -1))
     for job in jobs():
+        if STOP.exists():
+            logging.warning("%s exists: stopping before the next job", STOP)
+            STOP.unlink()
+            return
         k = key(*job)
         rec = data["records"].get(k)
         same = rec is not None and rec["params"] == job_params(*job[1:])
@@ -323,6 +346,10 @@ def cmd_plan(args: argparse.Namespace) -> None:
     missing = 0
     per_kind: dict[str, list[float]] = {}
     for job in jobs():
+        if STOP.exists():
+            logging.warning("%s exists: stopping before the next job", STOP)
+            STOP.unlink()
+            return
         k = key(*job)
         rec = data["records"].get(k)
         if rec is not None and rec["status"] == "ok":
@@ -341,11 +368,11 @@ def cmd_plan(args: argparse.Namespace) -> None:
 
 
 def cmd_summarize(args: argparse.Namespace) -> None:
-    data = load()
-    data["summary"] = summarize(data)
-    save(data)
-    plot(data["summary"], RECORD.with_suffix(".png"))
-    print(json.dumps(data["summary"]["trends"], indent=1))
+    """Statistics into ``packing_method_summary.json`` (the lane alone writes the records)."""
+    summary = summarize(load())
+    SUMMARY.write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")
+    plot(summary, RECORD.with_suffix(".png"))
+    print(json.dumps(summary["trends"], indent=1))
 
 
 def main() -> None:
