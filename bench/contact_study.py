@@ -5,11 +5,13 @@ Not part of the test suite: hours of runs. Each point builds a 100 x 100 mm spec
 through :func:`lmpdem.study.run_specimens`, in ``bench/out/contact_study/<set>/<point>``.
 Each finished test's record (results, cost, a decimated stress-strain curve) is written to
 ``bench/contact_study/<set>/<point>.json`` (and committed with ``--commit``) as it lands; a
-point with a record is skipped, and a test killed part-way resumes from its last restart, so an
-interrupted study carries on where it stopped, in this session or the next. ``--lane K/N`` takes every N-th point from the K-th: run two lanes, one
-per core. ``--summarize`` reads the records only and writes ``bench/contact_study.json`` and
-``bench/contact_study.png`` (mean, std, 95 % CI per setting, one curve per setting, and each
-of the method's findings: reproduced, reversed or not resolved).
+point with a record is skipped, and a test killed part-way resumes from its last restart, so
+an interrupted study carries on where it stopped, in this session or the next. ``--lane K/N``
+takes every N-th point from the K-th: run two lanes, one per core. Each test stops at 1.5 %
+strain at the latest (``TEST``). ``--summarize`` reads the records only and writes
+``bench/contact_study.json`` and ``bench/contact_study.png`` (mean, std, 95 % CI per setting,
+one curve per setting, and each of the method's findings: reproduced, reversed or not
+resolved).
 
     .venv/bin/python bench/contact_study.py --lane 1/2 --commit &
     .venv/bin/python bench/contact_study.py --lane 2/2 --commit &
@@ -198,8 +200,9 @@ def summarize() -> Path:
                 vals = np.array([x[m] for x in runs], float)
                 n = len(vals)
                 sd = float(vals.std(ddof=1)) if n > 1 else math.nan
-                g[m] = {"n": n, "mean": float(vals.mean()) if n else math.nan, "std": sd,
-                        "ci95": t95(n) * sd / math.sqrt(n) if n > 1 else math.nan}
+                g[m] = {"n": n, "mean": float(vals.mean()) if n else None,
+                        "std": sd if n > 1 else None,
+                        "ci95": t95(n) * sd / math.sqrt(n) if n > 1 else None}
     findings = []
     for set_name, order, sentence in FINDINGS:
         s = sets.get(set_name)
