@@ -4,6 +4,7 @@ each, statistics over seeds; the same study written as a batch job array."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 
 import pytest
@@ -75,3 +76,42 @@ def test_write_jobs_is_a_job_array_that_builds_then_tests(tmp_path):
         man = json.loads((tmp_path / "s" / name / "specimen" / "manifest.json").read_text())
         assert man["status"] == "incomplete" and man["parameters"]["pgf_xc"] in (5, 7)
     assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
+
+
+def test_a_killed_test_with_the_same_parameters_is_resumed_not_rerun(tmp_path, monkeypatch):
+    """study specimens: an interrupted test folder (its process gone) of the same parameters is
+    handed to runner.resume; other parameters, a live or complete folder, or a folder without
+    a usable restart are run afresh (the caller's False)."""
+    import socket
+
+    from lmpdem import runner
+    from lmpdem.errors import RunFolderError
+    from lmpdem.study.specimens import _resumed
+
+    tdir = tmp_path / "uniaxial"
+    tdir.mkdir()
+    params = {"rate_speedup": 1000, "specimen": str(tmp_path / "specimen")}
+
+    def manifest(status, pid=2**22 + 12345, **par):
+        (tdir / "manifest.json").write_text(json.dumps({
+            "status": status, "parameters": {**params, **par, "strain_max": 0.015},
+            "process": {"pid": pid, "host": socket.gethostname()}}))
+
+    calls = []
+    monkeypatch.setattr(runner, "resume", lambda d, **kw: calls.append(d))
+    assert not _resumed(tmp_path / "none", params, 1, False)  # no folder
+    manifest("running")  # its pid is not alive: interrupted
+    assert _resumed(tdir, params, 1, False) and calls == [tdir]
+    manifest("running", rate_speedup=3000)  # another setting: rerun
+    assert not _resumed(tdir, params, 1, False) and len(calls) == 1
+    manifest("complete")
+    assert not _resumed(tdir, params, 1, False)
+    manifest("running", pid=os.getppid())  # still running (a live process)
+    assert not _resumed(tdir, params, 1, False)
+
+    def no_restart(d, **kw):
+        raise RunFolderError("no usable restart")
+
+    monkeypatch.setattr(runner, "resume", no_restart)
+    manifest("running")
+    assert not _resumed(tdir, params, 1, False)
