@@ -14,6 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# the exact Burger's creep and relaxation, shared with the bond's tests (pytest puts tests/ on
+# sys.path)
+from test_bond_burgers import creep_exact, relax_exact
+
 from lmpdem import plugin
 from lmpdem.errors import EngineError
 
@@ -86,19 +90,6 @@ group mover id 2
 
 def read_print(path: Path) -> np.ndarray:
     return np.loadtxt(path, comments="#", ndmin=2)
-
-
-def creep_exact(t, F0, Km, Cm, Kk, Ck):
-    return F0 * (1.0 / Km + t / Cm + (1.0 - np.exp(-Kk * t / Ck)) / Kk)
-
-
-def relax_exact(t, u0, Km, Cm, Kk, Ck):
-    a1 = Cm / Km + Cm / Kk + Ck / Kk
-    a2 = Cm * Ck / (Km * Kk)
-    b1, b2 = Cm, Cm * Ck / Kk
-    disc = math.sqrt(a1 * a1 - 4 * a2)
-    s1, s2 = (-a1 + disc) / (2 * a2), (-a1 - disc) / (2 * a2)
-    return u0 / a2 * ((b1 + b2 * s1) * np.exp(s1 * t) - (b1 + b2 * s2) * np.exp(s2 * t)) / (s1 - s2)
 
 
 PRINT = 'fix p all print {every} "$(time) $(x[2]:%.15g) $(y[2]:%.15g) $(fx[1]:%.15g) ' \
