@@ -159,6 +159,10 @@ def run_lane(lane: int, lanes: int, np_ranks: int, do_commit: bool, limit: int |
         logging.info("lane %d/%d: point %d of %d: %s %s", lane, lanes, k, len(todo), pt["set"],
                      pt["name"])
         rec = run_point(pt, np_ranks)
+        if rec["status"] not in ("complete", "failed"):  # stopped (SIGINT/SIGTERM): resumable
+            logging.info("lane %d/%d: %s %s; no record, it resumes next time", lane, lanes,
+                         pt["name"], rec["status"])
+            return
         path = record_path(pt)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(rec, indent=1, sort_keys=True) + "\n")
