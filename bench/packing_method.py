@@ -229,9 +229,14 @@ def _stats(xs: list[float]) -> dict:
     return {"mean": float(a.mean()) if n else float("nan"), "std": sd, "ci95": ci, "n": n}
 
 
+def current(data: dict) -> list[dict]:
+    """The finished records made with today's parameters of their job."""
+    return [r for r in data["records"].values() if r.get("status") == "ok" and r["params"]
+            == job_params(r["case"], r["gradation"], r["seed"], r["servo_strain_rate_per_s"])]
+
+
 def summarize(data: dict) -> dict:
-    recs = [r for r in data["records"].values() if r.get("status") == "ok"
-            and r["servo_strain_rate_per_s"] == RATE]
+    recs = [r for r in current(data) if r["servo_strain_rate_per_s"] == RATE]
     out: dict = {}
     for g in GRADATIONS:
         for case in ("sphere", *(f"SAR {x:g}" for x in SARS), "disk", *(f"PGF {k}" for k in PGFS)):
@@ -248,8 +253,8 @@ def summarize(data: dict) -> dict:
         "porosity": r["porosity"], "coordination_number": r["coordination_number"],
         "inertial_number_loaded_max": r["inertial_number_loaded_max"], "wall_s": r["wall_s"],
         "steps": r["steps"]}
-        for r in data["records"].values() if r.get("status") == "ok"
-        and (r["scene"], r["case"], r["gradation"], r["seed"]) == LADDER_POINT}
+        for r in current(data)
+        if (r["scene"], r["case"], r["gradation"], r["seed"]) == LADDER_POINT}
     failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
     return {"by_gradation": out, "rate_ladder": ladder, "failed": failed,
             "trends": trends(out)}
@@ -270,7 +275,7 @@ def trends(by_g: dict) -> dict:
                 "ci95": [e["ci95"] for e in ell],
                 "rise_beyond_ci": bool(means[-1] - means[0] > ell[0]["ci95"] + ell[-1]["ci95"])}
         sph = cases.get("sphere", {}).get("porosity")
-        if sph is not None and sph["n"] >= 2 and any(e is not None for e in ell):
+        if sph is not None and sph["n"] >= 2 and any(e is not None and e["n"] >= 2 for e in ell):
             t["spheres_vs_ellipsoids"] = {
                 "sphere": [sph["mean"], sph["ci95"]],
                 "ellipsoid_minus_sphere": {f"{x:g}": [e["mean"] - sph["mean"],
@@ -367,11 +372,38 @@ def cmd_plan(args: argparse.Namespace) -> None:
         print(f"  {kd}: {len(xs)} runs, {sum(xs) / 3600:.2f} core-hours")
 
 
+def markdown(summary: dict, data: dict) -> str:
+    """The tables of docs/packing.md: porosity per case and gradation, cost per kind."""
+    rows = ["| gradation | case | n | porosity (region) | global | Z | I (loaded max) |",
+            "|---|---|---|---|---|---|---|"]
+    for g, cases in summary["by_gradation"].items():
+        for c, v in cases.items():
+            p, gl = v["porosity"], v["global_porosity"]
+            ci = "" if p["n"] < 2 else f" +- {p['ci95']:.4f}"
+            rows.append(f"| {g} | {c} | {p['n']} | {p['mean']:.4f}{ci} | {gl['mean']:.4f} | "
+                        f"{v['coordination_number']['mean']:.2f} | "
+                        f"{v['inertial_number_loaded_max']['mean']:.2g} |")
+    cost = ["| kind (first record) | bodies | atoms | steps | simulated s | CPU s | wall s |",
+            "|---|---|---|---|---|---|---|"]
+    seen = set()
+    for r in current(data):
+        if r["kind"] in seen or r["servo_strain_rate_per_s"] != RATE:
+            continue
+        seen.add(r["kind"])
+        cpu = r.get("cpu_s")
+        cost.append(f"| {r['kind']} ({r['case']}, {r['gradation']}) | {r['n_bodies']} | "
+                    f"{r['n_spheres']} | {r['steps']} | {r['simulated_time_s']:.4f} | "
+                    f"{'-' if cpu is None else f'{cpu:.0f}'} | {r['wall_s']:.0f} |")
+    return "\n".join(rows) + "\n\n" + "\n".join(cost) + "\n"
+
+
 def cmd_summarize(args: argparse.Namespace) -> None:
     """Statistics into ``packing_method_summary.json`` (the lane alone writes the records)."""
-    summary = summarize(load())
+    data = load()
+    summary = summarize(data)
     SUMMARY.write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")
     plot(summary, RECORD.with_suffix(".png"))
+    print(markdown(summary, data))
     print(json.dumps(summary["trends"], indent=1))
 
 
