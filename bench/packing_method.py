@@ -166,9 +166,10 @@ def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> di
     return rec
 
 
-def cost_s(data: dict, job: tuple) -> float | None:
+def cost_s(data: dict, job: tuple, *, wall: bool = False) -> float | None:
     """Measured cost (s) of a job: the mean CPU time (wall time for records without it) of the
-    recorded runs of its case at its rate, else of its kind."""
+    recorded runs of its case at its rate, else of its kind; with ``wall``, the mean wall time
+    (what a deadline needs on a shared machine)."""
     recs = [r for r in data["records"].values() if r.get("status") == "ok"]
     scene, case = job[0], job[1]
     same = [r for r in recs if r["scene"] == scene and r["case"] == case
@@ -178,7 +179,7 @@ def cost_s(data: dict, job: tuple) -> float | None:
                 and r["servo_strain_rate_per_s"] == job[4]]
     if not same:
         return None
-    return float(np.mean([r.get("cpu_s", r["wall_s"]) for r in same]))
+    return float(np.mean([r["wall_s"] if wall else r.get("cpu_s", r["wall_s"]) for r in same]))
 
 
 def cmd_run(args: argparse.Namespace) -> None:
@@ -201,8 +202,11 @@ def cmd_run(args: argparse.Namespace) -> None:
         if args.only and not any(s in k for s in args.only):
             continue
         est = cost_s(data, job)
-        if deadline is not None and est is not None and time.time() + 1.1 * est > deadline:
-            logging.warning("skip %s: measured cost %.0f s would end after the deadline", k, est)
+        est_wall = cost_s(data, job, wall=True)
+        if deadline is not None and est_wall is not None and (time.time() + 1.1 * est_wall
+                                                              > deadline):
+            logging.warning("skip %s: its measured wall time %.0f s would end after the "
+                            "deadline", k, est_wall)
             continue
         logging.warning("run %s (measured cost of its kind: %s s)", k,
                         "unknown" if est is None else f"{est:.0f}")
