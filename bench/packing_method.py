@@ -355,10 +355,6 @@ def cmd_plan(args: argparse.Namespace) -> None:
     missing = 0
     per_kind: dict[str, list[float]] = {}
     for job in jobs():
-        if STOP.exists():
-            logging.warning("%s exists: stopping before the next job", STOP)
-            STOP.unlink()
-            return
         k = key(*job)
         rec = data["records"].get(k)
         if rec is not None and rec["status"] == "ok":
