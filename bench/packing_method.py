@@ -166,9 +166,10 @@ def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> di
     return rec
 
 
-def cost_s(data: dict, job: tuple) -> float | None:
+def cost_s(data: dict, job: tuple, *, wall: bool = False) -> float | None:
     """Measured cost (s) of a job: the mean CPU time (wall time for records without it) of the
-    recorded runs of its case at its rate, else of its kind."""
+    recorded runs of its case at its rate, else of its kind; with ``wall``, the mean wall time
+    (what a deadline needs on a shared machine)."""
     recs = [r for r in data["records"].values() if r.get("status") == "ok"]
     scene, case = job[0], job[1]
     same = [r for r in recs if r["scene"] == scene and r["case"] == case
@@ -178,7 +179,7 @@ def cost_s(data: dict, job: tuple) -> float | None:
                 and r["servo_strain_rate_per_s"] == job[4]]
     if not same:
         return None
-    return float(np.mean([r.get("cpu_s", r["wall_s"]) for r in same]))
+    return float(np.mean([r["wall_s"] if wall else r.get("cpu_s", r["wall_s"]) for r in same]))
 
 
 def cmd_run(args: argparse.Namespace) -> None:
@@ -201,8 +202,11 @@ def cmd_run(args: argparse.Namespace) -> None:
         if args.only and not any(s in k for s in args.only):
             continue
         est = cost_s(data, job)
-        if deadline is not None and est is not None and time.time() + 1.1 * est > deadline:
-            logging.warning("skip %s: measured cost %.0f s would end after the deadline", k, est)
+        est_wall = cost_s(data, job, wall=True)
+        if deadline is not None and est_wall is not None and (time.time() + 1.1 * est_wall
+                                                              > deadline):
+            logging.warning("skip %s: its measured wall time %.0f s would end after the "
+                            "deadline", k, est_wall)
             continue
         logging.warning("run %s (measured cost of its kind: %s s)", k,
                         "unknown" if est is None else f"{est:.0f}")
@@ -229,9 +233,14 @@ def _stats(xs: list[float]) -> dict:
     return {"mean": float(a.mean()) if n else float("nan"), "std": sd, "ci95": ci, "n": n}
 
 
+def current(data: dict) -> list[dict]:
+    """The finished records made with today's parameters of their job."""
+    return [r for r in data["records"].values() if r.get("status") == "ok" and r["params"]
+            == job_params(r["case"], r["gradation"], r["seed"], r["servo_strain_rate_per_s"])]
+
+
 def summarize(data: dict) -> dict:
-    recs = [r for r in data["records"].values() if r.get("status") == "ok"
-            and r["servo_strain_rate_per_s"] == RATE]
+    recs = [r for r in current(data) if r["servo_strain_rate_per_s"] == RATE]
     out: dict = {}
     for g in GRADATIONS:
         for case in ("sphere", *(f"SAR {x:g}" for x in SARS), "disk", *(f"PGF {k}" for k in PGFS)):
@@ -248,8 +257,8 @@ def summarize(data: dict) -> dict:
         "porosity": r["porosity"], "coordination_number": r["coordination_number"],
         "inertial_number_loaded_max": r["inertial_number_loaded_max"], "wall_s": r["wall_s"],
         "steps": r["steps"]}
-        for r in data["records"].values() if r.get("status") == "ok"
-        and (r["scene"], r["case"], r["gradation"], r["seed"]) == LADDER_POINT}
+        for r in current(data)
+        if (r["scene"], r["case"], r["gradation"], r["seed"]) == LADDER_POINT}
     failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
     return {"by_gradation": out, "rate_ladder": ladder, "failed": failed,
             "trends": trends(out)}
@@ -270,7 +279,7 @@ def trends(by_g: dict) -> dict:
                 "ci95": [e["ci95"] for e in ell],
                 "rise_beyond_ci": bool(means[-1] - means[0] > ell[0]["ci95"] + ell[-1]["ci95"])}
         sph = cases.get("sphere", {}).get("porosity")
-        if sph is not None and sph["n"] >= 2 and any(e is not None for e in ell):
+        if sph is not None and sph["n"] >= 2 and any(e is not None and e["n"] >= 2 for e in ell):
             t["spheres_vs_ellipsoids"] = {
                 "sphere": [sph["mean"], sph["ci95"]],
                 "ellipsoid_minus_sphere": {f"{x:g}": [e["mean"] - sph["mean"],
@@ -346,10 +355,6 @@ def cmd_plan(args: argparse.Namespace) -> None:
     missing = 0
     per_kind: dict[str, list[float]] = {}
     for job in jobs():
-        if STOP.exists():
-            logging.warning("%s exists: stopping before the next job", STOP)
-            STOP.unlink()
-            return
         k = key(*job)
         rec = data["records"].get(k)
         if rec is not None and rec["status"] == "ok":
@@ -367,11 +372,38 @@ def cmd_plan(args: argparse.Namespace) -> None:
         print(f"  {kd}: {len(xs)} runs, {sum(xs) / 3600:.2f} core-hours")
 
 
+def markdown(summary: dict, data: dict) -> str:
+    """The tables of docs/packing.md: porosity per case and gradation, cost per kind."""
+    rows = ["| gradation | case | n | porosity (region) | global | Z | I (loaded max) |",
+            "|---|---|---|---|---|---|---|"]
+    for g, cases in summary["by_gradation"].items():
+        for c, v in cases.items():
+            p, gl = v["porosity"], v["global_porosity"]
+            ci = "" if p["n"] < 2 else f" +- {p['ci95']:.4f}"
+            rows.append(f"| {g} | {c} | {p['n']} | {p['mean']:.4f}{ci} | {gl['mean']:.4f} | "
+                        f"{v['coordination_number']['mean']:.2f} | "
+                        f"{v['inertial_number_loaded_max']['mean']:.2g} |")
+    cost = ["| kind (first record) | bodies | atoms | steps | simulated s | CPU s | wall s |",
+            "|---|---|---|---|---|---|---|"]
+    seen = set()
+    for r in current(data):
+        if r["kind"] in seen or r["servo_strain_rate_per_s"] != RATE:
+            continue
+        seen.add(r["kind"])
+        cpu = r.get("cpu_s")
+        cost.append(f"| {r['kind']} ({r['case']}, {r['gradation']}) | {r['n_bodies']} | "
+                    f"{r['n_spheres']} | {r['steps']} | {r['simulated_time_s']:.4f} | "
+                    f"{'-' if cpu is None else f'{cpu:.0f}'} | {r['wall_s']:.0f} |")
+    return "\n".join(rows) + "\n\n" + "\n".join(cost) + "\n"
+
+
 def cmd_summarize(args: argparse.Namespace) -> None:
     """Statistics into ``packing_method_summary.json`` (the lane alone writes the records)."""
-    summary = summarize(load())
+    data = load()
+    summary = summarize(data)
     SUMMARY.write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")
     plot(summary, RECORD.with_suffix(".png"))
+    print(markdown(summary, data))
     print(json.dumps(summary["trends"], indent=1))
 
 
