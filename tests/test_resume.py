@@ -19,7 +19,8 @@ from lmpdem import runner
 from lmpdem.logparse import parse_log
 from lmpdem.runfolder import RunFolder
 
-CYLINDER = {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 350.0, "restart_every": 2000}
+# rate 150: long enough (about 29,000 steps) to be killed twice between restarts on a quiet machine
+CYLINDER = {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 150.0, "restart_every": 2000}
 SPECIMEN = {"gradation": "AC-16", "specimen_diameter_m": 0.03, "specimen_height_m": 0.03,
             "column_height_m": 0.06, "hold_max_time_s": 0.01, "seed": 2}
 

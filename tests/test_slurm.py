@@ -120,9 +120,10 @@ def test_study_specimens_job_builds_then_tests_like_locally(slurm, tmp_path, ran
 
 
 def test_a_failing_task_exits_non_zero_in_sacct(slurm, tmp_path):
-    # 1e-4 s is 200x the stable step: that run blows up, the other one completes
+    # 1e-4 s is 200x the stable step: that run blows up, the other one completes (a step above
+    # the critical step is refused before the run unless above_critical_step is set)
     r = _lmpdem("submit", "uniaxial", "--out", "f", "--sweep", "timestep_s=5e-7,1e-4", *TINY,
-                "--walltime", "00:05:00", cwd=tmp_path)
+                "--set", "above_critical_step=true", "--walltime", "00:05:00", cwd=tmp_path)
     job = _job_id(r.stdout)
     tasks = slurm.wait(job)
     _check_accounting(slurm, tasks, {0: "0:0", 1: "2:0"})
