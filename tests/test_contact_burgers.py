@@ -14,35 +14,28 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-# the exact Burger's creep and relaxation, shared with the bond's tests (pytest puts tests/ on
-# sys.path)
-from test_bond_burgers import creep_exact, relax_exact
+# the bond's tests share their constants, exact Burger's creep and relaxation, plugin build and
+# deck runner (pytest puts tests/ on sys.path)
+from test_bond_burgers import (  # noqa: F401 (_built_plugin: the autouse fixture)
+    DENSITY,
+    FAST,
+    MASS,
+    PB_KS,
+    RADIUS,
+    TABLE3_N,
+    TABLE3_S,
+    TAU_C,
+    _built_plugin,
+    creep_exact,
+    relax_exact,
+    run,
+)
 
 from lmpdem import plugin
 from lmpdem.errors import EngineError
 
 pytestmark = pytest.mark.engine
 
-TABLE3_N = dict(Km=11.44e3, Cm=8.431e3, Kk=2.921e3, Ck=10.35e3)
-TABLE3_S = dict(Km=4.09e3, Cm=3.01e3, Kk=1.04e3, Ck=3.70e3)
-FAST = dict(Km=1.0e4, Cm=20.0, Kk=3.0e3, Ck=30.0)
-RADIUS = 1.25e-3
-DENSITY = 2400.0
-MASS = DENSITY * 4.0 / 3.0 * math.pi * RADIUS**3
-PB_KS = 0.63e9 / (2 * RADIUS) / (2 * 1.4)
-TAU_C = 0.49e6
-
-
-@pytest.fixture(scope="module", autouse=True)
-def _built_plugin():
-    plugin.build()
-
-
-def run(deck: str, tmp_path: Path, name: str = "in.test", **kw):
-    from lmpdem.engine import run_deck
-
-    (tmp_path / name).write_text(deck)
-    return run_deck(name, tmp_path, **kw)
 
 
 def body_vals(normal: dict, shear: dict) -> list[float]:
