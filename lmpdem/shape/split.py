@@ -117,18 +117,26 @@ def _basins(mask: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, int]:
     # flooding level by level (steps of 0.5 px of distance), each level's new pixels taken
     # by geodesic growth of the basins already there: ties go to the nearest basin
     lab = markers.astype(np.int32)
-    k3 = np.ones((3, 3), np.uint8)
     inside = mask > 0
     for t in np.arange(float(dist.max()), -0.5, -0.5):
-        allowed = inside & (dist >= t) & (lab == 0)
-        while allowed.any():
-            grown = cv2.dilate(lab.astype(np.float32), k3).astype(np.int32)
-            new = allowed & (grown > 0)
-            if not new.any():
-                break
-            lab[new] = grown[new]
-            allowed &= ~new
+        _grow_labels(lab, inside & (dist >= t) & (lab == 0))
     return lab, n
+
+
+def _grow_labels(lab: np.ndarray, allowed: np.ndarray) -> None:
+    """Grow the labels of ``lab`` (in place) one 8-connected pixel ring at a time into the
+    ``allowed`` pixels, until no allowed pixel touches a label."""
+    import cv2
+
+    k3 = np.ones((3, 3), np.uint8)
+    allowed = allowed.copy()
+    while allowed.any():
+        grown = cv2.dilate(lab.astype(np.float32), k3).astype(np.int32)
+        new = allowed & (grown > 0)
+        if not new.any():
+            break
+        lab[new] = grown[new]
+        allowed &= ~new
 
 
 def _passes(lab: np.ndarray, dist: np.ndarray) -> dict[tuple[int, int], float]:
@@ -418,7 +426,6 @@ def _cut_two(m: np.ndarray, p: np.ndarray, q: np.ndarray, min_px: int
     """The two pieces of ``m`` cut along the pixel line p-q (drawn 3 px past both ends, its
     pixels then given to the nearest piece); None unless it makes exactly two pieces of at
     least ``min_px`` and 5 % of the object (crumbs under 1 % are given back)."""
-    import cv2
 
     cut = _line_components(m, p, q)
     if cut is None:
@@ -431,15 +438,7 @@ def _cut_two(m: np.ndarray, p: np.ndarray, q: np.ndarray, min_px: int
     lab = np.zeros(m.shape, np.int32)
     lab[comp == o[0]] = 1
     lab[comp == o[1]] = 2
-    rest = m & (lab == 0)
-    k3 = np.ones((3, 3), np.uint8)
-    while rest.any():
-        grown = cv2.dilate(lab.astype(np.float32), k3).astype(np.int32)
-        take = rest & (grown > 0)
-        if not take.any():
-            break
-        lab[take] = grown[take]
-        rest &= ~take
+    _grow_labels(lab, m & (lab == 0))
     return lab == 1, lab == 2
 
 
