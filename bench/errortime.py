@@ -7,6 +7,8 @@ Not part of the test suite. Run (each case is a study folder under runs/, reusab
     .venv/bin/python bench/errortime.py --case ac16_50      # 50 mm AC-16 specimen, ~8 min,
                                                             # on a free core
     .venv/bin/python bench/errortime.py --case ac20_100     # the default AC-20 100 mm test, ~2 h
+    .venv/bin/python bench/errortime.py --case ac20_100_method  # the same size under the
+                                            # method's contacts (contact study's seed-1 specimen)
     .venv/bin/python bench/errortime.py --merge             # -> bench/errortime.json
 
 Each case writes ``runs/errortime_<case>/errortime.{json,csv,png}``; ``--merge`` collects them
@@ -59,6 +61,19 @@ CASES = {
         "ladders": ["rate_speedup=300,1000,3000,10000"],
         "verify": False,  # one ladder: its recommended point is already one of the runs
     },
+    "ac20_100_method": {
+        "what": "the AC-20 100 x 100 mm specimen of the contact study (seed 1) under the "
+                "method's contact models, tested as that study tests (curve every 25 checks, "
+                "stop at 1.5 % strain)",
+        "base": {"specimen": "bench/out/contact_study/gradation_method/gradation-AC-20_seed-1/"
+                             "specimen", "contact_model": "method", "curve_points_per_check": 25,
+                 "strain_max": 0.015},
+        # cheapest first, so an interrupted study has its short points; the reference is the
+        # studies' setting (1000), whose two noise runs give the floor; 300 is the costly point
+        "ladders": ["rate_speedup=3000,1000,300"],
+        "reference": {"rate_speedup": 1000},
+        "verify": False,
+    },
 }
 SPECIMENS = {"ac16_50": ("runs/errortime_spec50", SPEC50),
              "ac20_100": ("runs/errortime_spec100", {})}
@@ -71,7 +86,7 @@ def run_case(name: str, verify: bool = True, summarize_only: bool = False) -> di
     if name in SPECIMENS and not (ROOT / SPECIMENS[name][0] / "result.json").is_file():
         runner.run("specimen", SPECIMENS[name][1], out=ROOT / SPECIMENS[name][0], overwrite=True)
     st = study.errortime("uniaxial", [study.parse_ladder(t) for t in case["ladders"]],
-                         case["base"], out=out, verify=verify and case.get("verify", True) and
+                         case["base"], out=out, reference=case.get("reference"), verify=verify and case.get("verify", True) and
                          "fill_diameter_m" not in " ".join(case["ladders"]),
                          summarize_only=summarize_only)
     study.write_errortime(st, out)
