@@ -11,6 +11,9 @@ lattice's critical step (``lmpdem.timestep.lattice_limit``) and the margin of th
 Finished trial runs are kept in ``--out`` and not rerun. Writes ``bench/timestep_limit.json``.
 
     .venv/bin/python bench/timestep_limit.py [--lo 1.5e-6 --hi 2.6e-6] [--ratio 1.08]
+    .venv/bin/python bench/timestep_limit.py --record timestep_limit_method \
+        --specimen bench/out/contact_study/gradation_method/gradation-AC-20_seed-1/specimen \
+        --out bench/out/timestep_limit_method --strain 0.003 --hi 1.6e-6 --ratio 1.15
 
 (``bench/speedup.py`` builds the default specimen first.)
 """
@@ -64,6 +67,8 @@ def main() -> None:
                     help="an unstable time step, s (default: the bonded lattice's bound)")
     ap.add_argument("--ratio", type=float, default=1.08, help="stop when hi/lo is below this")
     ap.add_argument("--out", type=Path, default=BENCH / "out" / "timestep_limit")
+    ap.add_argument("--record", default="timestep_limit",
+                    help="the record's name: bench/<record>.json")
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
     rows = [trial(a.out, a.specimen, a.rate, a.strain, None)]
@@ -97,7 +102,10 @@ def main() -> None:
            "limit_over_lattice_bound": lo / lat["bound_s"],
            "margin_of_default": lo / default["timestep_s"],
            "trials": sorted(rows[1:], key=lambda r: r["timestep_s"])}
-    path = write_record("timestep_limit", rec)
+    man = json.loads((a.out / "default" / "manifest.json").read_text())
+    rec["contact_model"] = man["parameters"].get("contact_model")
+    rec["binding_limit"] = min(default["limits"], key=lambda x: x["bound_s"])
+    path = write_record(a.record, rec)
     for r in rec["trials"]:
         print(f"{r['timestep_s']:.4e} s  {'stable' if r['stable'] else 'UNSTABLE':8} "
               f"{r.get('error', '')[:90]}")
