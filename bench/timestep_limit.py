@@ -76,10 +76,13 @@ def main() -> None:
                  if x["name"].startswith("bond burgers lattice"))
     lo = a.lo if a.lo is not None else rows[0]["timestep_s"]
     hi = a.hi if a.hi is not None else bound
-    rows += _pair(a, [lo, hi])
-    if not rows[1]["stable"] or rows[2]["stable"]:
+    # the default run is the stable end when no --lo is given (no second run of the same step)
+    ends = [rows[0], trial(a.out, a.specimen, a.rate, a.strain, hi)] if a.lo is None else \
+        _pair(a, [lo, hi])
+    rows += ends if a.lo is not None else ends[1:]
+    if not ends[0]["stable"] or ends[1]["stable"]:
         sys.exit(f"--lo {lo:g} must be stable and --hi {hi:g} unstable: got "
-                 f"{rows[1]['stable']} and {rows[2]['stable']}")
+                 f"{ends[0]['stable']} and {ends[1]['stable']}")
     while hi / lo > a.ratio:
         q = (hi / lo) ** (1.0 / 3.0)
         pts = [lo * q, lo * q * q]
