@@ -86,7 +86,7 @@ def test_a_killed_test_with_the_same_parameters_is_resumed_not_rerun(tmp_path, m
 
     from lmpdem import runner
     from lmpdem.errors import RunFolderError
-    from lmpdem.study.specimens import _resumed
+    from lmpdem.study.points import resume_interrupted
 
     tdir = tmp_path / "uniaxial"
     tdir.mkdir()
@@ -99,19 +99,19 @@ def test_a_killed_test_with_the_same_parameters_is_resumed_not_rerun(tmp_path, m
 
     calls = []
     monkeypatch.setattr(runner, "resume", lambda d, **kw: calls.append(d))
-    assert not _resumed(tmp_path / "none", params, 1, False)  # no folder
+    assert not resume_interrupted(tmp_path / "none", params, 1, False)  # no folder
     manifest("running")  # its pid is not alive: interrupted
-    assert _resumed(tdir, params, 1, False) and calls == [tdir]
+    assert resume_interrupted(tdir, params, 1, False) and calls == [tdir]
     manifest("running", rate_speedup=3000)  # another setting: rerun
-    assert not _resumed(tdir, params, 1, False) and len(calls) == 1
+    assert not resume_interrupted(tdir, params, 1, False) and len(calls) == 1
     manifest("complete")
-    assert not _resumed(tdir, params, 1, False)
+    assert not resume_interrupted(tdir, params, 1, False)
     manifest("running", pid=os.getppid())  # still running (a live process)
-    assert not _resumed(tdir, params, 1, False)
+    assert not resume_interrupted(tdir, params, 1, False)
 
     def no_restart(d, **kw):
         raise RunFolderError("no usable restart")
 
     monkeypatch.setattr(runner, "resume", no_restart)
     manifest("running")
-    assert not _resumed(tdir, params, 1, False)
+    assert not resume_interrupted(tdir, params, 1, False)

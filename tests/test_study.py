@@ -139,3 +139,28 @@ def test_write_only_then_cli_errors(tmp_path, capsys):
                          "--out", str(tmp_path / "bad")])
     assert rc == 2
     assert "mass_scale = 0.1" in capsys.readouterr().err
+
+
+def test_run_points_resumes_a_killed_point_and_reruns_a_changed_one(tmp_path, monkeypatch):
+    """A study point whose folder was killed (manifest 'running', its process gone) with the
+    same parameters goes on from its restart (runner.resume), so a study outlasting a session
+    loses no finished steps; a killed folder of other parameters is run afresh."""
+    import socket
+
+    from lmpdem import runner
+    from lmpdem.study import points as pts
+
+    calls = []
+    monkeypatch.setattr(runner, "resume", lambda d, **kw: calls.append(("resume", d.name)))
+    monkeypatch.setattr(runner, "run", lambda scene, p, out, **kw: calls.append(("run", out.name)))
+    monkeypatch.setattr(pts, "collect", lambda pt, d: setattr(pt, "status", "complete"))
+    same = pts.Point("rate_speedup-1000", {"rate_speedup": 1000}, {})
+    other = pts.Point("rate_speedup-3000", {"rate_speedup": 3000}, {})
+    for pt, ran in ((same, 1000), (other, 300)):
+        (tmp_path / pt.name).mkdir()
+        (tmp_path / pt.name / "manifest.json").write_text(json.dumps({
+            "status": "running", "parameters": {"rate_speedup": ran},
+            "process": {"pid": 2**22 + 4321, "host": socket.gethostname()}}))
+    pts.run_points("uniaxial", [same, other], tmp_path, progress=False)
+    assert calls == [("resume", "rate_speedup-1000"), ("run", "rate_speedup-3000")]
+    assert same.status == other.status == "complete"

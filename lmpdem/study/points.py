@@ -29,8 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, EngineError, InputError, LmpdemError
-from ..runfolder import COMPLETE, MANIFEST, RunFolder
+from ..errors import ConfigError, EngineError, InputError, LmpdemError, RunFolderError
+from ..runfolder import COMPLETE, INTERRUPTED, MANIFEST, RunFolder
 
 log = logging.getLogger(__name__)
 
@@ -235,13 +235,35 @@ def folder_status(run_dir: Path) -> str:
     return str(RunFolder.open(run_dir).manifest.get("status", "?"))
 
 
+def resume_interrupted(tdir: Path, params: dict[str, Any], np: int, progress: bool | None) -> bool:
+    """Resume the run in ``tdir`` from its last restart if it was killed (interrupted) with the
+    same parameters; False if there is nothing to resume (then the caller runs it afresh)."""
+    from .. import runner
+
+    if folder_status(tdir) == "missing":
+        return False
+    rf = RunFolder.open(tdir)
+    ran = rf.manifest.get("parameters", {})
+    if rf.live_status() != INTERRUPTED or any(ran.get(k) != v for k, v in params.items()):
+        return False
+    try:
+        runner.resume(tdir, np=np, progress=progress)
+    except RunFolderError as exc:  # no usable restart: run it afresh
+        log.info("%s: not resumed (%s); running it afresh", tdir, str(exc).splitlines()[0])
+        return False
+    log.info("%s: resumed from its last restart", tdir)
+    return True
+
+
 def run_points(scene: str, points: list[Point], out: str | Path, *, np: int = 1,
                reuse: bool = True, write_only: bool = False, summarize_only: bool = False,
                progress: bool | None = None, config: str | Path | None = None) -> list[Point]:
     """Run (or write, or only read back) every point into ``out/<point.name>``.
 
-    A complete folder is read back instead of rerun when ``reuse``; a failed run (LAMMPS
-    error, blow-up) is recorded in its point (``status``, ``error``) and the study goes on.
+    A complete folder is read back instead of rerun when ``reuse``, and a killed one of the
+    same parameters resumes from its last restart (:func:`resume_interrupted`); a failed run
+    (LAMMPS error, blow-up) is recorded in its point (``status``, ``error``) and the study goes
+    on.
     """
     from tqdm import tqdm
 
@@ -271,9 +293,12 @@ def run_points(scene: str, points: list[Point], out: str | Path, *, np: int = 1,
             continue
         t0 = time.perf_counter()
         try:
-            # off a terminal each run logs its own progress lines; on one the study's bar shows
-            runner.run(scene, pt.params, out=run_dir, config=config, np=np, overwrite=True,
-                       progress=False if enabled else None, command=sys.argv)
+            # a killed run of the same parameters goes on from its last restart; otherwise (off
+            # a terminal each run logs its own progress lines; on one the study's bar shows)
+            if not (reuse and config is None and resume_interrupted(
+                    run_dir, pt.params, np, False if enabled else None)):
+                runner.run(scene, pt.params, out=run_dir, config=config, np=np, overwrite=True,
+                           progress=False if enabled else None, command=sys.argv)
         except (EngineError, InputError) as exc:
             pt.status = "failed"
             pt.error = str(exc)

@@ -23,8 +23,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, EngineError, InputError, RunFolderError
-from ..runfolder import COMPLETE, INTERRUPTED, RunFolder
+from ..errors import ConfigError, EngineError, InputError
+from ..runfolder import COMPLETE
 from .points import (
     Ladder,
     Point,
@@ -33,6 +33,7 @@ from .points import (
     fmt_value,
     folder_status,
     resolved_params,
+    resume_interrupted,
 )
 from .sweep import SweepStudy, plan_sweep, summarize_groups
 
@@ -106,7 +107,7 @@ def run(vary: Sequence[Ladder], seeds: int | Sequence[int] = 5,
                 runner.run(SPECIMEN, pt.params, out=sdir, np=np, overwrite=True,
                            progress=progress)
             test_params = {**test_base, "specimen": str(sdir)}
-            if not (reuse and _resumed(tdir, test_params, np, progress)):
+            if not (reuse and resume_interrupted(tdir, test_params, np, progress)):
                 runner.run(test, test_params, out=tdir, np=np, overwrite=True,
                            progress=progress)
         except (InputError, EngineError) as exc:
@@ -119,26 +120,6 @@ def run(vary: Sequence[Ladder], seeds: int | Sequence[int] = 5,
     st.groups = summarize_groups(points, [v.key for v in vary],
                                  include_unfinished=include_unfinished)
     return st
-
-
-def _resumed(tdir: Path, params: dict[str, Any], np: int, progress: bool | None) -> bool:
-    """Resume the test in ``tdir`` from its last restart if it was killed (interrupted) with the
-    same parameters; False if there is nothing to resume (then the test is run afresh)."""
-    from .. import runner
-
-    if folder_status(tdir) == "missing":
-        return False
-    rf = RunFolder.open(tdir)
-    ran = rf.manifest.get("parameters", {})
-    if rf.live_status() != INTERRUPTED or any(ran.get(k) != v for k, v in params.items()):
-        return False
-    try:
-        runner.resume(tdir, np=np, progress=progress)
-    except RunFolderError as exc:  # no usable restart: run it afresh
-        log.info("%s: not resumed (%s); running it afresh", tdir, str(exc).splitlines()[0])
-        return False
-    log.info("%s: resumed from its last restart", tdir)
-    return True
 
 
 def write_jobs(vary: Sequence[Ladder], seeds: int | Sequence[int],
