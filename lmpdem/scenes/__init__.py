@@ -6,13 +6,16 @@ from ..errors import InputError
 from .base import Prepared, Scene
 from .biaxial import BiaxialParams, BiaxialScene
 from .compaction import CompactionParams, CompactionScene
+from .creep import CreepParams, CreepScene
+from .dynamic_modulus import DynamicModulusParams, DynamicModulusScene
 from .pour import PourParams, PourScene
 from .specimen import SpecimenParams, SpecimenScene
 from .triaxial import TriaxialParams, TriaxialScene
 from .uniaxial import UniaxialParams, UniaxialScene
 
 SCENES: dict[str, type[Scene]] = {cls.name: cls for cls in (
-    PourScene, CompactionScene, SpecimenScene, TriaxialScene, BiaxialScene, UniaxialScene)}
+    PourScene, CompactionScene, SpecimenScene, TriaxialScene, BiaxialScene, UniaxialScene,
+    CreepScene, DynamicModulusScene)}
 
 
 def get_scene(name: str) -> Scene:
@@ -27,4 +30,5 @@ def get_scene(name: str) -> Scene:
 __all__ = ["SCENES", "Prepared", "Scene", "get_scene", "PourParams", "PourScene",
            "CompactionParams", "CompactionScene", "SpecimenParams", "SpecimenScene",
            "TriaxialParams", "TriaxialScene", "BiaxialParams", "BiaxialScene",
-           "UniaxialParams", "UniaxialScene"]
+           "UniaxialParams", "UniaxialScene", "CreepParams", "CreepScene",
+           "DynamicModulusParams", "DynamicModulusScene"]

@@ -1,0 +1,253 @@
+"""What ``creep`` and ``dynamic_modulus`` share: a specimen loaded by an axial stress on its
+top layer with its bottom layer held (docs/viscoelastic_tests.md).
+
+The load: the spheres whose centres lie within one mortar diameter of the top face (the
+``load`` group) carry ``fix aveforce NULL NULL F/N``: their axial forces are averaged and the
+applied stress's force shared out, so the layer moves as one frictionless, stress-controlled
+platen (equal spheres, equal accelerations); the spheres within one diameter of the bottom face
+(``hold``) are not integrated (a glued, fixed platen). The axial strain is the layer's mean
+axial displacement over the gauge length between the two layers' mean heights. A rigid
+aggregate in either layer cannot be loaded this way: such specimens are refused (a platen the
+scene servo-controls would be needed; not built).
+
+Example:
+    >>> from lmpdem.scenes.stress_control import elastic_estimate_Pa
+    >>> e = elastic_estimate_Pa(1e4, lattice="sc", n_bonds=300, volume_m3=1e-6, d_m=1e-3)
+    >>> round(e / 1e6, 3)
+    1.0
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..errors import InputError
+from ..materials import (
+    Materials,
+    bond_coeff_line,
+    burgers_bond_coeffs,
+    burgers_contact_coeffs,
+    load_materials,
+    pair_coeff_line,
+    slip_contact_coeffs,
+)
+from ..params import Params, param
+from ..specimen.datafile import atoms_table
+from ..specimen.folder import SpecimenFiles, load_specimen, mortar_density
+from ..specimen.mortar import mortar_cylinder
+from ..timestep import TimestepChoice, propose
+from ..viscoelastic import bond_complex_stiffness
+from .uniaxial import body_contact_limit, bond_lattice_limit
+
+log = logging.getLogger(__name__)
+
+#: the end layers: spheres whose centres lie within this many mortar diameters of a face
+LAYER_DEPTH_D = 1.0
+#: a time scale a deck resolves must be at least this many periods of the specimen's first
+#: axial resonance (the load ramps; the inertia check of the cyclic test uses 1/10)
+RAMP_PERIODS = 10.0
+
+
+@dataclass(frozen=True)
+class StressControlParams(Params):
+    specimen: str = param("", doc="specimen folder (empty: the built-in mortar cylinder below)")
+    diameter_m: float = param(0.1, unit="m", doc="built-in specimen: diameter", lo=0.005, hi=1.0)
+    height_m: float = param(0.15, unit="m", doc="built-in specimen: height", lo=0.005, hi=1.0)
+    fill_diameter_m: float = param(0.0025, unit="m", doc="built-in specimen: mortar sphere "
+                                   "diameter", lo=0.0, lo_open=True, hi=0.05)
+    lattice: str = param("fcc", doc="built-in specimen: lattice of the mortar spheres (sc, "
+                         "void_fraction=0: each column a chain of bonds, the verification "
+                         "specimen)", choices=("fcc", "sc"))
+    void_fraction: float = param(0.04, doc="built-in specimen: mortar spheres removed at random",
+                                 lo=0.0, hi=0.3)
+    mortar_density_kg_m3: float = param(2350.0, unit="kg/m^3", doc="built-in specimen: mortar "
+                                        "density (binder + fines, assumed)", lo=500.0, hi=5000.0)
+    specimen_seed: int = param(1, doc="built-in specimen: seed of the void removal", lo=1,
+                               hi=900_000_000)
+    materials: str = param("", doc="parameter set in potentials/ (empty: mortar_20C.toml)")
+    pb_stiffness_scale: float = param(1.0, doc="factor on the parallel bond's stiffnesses "
+                                      "(pb_kn, pb_ks); 0: no parallel bond (a pure Burger's "
+                                      "lattice, verification)", lo=0.0, hi=10.0)
+    mortar_friction: float = param(0.5, doc="mortar contact friction (assumed)", lo=0.0, hi=10.0)
+    aggregate_friction: float = param(0.5, doc="aggregate slip-model friction (assumed)",
+                                      lo=0.0, hi=10.0)
+    restitution: float = param(0.5, doc="normal restitution of the aggregates' slip contacts",
+                               lo=0.0, hi=1.0, lo_open=True)
+    max_contacts: int = param(20, doc="contact slots per sphere of pair style burgers/contact",
+                              lo=12, hi=200)
+    timestep_factor: float = param(1.0, doc="factor on the proposed time step", lo=0.0,
+                                   lo_open=True, hi=10.0)
+    timestep_s: float | None = param(None, unit="s", doc="time step (default: proposed)",
+                                     lo=0.0, lo_open=True)
+    above_critical_step: bool = param(False, doc="run a time step above the computed critical "
+                                      "step (refused otherwise): stability studies only")
+    thermo_every: int = param(1000, doc="steps between thermo lines", lo=1)
+
+
+def elastic_estimate_Pa(k_N_m: float, *, lattice: str, n_bonds: int, volume_m3: float,
+                        d_m: float) -> float:
+    """The specimen's axial modulus from one bond's stiffness ``k`` (N/m):
+    ``g (N_bonds d^2 / V) k``, ``g = 1/3`` on the sc lattice loaded along its axis (a third of
+    the bonds are the columns' chains: exact for them) and ``g = 1/6`` otherwise (the isotropic
+    Voigt average of central bonds, an upper estimate; the measured amplitude is checked)."""
+    g = 1.0 / 3.0 if lattice == "sc" else 1.0 / 6.0
+    return g * n_bonds * d_m**2 / volume_m3 * k_N_m
+
+
+@dataclass
+class Setup:
+    """A stress-controlled specimen ready for a deck: its files, the bond coefficients at lab
+    viscosities, the time step, the end layers and the estimates the scenes choose loads by."""
+
+    spec: SpecimenFiles
+    meta: dict[str, Any]
+    mats: Materials
+    coeffs: dict[str, float]          # lab viscosities, parallel bond scaled
+    timestep: TimestepChoice
+    dt_s: float
+    n_load: int
+    n_hold: int
+    load_z_m: float                   # centres above: the loaded layer
+    hold_z_m: float                   # centres below: the held layer
+    gauge_m: float
+    area_m2: float
+    k_pb_N_m: float
+    density_bulk_kg_m3: float
+    context: dict[str, Any]
+
+    def modulus_estimate_Pa(self, omega_lab_rad_s: float) -> float:
+        """|E*| estimate at a lab angular frequency (math.inf: the instantaneous modulus)."""
+        c = self.coeffs
+        if math.isinf(omega_lab_rad_s):
+            k = c["Kmn"] + self.k_pb_N_m
+        else:
+            k = float(np.abs(bond_complex_stiffness(omega_lab_rad_s, Km=c["Kmn"], Cm=c["Cmn"],
+                                                    Kk=c["Kkn"], Ck=c["Ckn"],
+                                                    k_pb=self.k_pb_N_m)))
+        H, D = float(self.meta["height_m"]), float(self.meta["diameter_m"])
+        return elastic_estimate_Pa(k, lattice=str(self.meta.get("lattice", "fcc")),
+                                   n_bonds=int(self.meta["n_bonds"]),
+                                   volume_m3=math.pi * D**2 / 4.0 * H,
+                                   d_m=float(self.meta["fill_diameter_m"]))
+
+    def resonance_hz(self) -> float:
+        """The first axial resonance of the specimen, estimated: a bar fixed at the bottom and
+        free at the top, ``sqrt(E_inst / rho) / (4 H)`` with the instantaneous modulus."""
+        e = self.modulus_estimate_Pa(math.inf)
+        return math.sqrt(e / self.density_bulk_kg_m3) / (4.0 * float(self.meta["height_m"]))
+
+    def bond_lines(self, speedup: float) -> list[str]:
+        """``bond_coeff`` of both bond types with the viscosities divided by ``speedup``."""
+        c = dict(self.coeffs)
+        for k in ("Cmn", "Ckn", "Cms", "Cks"):
+            c[k] = c[k] / speedup
+        return [bond_coeff_line(t, c) for t in (1, 2)]
+
+
+def _specimen(p: StressControlParams) -> SpecimenFiles:
+    if p.specimen:
+        return load_specimen(p.specimen)
+    return mortar_cylinder(p.diameter_m, p.height_m, p.fill_diameter_m,
+                           void_fraction=p.void_fraction, density_kg_m3=p.mortar_density_kg_m3,
+                           seed=p.specimen_seed, lattice=p.lattice)
+
+
+def contact_lines(mats: Materials, p: StressControlParams, speedup: float) -> list[str]:
+    """``pair_coeff`` of pair style ``burgers/contact`` (as the uniaxial test's), the Burger's
+    viscosities divided by ``speedup``."""
+    body = burgers_contact_coeffs(mats, p.mortar_friction, 1.0 / speedup)
+    slip = slip_contact_coeffs(mats, p.aggregate_friction, p.restitution)
+    return [pair_coeff_line("1 1", "burgers", body), pair_coeff_line("1 2", "burgers", body),
+            pair_coeff_line("2 2", "slip", slip)]
+
+
+def setup(p: StressControlParams, scene: str, title: str) -> Setup:
+    """The specimen, its end layers, bond coefficients and time step (the bonded lattice's
+    limit and the rigid bodies' on their slip contacts, as the uniaxial test's).
+
+    Raises:
+        InputError: an aggregate sphere in an end layer, an empty layer, or a time step above
+            the critical step.
+    """
+    spec = _specimen(p)
+    meta = spec.meta
+    mats = load_materials(p.materials or None)
+    d = float(meta["fill_diameter_m"])
+    r = d / 2.0
+    rho = mortar_density(meta)
+    atoms = atoms_table(spec.data)
+    z, types = atoms[:, 7], atoms[:, 2].astype(int)
+    z_top, z_bot = float(meta["z_top_m"]), float(meta["z_bottom_m"])
+    load_z, hold_z = z_top - LAYER_DEPTH_D * d, z_bot + LAYER_DEPTH_D * d
+    in_load, in_hold = z > load_z, z < hold_z
+    where = p.specimen or "the built-in mortar cylinder"
+    for name, mask in (("top (loaded)", in_load), ("bottom (held)", in_hold)):
+        n_agg = int(np.sum(mask & (types == 2)))
+        if n_agg:
+            raise InputError(
+                f"{where} has {n_agg} aggregate sphere(s) in its {name} layer (centres within "
+                f"{LAYER_DEPTH_D:g} mortar diameter = {d:g} m of the face): the stress is "
+                "applied to that layer's mortar spheres and a rigid aggregate cannot share it "
+                "(no servo-controlled platen yet, docs/viscoelastic_tests.md); use a specimen "
+                "whose end layers are mortar only, e.g. the built-in mortar cylinder "
+                "(specimen = \"\").")
+        if not np.any(mask):
+            raise InputError(f"{where} has no sphere in its {name} layer; its z_top_m / "
+                             "z_bottom_m in specimen.json do not match its spheres.")
+    gauge = float(z[in_load].mean() - z[in_hold].mean())
+    coeffs = burgers_bond_coeffs(mats, r, r)
+    for k in ("pb_kn", "pb_ks"):
+        coeffs[k] = coeffs[k] * p.pb_stiffness_scale
+    k_pb = coeffs["pb_kn"] * math.pi * (coeffs["lambda"] * r) ** 2
+    m_sphere = rho * 4.0 / 3.0 * math.pi * r**3
+    # the method's contacts only: no Hertz contact acts, so no Rayleigh step (a Hertz
+    # contact's); the bonded lattice's and the rigid bodies' slip contacts' limits
+    limits = [bond_lattice_limit(coeffs, mats, m_sphere, r, str(meta.get("lattice", "fcc")),
+                                 p.restitution, "method")]
+    if spec.infile is not None:
+        body = body_contact_limit(spec.data, spec.infile, mats)
+        if body is not None:
+            limits.append(body)
+    ts = propose(limits, p.timestep_s)
+    dt = ts.dt_s * (p.timestep_factor if p.timestep_s is None else 1.0)
+    binding = min(limits, key=lambda lim: lim.bound_s)
+    if dt > binding.bound_s and not p.above_critical_step:
+        raise InputError(
+            f"the time step {dt:.4g} s (timestep_factor = {p.timestep_factor:g}, timestep_s "
+            f"= {p.timestep_s}) is above the critical step {binding.bound_s:.4g} s of the "
+            f"{binding.name} ({binding.rule}); allowed up to {binding.bound_s:.4g} s, "
+            f"proposed {ts.dt_s:.4g} s: lower timestep_factor or timestep_s (a stability "
+            "study sets above_critical_step=true).")
+    H, D = float(meta["height_m"]), float(meta["diameter_m"])
+    volume = math.pi * D**2 / 4.0 * H
+    mass = float(np.sum(types == 1)) * m_sphere
+    if spec.infile is not None:
+        rows = [ln.split() for ln in spec.infile.splitlines()
+                if ln.strip() and not ln.lstrip().startswith("#") and len(ln.split()) >= 11]
+        mass += sum(float(row[1]) for row in rows)
+    has_bodies = spec.infile is not None
+    ctx: dict[str, Any] = {
+        "scene": scene, "title": title, "lmpdem_version": __version__,
+        "has_bodies": has_bodies, "comm_cutoff_m": 2.5 * d, "skin_m": 0.1 * d,
+        "timestep_s": dt, "max_contacts": p.max_contacts,
+        "load_z_m": load_z, "hold_z_m": hold_z, "n_load": int(in_load.sum()),
+        "area_m2": math.pi * D**2 / 4.0, "gauge_m": gauge,
+        "intact_bond_sum": 2 * int(meta["n_bonds"]), "thermo_every": p.thermo_every,
+    }
+    return Setup(spec, meta, mats, coeffs, ts, dt, int(in_load.sum()), int(in_hold.sum()),
+                 load_z, hold_z, gauge, math.pi * D**2 / 4.0, k_pb, mass / volume, ctx)
+
+
+def setup_values(s: Setup) -> dict[str, Any]:
+    """What a result reports about the specimen and its loading."""
+    return {"n_atoms": int(s.meta["n_atoms"]), "n_bonds": int(s.meta["n_bonds"]),
+            "n_load_layer": s.n_load, "n_hold_layer": s.n_hold, "gauge_length_m": s.gauge_m,
+            "area_m2": s.area_m2, "timestep_s": s.dt_s,
+            "resonance_estimate_hz": s.resonance_hz(),
+            "parallel_bond_stiffness_N_m": s.k_pb_N_m}
