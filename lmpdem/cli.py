@@ -21,7 +21,7 @@ log = logging.getLogger("lmpdem")
 
 
 def _scene_list() -> str:
-    return "\n".join(f"  {name:<10} {cls.summary}" for name, cls in sorted(SCENES.items()))
+    return "\n".join(f"  {name:<16} {cls.summary}" for name, cls in sorted(SCENES.items()))
 
 
 def _overrides(pairs: list[str]) -> dict[str, Any]:

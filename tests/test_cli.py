@@ -68,7 +68,8 @@ def test_package_api_is_lazy_and_complete():
     assert r.stdout.strip() == "ok", r.stderr
 
 
-@pytest.mark.parametrize("scene", ["pour", "uniaxial", "specimen", "triaxial"])
+@pytest.mark.parametrize("scene", ["pour", "uniaxial", "specimen", "triaxial", "creep",
+                                   "dynamic_modulus"])
 def test_toml_template_documents_every_parameter_and_reads_back(tmp_path, scene):
     import tomllib
 

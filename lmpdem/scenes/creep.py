@@ -46,8 +46,10 @@ class CreepParams(StressControlParams):
     ramp_time_s: float = param(0.1, unit="s", doc="lab time of the load ramp (sin^2); the run's "
                                "ramp is at least ten periods of the specimen's first axial "
                                "resonance", lo=0.0, lo_open=True, hi=1.0e4)
-    rate_speedup: float = param(1000.0, doc="factor on time: viscosities and lab times divided "
-                                "by it (as the uniaxial test's)", lo=1.0, hi=1.0e7)
+    rate_speedup: float = param(300.0, doc="factor on time: viscosities and lab times divided "
+                                "by it (as the uniaxial test's); 300 keeps the compliance within "
+                                "0.05 % and the fitted E2 within 5 % of rate 30 on the mortar "
+                                "lattice (bench/viscoelastic_ladder.json)", lo=1.0, hi=1.0e7)
     curve_points: int = param(500, doc="points of the creep curve", lo=10, hi=1_000_000)
 
 
@@ -114,7 +116,7 @@ class CreepScene(Scene):
             "strain_at_hold_start": float(strain[held][0]) if held.any() else float("nan"),
             "strain_final": float(strain[-1]), "compliance_final_1_Pa": float(J[-1]),
             "time_final_s": float(t_lab[-1]), "broken_bonds_final": int(curve[-1, 4]),
-            "points": int(len(curve)),
+            "points": int(len(curve)), "steps": int(d["steps"]),
             "time_scaling": {"rate_speedup": S, "viscosity_scale": 1.0 / S,
                              "run_time_s": float(curve[-1, 1])},
             **d["setup"],

@@ -67,7 +67,10 @@ class DynamicModulusParams(StressControlParams):
                                     lo=0.0, hi=1.0)
     run_frequency_hz: float = param(50.0, unit="Hz", doc="the frequency every block runs at "
                                     "(speed-up run_frequency_hz / f, viscosities divided by "
-                                    "it); used when rate_speedup = 0", lo=0.0, lo_open=True,
+                                    "it), used when rate_speedup = 0; keep it under 0.1 of the "
+                                    "specimen's first axial resonance (|E*| within 0.6 %, "
+                                    "bench/viscoelastic_ladder.json; 50 Hz is 0.05 of the "
+                                    "default 100 x 150 mm cylinder's)", lo=0.0, lo_open=True,
                                     hi=1.0e6)
     rate_speedup: float = param(0.0, doc="one speed-up for all frequencies (run frequency f x "
                                 "rate_speedup); 0: per frequency, from run_frequency_hz",
