@@ -52,6 +52,37 @@ def chain_strain(t_lab: np.ndarray, ramp_s: float, force_N: float) -> np.ndarray
     return out / (2.0 * RADIUS)
 
 
+def chain_strain_with_parallel_bond(t_lab: np.ndarray, ramp_s: float, force_N: float,
+                                    k_pb: float) -> np.ndarray:
+    """The same with the parallel bond's spring beside the Burger's body (docs/bond_burgers.md:
+    the forces add), from the model's equations integrated to 1e-11: the Maxwell dashpot's
+    and the Kelvin body's displacements ``x_d``, ``x_k``; the body's force ``f = Km (u - x_d -
+    x_k)``; ``F(t) = k_pb u + f``, so ``u = (F + Km (x_d + x_k)) / (k_pb + Km)``;
+    ``Cm x_d' = f``, ``Ck x_k' + Kk x_k = f``."""
+    from scipy.integrate import solve_ivp
+
+    n = TABLE3_N
+
+    def rhs(t: float, x: np.ndarray) -> list[float]:
+        F = force_N * float(ramp_weight(np.array([t]), ramp_s)[0])
+        u = (F + n["Km"] * (x[0] + x[1])) / (k_pb + n["Km"])
+        f = n["Km"] * (u - x[0] - x[1])
+        return [f / n["Cm"], (f - n["Kk"] * x[1]) / n["Ck"]]
+
+    sol = solve_ivp(rhs, (0.0, float(t_lab.max())), [0.0, 0.0], t_eval=t_lab, rtol=1e-11,
+                    atol=1e-20, max_step=ramp_s / 50.0, method="LSODA")
+    F = force_N * ramp_weight(t_lab, ramp_s)
+    u = (F + n["Km"] * (sol.y[0] + sol.y[1])) / (k_pb + n["Km"])
+    return u / (2.0 * RADIUS)
+
+
+def test_the_two_exact_references_agree_without_the_parallel_bond():
+    t = np.linspace(0.0, 6.0, 61)
+    a = chain_strain(t[t > 1.0], 1.0, 1e-3)
+    b = chain_strain_with_parallel_bond(t, 1.0, 1e-3, 0.0)[t > 1.0]
+    assert np.max(np.abs(a / b - 1.0)) < 1e-6
+
+
 def timings(run_dir: Path) -> str:
     """The run's stage wall times, from its manifest."""
     t = json.loads((run_dir / "manifest.json").read_text())["timings_s"]
@@ -83,6 +114,29 @@ def test_creep_of_a_chain_lattice_matches_the_exact_burgers_creep(tmp_path):
     assert all(abs(e) < 0.01 for e in fit_err.values())
     assert fit["rms_residual_rel"] < 1e-3
     assert (tmp_path / "c/creep.png").is_file()
+
+
+@pytest.mark.engine
+def test_creep_of_a_chain_lattice_with_the_parallel_bond(tmp_path):
+    """The parallel bond at 0.01 of its stiffness beside the Burger's body: the creep is
+    bounded (no flow; the spring holds it at ``1/k_pb``)."""
+    from test_bond_burgers import PB_KN
+
+    params = {**CHAIN, "pb_stiffness_scale": 0.01}
+    runner.run("creep", params, out=tmp_path / "c", progress=False)
+    v = json.loads((tmp_path / "c/result.json").read_text())["values"]
+    curve = np.loadtxt(tmp_path / "c/creep.csv", delimiter=",", skiprows=1)
+    t, strain = curve[:, 0], curve[:, 1]
+    k_pb = PB_KN * 0.01 * np.pi * RADIUS**2
+    assert v["parallel_bond_stiffness_N_m"] == pytest.approx(k_pb, rel=1e-12)
+    force = params["stress_Pa"] * v["area_m2"] / v["n_load_layer"]
+    exact = chain_strain_with_parallel_bond(t, v["ramp_lab_s"], force, k_pb)
+    held = t >= v["ramp_lab_s"]
+    err = float(np.max(np.abs(strain[held] - exact[held]) / exact[held]))
+    rise = float(exact[-1] / exact[held][0] - 1.0)
+    print(f"creep: chain with parallel bond x0.01: max rel err after the ramp {err:.2e} (the "
+          f"exact strain rises {rise:.1%} over the hold); timings {timings(tmp_path / 'c')}")
+    assert err < 0.01 and rise > 0.05
 
 
 def test_golden_deck(golden):
