@@ -8,7 +8,9 @@ grows with specimen size.
   breakdown (Pair, Bond, Neigh, Comm, Modify, Output, Other) and the steps a whole test needs.
 - The same on 2 MPI ranks (speed-up; the machine's own 2-process scaling is in engine.json).
 - Size scaling: the built-in mortar cylinder at three sizes, same steps: atom-steps/s and the
-  exponent of wall time per step against atom count.
+  exponent of time per step against atom count, in wall time and in CPU time (loop time x
+  LAMMPS's "% CPU use"): on the shared machine the wall-time exponent mostly measures how the
+  load changed between the runs (docs/scaling.md, "Cost per atom-step against size").
 
 Writes ``bench/uniaxial.json`` and prints a table.
 
@@ -33,6 +35,7 @@ from lmpdem.scenes import get_scene  # noqa: E402
 
 OUT = BENCH / "out"
 _ROW = re.compile(r"^(Pair|Bond|Neigh|Comm|Modify|Output|Other)\s*\|.*\|\s*([\d.]+)\s*$")
+_CPU = re.compile(r"^([\d.]+)% CPU use")
 
 
 def breakdown(log: Path) -> dict[str, float]:
@@ -55,6 +58,15 @@ def specimen() -> Path:
     return folder
 
 
+def cpu_share(log: Path) -> float:
+    """The run loop's CPU share ("N% CPU use") of the first run in a log."""
+    for line in log.read_text().splitlines():
+        m = _CPU.match(line)
+        if m:
+            return float(m.group(1)) / 100.0
+    raise ValueError(f"{log}: no '% CPU use' line")
+
+
 def strain_for(params: dict, steps: int) -> float:
     sc = get_scene("uniaxial")
     prep = sc.prepare(sc.Params.from_mapping(params))
@@ -74,6 +86,7 @@ def timed_run(name: str, params: dict, steps: int, np_: int = 1) -> dict:
             "wall_s": wall, "loop_s": t["lammps_loop"],
             "atom_steps_per_s": atoms * done / t["lammps_loop"],
             "share_outside_run_loop": 1.0 - t["lammps_loop"] / wall,
+            "loop_cpu_share": cpu_share(res.run_dir / "log.lammps"),
             "breakdown_pct": breakdown(res.run_dir / "log.lammps")}
 
 
@@ -97,11 +110,14 @@ def main() -> None:
     n = np.array([s["atoms"] for s in sizes], float)
     per_step = np.array([s["loop_s"] / s["steps"] for s in sizes])
     exponent = float(np.polyfit(np.log(n), np.log(per_step), 1)[0])
+    cpu_step = per_step * np.array([s["loop_cpu_share"] for s in sizes])
+    cpu_exponent = float(np.polyfit(np.log(n), np.log(cpu_step), 1)[0])
     rec = {"ac20_np1": one, "ac20_np2": two, "mpi_speedup_2_ranks": one["loop_s"] / two["loop_s"]
            * two["steps"] / one["steps"],
            "full_test_steps_estimate": full_steps,
            "full_test_wall_s_estimate_np1": full_steps * one["atoms"] / one["atom_steps_per_s"],
            "size_scaling": sizes, "wall_per_step_vs_atoms_exponent": exponent,
+           "cpu_per_step_vs_atoms_exponent": cpu_exponent,
            "target_share_outside_run_loop": 0.05}
     write_record("uniaxial", rec)
     print(f"AC-20 uniaxial: {one['atoms']} atoms, "
@@ -113,7 +129,8 @@ def main() -> None:
     print(f"whole test: about {full_steps:,.0f} steps, "
           f"{rec['full_test_wall_s_estimate_np1'] / 60:.0f} min on 1 rank")
     print("size scaling: " + ", ".join(f"{s['atoms']} atoms {s['atom_steps_per_s'] / 1e6:.2f} M/s"
-                                       for s in sizes) + f"; time/step ~ atoms^{exponent:.2f}")
+                                       for s in sizes)
+          + f"; time/step ~ atoms^{exponent:.2f} (wall), atoms^{cpu_exponent:.2f} (CPU)")
 
 
 if __name__ == "__main__":
