@@ -69,7 +69,7 @@ def test_package_api_is_lazy_and_complete():
 
 
 @pytest.mark.parametrize("scene", ["pour", "uniaxial", "specimen", "triaxial", "creep",
-                                   "dynamic_modulus"])
+                                   "dynamic_modulus", "idt"])
 def test_toml_template_documents_every_parameter_and_reads_back(tmp_path, scene):
     import tomllib
 

@@ -8,6 +8,7 @@ from .biaxial import BiaxialParams, BiaxialScene
 from .compaction import CompactionParams, CompactionScene
 from .creep import CreepParams, CreepScene
 from .dynamic_modulus import DynamicModulusParams, DynamicModulusScene
+from .idt import IdtParams, IdtScene
 from .pour import PourParams, PourScene
 from .specimen import SpecimenParams, SpecimenScene
 from .triaxial import TriaxialParams, TriaxialScene
@@ -15,7 +16,7 @@ from .uniaxial import UniaxialParams, UniaxialScene
 
 SCENES: dict[str, type[Scene]] = {cls.name: cls for cls in (
     PourScene, CompactionScene, SpecimenScene, TriaxialScene, BiaxialScene, UniaxialScene,
-    CreepScene, DynamicModulusScene)}
+    CreepScene, DynamicModulusScene, IdtScene)}
 
 
 def get_scene(name: str) -> Scene:
@@ -31,4 +32,4 @@ __all__ = ["SCENES", "Prepared", "Scene", "get_scene", "PourParams", "PourScene"
            "CompactionParams", "CompactionScene", "SpecimenParams", "SpecimenScene",
            "TriaxialParams", "TriaxialScene", "BiaxialParams", "BiaxialScene",
            "UniaxialParams", "UniaxialScene", "CreepParams", "CreepScene",
-           "DynamicModulusParams", "DynamicModulusScene"]
+           "DynamicModulusParams", "DynamicModulusScene", "IdtParams", "IdtScene"]
