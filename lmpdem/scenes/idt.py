@@ -98,7 +98,9 @@ class IdtParams(Params):
                                        "speed of the upper strip (the standard's 50 mm/min)",
                                        lo=0.0, lo_open=True, hi=1.0)
     rate_speedup: float = param(30.0, doc="factor on the strip speed (viscosities divided by "
-                                "it); bench/idt_ladder.json", lo=1.0, hi=1e7)
+                                "it); on a 20 mm disc 3-300 scatter by +-7 % without a trend, "
+                                "no converged value yet (docs/idt.md, bench/idt_ladder.json)",
+                                lo=1.0, hi=1e7)
     mass_scale: float = param(1.0, doc="factor on all densities", lo=1.0, hi=1e6)
     post_peak_fraction: float = param(0.8, doc="stop when the load < this x its peak, after "
                                       "the peak", lo=0.0, lo_open=True, hi=1.0, hi_open=True)
