@@ -6,7 +6,9 @@ core), each a test run to ``--strain`` (about two thirds of the way to the peak,
 bonded lattice is loaded and the first bonds break). A step is unstable when LAMMPS stops the
 run: the energy guard (kinetic energy above the platen's work), or a bond stretched by more
 than half its length in one step. The record states the measured limit against the bonded
-lattice's critical step (``lmpdem.timestep.lattice_limit``) and the margin of the default step.
+lattice's critical step (``lmpdem.timestep.lattice_limit``) and the margin of the default step;
+each stable trial's stress, broken bonds and modulus at the end strain show what the step does
+to the answer (a trial folder ``dt_<step>`` added by hand, e.g. a smaller step, is read too).
 
 Finished trial runs are kept in ``--out`` and not rerun. Writes ``bench/timestep_limit.json``.
 
@@ -49,7 +51,11 @@ def trial(out: Path, specimen: Path, rate: float, strain: float, dt: float | Non
     row = {"folder": folder.name, "timestep_s": m["derived"]["timestep_used_s"],
            "stable": m.get("status") == "complete",
            "limits": m["timestep"]["limits"], "wall_s": m.get("timings_s", {}).get("lammps")}
-    if not row["stable"]:
+    if row["stable"]:  # what the step does to the answer, at the same strain
+        v = json.loads((folder / "result.json").read_text())["values"]
+        row.update({k: v.get(k) for k in ("final_strain", "final_stress_Pa",
+                                          "broken_bonds_final", "initial_modulus_Pa")})
+    else:
         text = (folder / "log.lammps").read_text() if (folder / "log.lammps").exists() else ""
         err = [ln for ln in text.splitlines() if ln.startswith("ERROR")]
         row["error"] = err[-1] if err else m.get("error", "")
