@@ -157,18 +157,24 @@ def test_bad_input_is_refused_before_running(change, words):
     assert all(w in str(exc.value) for w in words), str(exc.value)
 
 
-def test_a_rigid_aggregate_in_an_end_layer_is_refused(tmp_path):
+def test_a_top_layer_without_mortar_is_refused(tmp_path):
+    """The loading plate is the top layer's mortar spheres (stones there are glued to it): a
+    top layer made only of stone spheres has none and is refused before any run."""
     spec = mortar_cylinder(0.01, 0.02, 0.0025, void_fraction=0.0, lattice="sc")
     lines = spec.data.splitlines()
     k = lines.index("Atoms # bpm/sphere") + 2
-    cols = lines[k].split()
-    cols[2] = "2"  # the first sphere (bottom layer) made an aggregate sphere
-    lines[k] = " ".join(cols)
+    n = int(spec.meta["n_atoms"])
+    z_load = float(spec.meta["z_top_m"]) - 0.0025
+    for i in range(k, k + n):
+        cols = lines[i].split()
+        if float(cols[7]) > z_load:
+            cols[2] = "2"  # every sphere of the top layer made a stone's
+            lines[i] = " ".join(cols)
     folder = tmp_path / "spec"
     folder.mkdir()
     (folder / DATA).write_text("\n".join(lines) + "\n")
     (folder / META).write_text(json.dumps(spec.meta))
     (folder / "bodies.infile").write_text("")
-    with pytest.raises(InputError, match="aggregate sphere") as exc:
+    with pytest.raises(InputError, match="no mortar sphere in its top layer") as exc:
         get_scene("creep").prepare(CreepParams(specimen=str(folder)))
-    assert "bottom (held)" in str(exc.value) and "mortar only" in str(exc.value)
+    assert "4 aggregate spheres" in str(exc.value), str(exc.value)

@@ -47,6 +47,9 @@ MAX_STEPS = 50_000_000
 STRAIN_BAND = (50e-6, 150e-6)
 #: a run frequency above this share of the estimated first axial resonance gets a warning
 INERTIA_SHARE = 0.1
+#: a strain fit whose rms residual is above this share of its amplitude gets a warning (the
+#: response is not one sinusoid: on specimens with stones, contacts that open in tension)
+FIT_RESIDUAL_MAX = 0.03
 
 
 @dataclass(frozen=True)
@@ -63,8 +66,10 @@ class DynamicModulusParams(StressControlParams):
     stress_amplitude_Pa: float = param(0.0, unit="Pa", doc="stress amplitude at every "
                                        "frequency (0: target_strain x the estimate at each "
                                        "frequency)", lo=0.0, hi=1.0e8)
-    seating_fraction: float = param(0.05, doc="seating stress / the sweep's largest amplitude",
-                                    lo=0.0, hi=1.0)
+    seating_fraction: float = param(0.05, doc="seating stress / the sweep's largest amplitude "
+                                    "(at 1 or more the stress stays compressive, as the "
+                                    "standard's haversine: specimens with stones, whose contacts "
+                                    "open in tension)", lo=0.0, hi=2.0)
     run_frequency_hz: float = param(50.0, unit="Hz", doc="the frequency every block runs at "
                                     "(speed-up run_frequency_hz / f, viscosities divided by "
                                     "it), used when rate_speedup = 0; keep it under 0.1 of the "
@@ -168,6 +173,12 @@ class DynamicModulusScene(Scene):
                 f"the run frequency {f_run_max:.4g} Hz is above {INERTIA_SHARE:g} of the "
                 f"specimen's estimated first axial resonance ({f1:.4g} Hz): inertia enters "
                 "|E*| and the phase angle; lower run_frequency_hz or rate_speedup")
+        if s.glue_mode_hz is not None and f_run_max > INERTIA_SHARE * s.glue_mode_hz:
+            warnings.append(
+                f"the run frequency {f_run_max:.4g} Hz is above {INERTIA_SHARE:g} of the lowest "
+                f"mode of a stone on the platens' glue ({s.glue_mode_hz:.4g} Hz, a lower bound): "
+                "the platen's own response may enter; raise platen_glue_scale or lower "
+                "run_frequency_hz")
         for w in warnings:
             log.warning(w)
         ctx = dict(s.context)
@@ -219,6 +230,12 @@ class DynamicModulusScene(Scene):
                                 f"{eps.amplitude * 1e6:.1f} microstrain is outside "
                                 f"{STRAIN_BAND[0] * 1e6:g}-{STRAIN_BAND[1] * 1e6:g}: the elastic "
                                 "estimate is off for this specimen; set stress_amplitude_Pa")
+            if row["strain_fit_rms_rel"] > FIT_RESIDUAL_MAX:
+                warnings.append(f"at {b['frequency_hz']:g} Hz the strain is not sinusoidal (fit "
+                                f"residual {row['strain_fit_rms_rel']:.1%} of its amplitude, "
+                                f"over {FIT_RESIDUAL_MAX:.0%}): the specimen is stiffer in "
+                                "compression than in tension (its stones' contacts open); load "
+                                "in compression only, seating_fraction = 1")
             rows.append(row)
         res: dict[str, Any] = {
             "frequencies": rows, "seating_stress_Pa": d["seating_stress_Pa"],

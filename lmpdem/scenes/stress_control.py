@@ -1,14 +1,20 @@
-"""What ``creep`` and ``dynamic_modulus`` share: a specimen loaded by an axial stress on its
-top layer with its bottom layer held (docs/viscoelastic_tests.md).
+"""What ``creep`` and ``dynamic_modulus`` share: a specimen loaded by an axial stress through a
+top platen, its bottom held by a fixed one (docs/viscoelastic_tests.md).
 
-The load: the spheres whose centres lie within one mortar diameter of the top face (the
-``load`` group) carry ``fix aveforce NULL NULL F/N``: their axial forces are averaged and the
-applied stress's force shared out, so the layer moves as one frictionless, stress-controlled
-platen (equal spheres, equal accelerations); the spheres within one diameter of the bottom face
-(``hold``) are not integrated (a glued, fixed platen). The axial strain is the layer's mean
-axial displacement over the gauge length between the two layers' mean heights. A rigid
-aggregate in either layer cannot be loaded this way: such specimens are refused (a platen the
-scene servo-controls would be needed; not built).
+The top platen is the top layer's mortar spheres (centres within one mortar diameter of the
+top face): ``fix aveforce NULL NULL F/N_m`` averages their axial forces and shares out the
+stress's force, so they move axially as one rigid, frictionless, stress-controlled plate (equal
+spheres, equal accelerations; sideways free). The spheres of rigid aggregates in that layer
+cannot share the average (they move with their bodies): each is glued to the plate by an axial
+spring ``K`` (``platen_glue_scale`` x a bond's instantaneous normal stiffness), whose force
+goes into its body through ``fix rigid`` and whose reaction the plate takes (its added force is
+``(-stress A - sum of the glue forces) / N_m``), so the force on the specimen is the stress's
+exactly at every step. No servo, no platen mass beyond the layer's own spheres: nothing of the
+platen's resonates below the lattice's own modes. The bottom platen: the bottom layer's mortar
+spheres are not integrated, its aggregate spheres are tied to their places by the same springs
+(``fix spring/self``, all directions). The axial strain is the plate's displacement over the
+gauge length between the two layers' mortar spheres' mean heights. A top layer without a
+mortar sphere has no plate and is refused.
 
 Example:
     >>> from lmpdem.scenes.stress_control import elastic_estimate_Pa
@@ -41,7 +47,7 @@ from ..params import Params, param
 from ..specimen.datafile import atoms_table
 from ..specimen.folder import SpecimenFiles, load_specimen, mortar_density
 from ..specimen.mortar import mortar_cylinder
-from ..timestep import TimestepChoice, propose
+from ..timestep import Limit, TimestepChoice, propose, rigid_contact_limit
 from ..viscoelastic import bond_complex_stiffness
 from .uniaxial import body_contact_limit, bond_lattice_limit
 
@@ -87,6 +93,11 @@ class StressControlParams(Params):
                                      lo=0.0, lo_open=True)
     above_critical_step: bool = param(False, doc="run a time step above the computed critical "
                                       "step (refused otherwise): stability studies only")
+    platen_glue_scale: float = param(1.0, doc="stiffness of the springs that glue the end "
+                                     "layers' aggregate spheres to the platens, per sphere, as a "
+                                     "factor on a bond's instantaneous normal stiffness (Kmn + "
+                                     "the parallel bond's); the time step accounts for it",
+                                     lo=0.1, hi=1000.0)
     thermo_every: int = param(1000, doc="steps between thermo lines", lo=1)
 
 
@@ -120,6 +131,10 @@ class Setup:
     k_pb_N_m: float
     density_bulk_kg_m3: float
     context: dict[str, Any]
+    glue_N_m: float = 0.0             # the platens' spring per end-layer sphere
+    n_load_aggregate: int = 0         # aggregate spheres glued to the top platen
+    n_hold_aggregate: int = 0         # aggregate spheres glued to the bottom platen
+    glue_mode_hz: float | None = None  # the lowest glued stone's axial mode on its glue alone
 
     def modulus_estimate_Pa(self, omega_lab_rad_s: float) -> float:
         """|E*| estimate at a lab angular frequency (math.inf: the instantaneous modulus)."""
@@ -168,12 +183,13 @@ def contact_lines(mats: Materials, p: StressControlParams, speedup: float) -> li
 
 
 def setup(p: StressControlParams, scene: str, title: str) -> Setup:
-    """The specimen, its end layers, bond coefficients and time step (the bonded lattice's
-    limit and the rigid bodies' on their slip contacts, as the uniaxial test's).
+    """The specimen, its end layers and the platens, bond coefficients and time step (the
+    bonded lattice's limit with the glue's stiffness on the top plate, and the rigid bodies' on
+    their slip contacts and the platens' glue springs).
 
     Raises:
-        InputError: an aggregate sphere in an end layer, an empty layer, or a time step above
-            the critical step.
+        InputError: an empty end layer, a top layer without mortar spheres, or a time step
+            above the critical step.
     """
     spec = _specimen(p)
     meta = spec.meta
@@ -186,34 +202,46 @@ def setup(p: StressControlParams, scene: str, title: str) -> Setup:
     z_top, z_bot = float(meta["z_top_m"]), float(meta["z_bottom_m"])
     load_z, hold_z = z_top - LAYER_DEPTH_D * d, z_bot + LAYER_DEPTH_D * d
     in_load, in_hold = z > load_z, z < hold_z
+    mortar = types == 1
     where = p.specimen or "the built-in mortar cylinder"
     for name, mask in (("top (loaded)", in_load), ("bottom (held)", in_hold)):
-        n_agg = int(np.sum(mask & (types == 2)))
-        if n_agg:
-            raise InputError(
-                f"{where} has {n_agg} aggregate sphere(s) in its {name} layer (centres within "
-                f"{LAYER_DEPTH_D:g} mortar diameter = {d:g} m of the face): the stress is "
-                "applied to that layer's mortar spheres and a rigid aggregate cannot share it "
-                "(no servo-controlled platen yet, docs/viscoelastic_tests.md); use a specimen "
-                "whose end layers are mortar only, e.g. the built-in mortar cylinder "
-                "(specimen = \"\").")
         if not np.any(mask):
             raise InputError(f"{where} has no sphere in its {name} layer; its z_top_m / "
                              "z_bottom_m in specimen.json do not match its spheres.")
-    gauge = float(z[in_load].mean() - z[in_hold].mean())
+    if not np.any(in_load & mortar):
+        raise InputError(
+            f"{where} has no mortar sphere in its top layer (centres within "
+            f"{LAYER_DEPTH_D:g} mortar diameter = {d:g} m of the face; "
+            f"{int(in_load.sum())} aggregate spheres): the loading plate is made of that "
+            "layer's mortar spheres, the stones glued to it; use a specimen with mortar at its "
+            "top face (another specimen_seed or height).")
+    n_load, n_hold = int(np.sum(in_load & mortar)), int(np.sum(in_hold & mortar))
+    n_load_agg = int(np.sum(in_load & ~mortar))
+    n_hold_agg = int(np.sum(in_hold & ~mortar))
+    # the platens' planes: the end layers' mortar spheres' mean heights (the bottom's from all
+    # its spheres when it has no mortar)
+    z_hold = z[in_hold & mortar] if n_hold else z[in_hold]
+    gauge = float(z[in_load & mortar].mean() - z_hold.mean())
     coeffs = burgers_bond_coeffs(mats, r, r)
     for k in ("pb_kn", "pb_ks"):
         coeffs[k] = coeffs[k] * p.pb_stiffness_scale
     k_pb = coeffs["pb_kn"] * math.pi * (coeffs["lambda"] * r) ** 2
+    glue = p.platen_glue_scale * (coeffs["Kmn"] + k_pb)
     m_sphere = rho * 4.0 / 3.0 * math.pi * r**3
     # the method's contacts only: no Hertz contact acts, so no Rayleigh step (a Hertz
-    # contact's); the bonded lattice's and the rigid bodies' slip contacts' limits
-    limits = [bond_lattice_limit(coeffs, mats, m_sphere, r, str(meta.get("lattice", "fcc")),
-                                 p.restitution, "method")]
+    # contact's); the bonded lattice's and the rigid bodies' slip contacts' limits, each with
+    # the glue springs added where they act
+    lattice = bond_lattice_limit(coeffs, mats, m_sphere, r, str(meta.get("lattice", "fcc")),
+                                 p.restitution, "method")
+    limits = [lattice]
+    if n_load_agg:
+        limits = [plate_limit(lattice, n_load_agg * glue, n_load * m_sphere)]
     if spec.infile is not None:
         body = body_contact_limit(spec.data, spec.infile, mats)
-        if body is not None:
-            limits.append(body)
+        on_glue = glue_limit(atoms, in_load | in_hold, spec.infile, glue)
+        both = combined_limit(body, on_glue)
+        if both is not None:
+            limits.append(both)
     ts = propose(limits, p.timestep_s)
     dt = ts.dt_s * (p.timestep_factor if p.timestep_s is None else 1.0)
     binding = min(limits, key=lambda lim: lim.bound_s)
@@ -226,28 +254,107 @@ def setup(p: StressControlParams, scene: str, title: str) -> Setup:
             "study sets above_critical_step=true).")
     H, D = float(meta["height_m"]), float(meta["diameter_m"])
     volume = math.pi * D**2 / 4.0 * H
-    mass = float(np.sum(types == 1)) * m_sphere
+    mass = float(np.sum(mortar)) * m_sphere
     if spec.infile is not None:
-        rows = [ln.split() for ln in spec.infile.splitlines()
-                if ln.strip() and not ln.lstrip().startswith("#") and len(ln.split()) >= 11]
-        mass += sum(float(row[1]) for row in rows)
+        mass += float(_infile_rows(spec.infile)[:, 1].sum())
     has_bodies = spec.infile is not None
     ctx: dict[str, Any] = {
         "scene": scene, "title": title, "lmpdem_version": __version__,
         "has_bodies": has_bodies, "comm_cutoff_m": 2.5 * d, "skin_m": 0.1 * d,
         "timestep_s": dt, "max_contacts": p.max_contacts,
-        "load_z_m": load_z, "hold_z_m": hold_z, "n_load": int(in_load.sum()),
+        "load_z_m": load_z, "hold_z_m": hold_z, "n_load": n_load,
+        "n_load_aggregate": n_load_agg, "n_hold_aggregate": n_hold_agg, "glue_N_m": glue,
         "area_m2": math.pi * D**2 / 4.0, "gauge_m": gauge,
         "intact_bond_sum": 2 * int(meta["n_bonds"]), "thermo_every": p.thermo_every,
     }
-    return Setup(spec, meta, mats, coeffs, ts, dt, int(in_load.sum()), int(in_hold.sum()),
-                 load_z, hold_z, gauge, math.pi * D**2 / 4.0, k_pb, mass / volume, ctx)
+    mode = (glue_mode_hz(atoms, in_load | in_hold, spec.infile, glue)
+            if spec.infile is not None else None)
+    return Setup(spec, meta, mats, coeffs, ts, dt, n_load, n_hold, load_z, hold_z, gauge,
+                 math.pi * D**2 / 4.0, k_pb, mass / volume, ctx, glue, n_load_agg, n_hold_agg,
+                 mode)
+
+
+def glue_mode_hz(atoms: np.ndarray, glued: np.ndarray, infile: str, glue_N_m: float
+                 ) -> float | None:
+    """The lowest axial frequency of a glued stone on its glue springs alone, ``sqrt(n K / M)
+    / 2 pi`` over the bodies with ``n`` spheres in an end layer: a lower bound of the platens'
+    own modes (the stones' bonds to the mortar stiffen them), to be kept well above the run
+    frequency. None if no stone is glued."""
+    table = _infile_rows(infile)
+    agg = glued & (atoms[:, 2] == 2)
+    if not agg.any() or not len(table):
+        return None
+    mass = dict(zip(table[:, 0].astype(int), table[:, 1], strict=True))
+    ids, counts = np.unique(atoms[agg, 1].astype(int), return_counts=True)
+    return float(min(math.sqrt(n * glue_N_m / mass[b]) for b, n in zip(ids, counts,
+                                                                       strict=True))
+                 / (2.0 * math.pi))
+
+
+def plate_limit(lattice: Limit, glue_N_m: float, plate_kg: float) -> Limit:
+    """The bonded lattice's critical step with the top plate on the stones' glue springs: the
+    plate (the layer's mortar spheres, moving as one) gains ``glue_N_m`` (all its springs) on
+    its mass ``plate_kg``, so by Weyl's inequality its highest ``omega^2`` is at most the
+    lattice's plus ``glue / plate mass``."""
+    w2 = (2.0 / lattice.bound_s) ** 2 + glue_N_m / plate_kg
+    bound = 2.0 / math.sqrt(w2)
+    return Limit(lattice.name + " with the top plate's glue", bound * lattice.dt_s /
+                 lattice.bound_s, bound, lattice.rule + f"; + glue {glue_N_m:.3g} N/m on the "
+                 f"plate's {plate_kg:.3g} kg (omega^2 added)")
+
+
+def combined_limit(a: Limit | None, b: Limit | None) -> Limit | None:
+    """Two limits of the same bodies on springs that act together: their ``omega^2`` add
+    (``1/bound^2`` adds), the safety share the smaller of the two."""
+    if a is None or b is None:
+        return a or b
+    bound = 1.0 / math.sqrt(a.bound_s**-2 + b.bound_s**-2)
+    share = min(a.dt_s / a.bound_s, b.dt_s / b.bound_s)
+    return Limit(f"{a.name} and {b.name}", share * bound, bound,
+                 f"omega^2 added: {a.rule}; {b.rule}")
+
+
+def _infile_rows(infile: str) -> np.ndarray:
+    """The bodies of a ``fix rigid`` infile: id, mass, centre (3), inertia (6) per row."""
+    rows = [ln.split()[:11] for ln in infile.splitlines()
+            if ln.strip() and not ln.lstrip().startswith("#") and len(ln.split()) >= 11]
+    return np.array(rows, float).reshape(-1, 11)
+
+
+def glue_limit(atoms: np.ndarray, glued: np.ndarray, infile: str, glue_N_m: float
+               ) -> Limit | None:
+    """The critical step of the rigid aggregates on the platens' glue springs: each body's
+    six rigid modes on a spring ``glue_N_m`` (in every direction: the bottom's ties are; the
+    top's act axially only, so this is the safe side) at each of its spheres in an end layer,
+    the plates held still (:func:`lmpdem.timestep.rigid_contact_limit`). None if no body has a
+    sphere there."""
+    table = _infile_rows(infile)
+    agg = glued & (atoms[:, 2] == 2)
+    if not agg.any() or not len(table):
+        return None
+    index = {int(b): k for k, b in enumerate(table[:, 0])}
+    masses, com = table[:, 1], table[:, 2:5]
+    ixx, iyy, izz, ixy, ixz, iyz = table[:, 5:11].T
+    inertias = np.stack([np.stack([ixx, ixy, ixz], 1), np.stack([ixy, iyy, iyz], 1),
+                         np.stack([ixz, iyz, izz], 1)], 1)
+    levers: list[list[np.ndarray]] = [[] for _ in masses]
+    for row in atoms[agg]:
+        b = index[int(row[1])]
+        levers[b].append(row[5:8] - com[b])
+    arms = [np.array(x).reshape(-1, 3) for x in levers]
+    normals = [np.tile([0.0, 0.0, 1.0], (len(x), 1)) for x in arms]
+    return rigid_contact_limit("rigid bodies on the platens' glue springs", masses, inertias,
+                               arms, normals, glue_N_m, glue_N_m)
 
 
 def setup_values(s: Setup) -> dict[str, Any]:
     """What a result reports about the specimen and its loading."""
     return {"n_atoms": int(s.meta["n_atoms"]), "n_bonds": int(s.meta["n_bonds"]),
-            "n_load_layer": s.n_load, "n_hold_layer": s.n_hold, "gauge_length_m": s.gauge_m,
+            "n_load_layer": s.n_load, "n_hold_layer": s.n_hold,  # the layers' mortar spheres
+            "gauge_length_m": s.gauge_m,
             "area_m2": s.area_m2, "timestep_s": s.dt_s,
             "resonance_estimate_hz": s.resonance_hz(),
-            "parallel_bond_stiffness_N_m": s.k_pb_N_m}
+            "parallel_bond_stiffness_N_m": s.k_pb_N_m,
+            "platen": {"glue_stiffness_N_m": s.glue_N_m, "glue_mode_hz": s.glue_mode_hz,
+                       "aggregate_spheres_top": s.n_load_aggregate,
+                       "aggregate_spheres_bottom": s.n_hold_aggregate}}
