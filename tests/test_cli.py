@@ -33,6 +33,21 @@ def test_deck_writes_a_folder_without_running(tmp_path):
     assert (tmp_path / "d" / "in.lmp").exists()
 
 
+@pytest.mark.parametrize("value, blocks", [("25", 1), ("0.5", 1), ("25,1", 2)])
+def test_one_frequency_given_as_a_number_is_a_one_frequency_sweep(tmp_path, value, blocks):
+    """``--set frequencies_hz=25`` reads as the number 25: a sweep of that one frequency (not
+    refused as "must be a string"); the manifest keeps it as text, so it prepares the same."""
+    r = _run("deck", "dynamic_modulus", "--out", str(tmp_path / "d"), "--set",
+             f"frequencies_hz={value}", "--set", "diameter_m=0.01", "--set", "height_m=0.02",
+             "--set", "lattice=sc", "--set", "void_fraction=0")
+    assert r.returncode == 0, r.stderr
+    man = json.loads((tmp_path / "d" / "manifest.json").read_text())
+    assert man["parameters"]["frequencies_hz"] == value
+    deck = (tmp_path / "d" / "in.lmp").read_text()
+    assert sum(line.startswith("run ") for line in deck.splitlines()) == blocks
+    assert f"# {float(value.split(',')[0])!r} Hz: run at" in deck
+
+
 @pytest.mark.parametrize("args, words", [
     (["run", "nosuch", "--out", "{o}"], ["unknown scene 'nosuch'", "pour"]),
     (["run", "pour", "--out", "{o}", "--config", "{missing}"], ["does not exist"]),

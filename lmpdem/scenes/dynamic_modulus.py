@@ -83,6 +83,14 @@ class DynamicModulusParams(StressControlParams):
     points_per_cycle: int = param(40, doc="samples per cycle written and fitted", lo=8,
                                   hi=100_000)
 
+    def __post_init__(self) -> None:
+        # one frequency given as a number (`--set frequencies_hz=25`, TOML `frequencies_hz =
+        # 25`) is a one-frequency sweep: kept as its text so the manifest reads back the same
+        f = self.frequencies_hz
+        if isinstance(f, int | float) and not isinstance(f, bool):
+            object.__setattr__(self, "frequencies_hz", repr(f))
+        super().__post_init__()
+
 
 def parse_frequencies(text: str) -> tuple[float, ...]:
     """``"25,10,5"`` -> ``(25.0, 10.0, 5.0)``; each must be a number in (0, 1000] Hz.
