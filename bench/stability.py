@@ -129,6 +129,98 @@ def assess_packing(run_dir: Path) -> dict[str, Any]:
     return out
 
 
+def assess_stress_control(run_dir: Path) -> dict[str, Any]:
+    """``creep`` / ``dynamic_modulus``: finite thermo, the kinetic energy below twice the work
+    bound of the load (max |stress| x area x the largest platen travel) and |strain| below
+    10 % (the loads are of 1e-4 strain on the default materials, 2 % on a mortar 100x
+    softer)."""
+    from lmpdem.runner import Result
+
+    res = Result.load(run_dir)
+    thermo = [t for t in res.thermo() if "c_kinetic" in t]
+    ke = np.concatenate([t["c_kinetic"] for t in thermo])
+    stress = np.concatenate([t["v_stress"] for t in thermo])
+    strain = np.concatenate([t["v_strain"] for t in thermo])
+    finite = bool(all(np.all(np.isfinite(c)) for t in thermo for c in t.values()))
+    v = res.values
+    travel = float(np.max(np.abs(strain))) * v["gauge_length_m"] if strain.size else 0.0
+    bound = 2.0 * float(np.max(np.abs(stress))) * v["area_m2"] * travel if stress.size else 0.0
+    ke_max = float(np.max(ke)) if ke.size else 0.0
+    out = {"finite": finite, "ke_max_J": ke_max, "work_bound_J": bound,
+           "ke_over_bound": ke_max / bound if bound > 0 else None,
+           "strain_max": float(np.max(np.abs(strain))) if strain.size else None,
+           "broken_bonds": v.get("broken_bonds_final"), "timestep_s": v["timestep_s"],
+           "steps": v["steps"], "binding_limit": res.manifest["timestep"]["binding"],
+           "warning": v.get("warning"), "wall_s": res.manifest["timings_s"].get("lammps")}
+    if "frequencies" in v:
+        out["dynamic_modulus_Pa"] = [r["dynamic_modulus_Pa"] for r in v["frequencies"]]
+        out["phase_angle_deg"] = [r["phase_angle_deg"] for r in v["frequencies"]]
+    else:
+        out["compliance_final_1_Pa"] = v["compliance_final_1_Pa"]
+    ok = finite and (bound <= 0 or ke_max <= bound) and (out["strain_max"] or 0.0) < 0.1
+    out["outcome"] = "stable" if ok else "unstable"
+    return out
+
+
+def stress_control_cases(tiny: bool, mats: Path, specimen: str | None) -> list[dict[str, Any]]:
+    """The uniaxial table's stiff and extreme cases for ``creep`` and ``dynamic_modulus``: the
+    10 mm mortar cylinder (2 mm spheres) at tiny scale, a short hold / one frequency."""
+    base = ({"diameter_m": 0.01, "height_m": 0.01, "fill_diameter_m": 0.002} if tiny else
+            {"diameter_m": 0.02, "height_m": 0.02})
+    load = {"creep": {"hold_time_s": 1.0, "curve_points": 100},
+            "dynamic_modulus": {"frequencies_hz": "25", "cycles": 2, "fit_cycles": 1}}
+    variants: list[tuple[str, str, dict[str, Any], dict[str, str]]] = [
+        ("reference", "the scene's defaults", {}, {}),
+        ("small_fill", "fill spheres 1 mm", {"diameter_m": 0.008, "height_m": 0.008,
+                                             "fill_diameter_m": 0.001}, {}),
+        ("rate_1e5", "rate_speedup 1e5", {"rate_speedup": 1e5},
+         {"dynamic_modulus": "stopped before the run (steps per cycle)"}),
+        ("rate_1e7", "rate_speedup 1e7", {"rate_speedup": 1e7},
+         {"dynamic_modulus": "stopped before the run (steps per cycle)"}),
+        ("rate_1", "rate_speedup 1 (lab time): creep held 100 s; dynamic_modulus 25 and 0.1 Hz, "
+         "6 cycles each",
+         {"rate_speedup": 1.0}, {"creep": "stopped before the run (steps)",
+                                 "dynamic_modulus": "stopped before the run (steps)"}),
+        ("viscous_x1e4", "Burger's dashpots C x1e4", {"materials": str(write_materials(
+            mats / "viscous_x1e4.toml", {"burgers.*.C_*": 1e4}))}, {}),
+        ("soft_burgers_x1e-3", "Burger's springs K x1e-3", {"materials": str(write_materials(
+            mats / "soft_x1e-3.toml", {"burgers.*.K_*": 1e-3}))}, {}),
+        ("soft_viscous", "Burger's K x1e-3 and C x1e-3 (fast, soft)", {
+            "materials": str(write_materials(mats / "soft_fast.toml",
+                                             {"burgers.*.K_*": 1e-3, "burgers.*.C_*": 1e-3}))},
+         {}),
+        ("stiff_burgers_x1e3", "Burger's springs K x1e3 (stiffer than the parallel bond)", {
+            "materials": str(write_materials(mats / "stiff_x1e3.toml",
+                                             {"burgers.*.K_*": 1e3}))}, {}),
+        ("soft_mortar_E_x1e-2", "mortar E x1e-2 (parallel bond and contacts)", {
+            "materials": str(write_materials(mats / "soft_mortar.toml", {"mortar.E": 1e-2}))},
+         {}),
+        ("timestep_x8", "timestep_factor 8, above_critical_step", {
+            "timestep_factor": 8.0, "above_critical_step": True},
+         {"creep": "stopped during the run", "dynamic_modulus": "stopped during the run"}),
+        ("timestep_x8_refused", "timestep_factor 8 without above_critical_step",
+         {"timestep_factor": 8.0}, {"creep": "stopped before the run (time step)",
+                                    "dynamic_modulus": "stopped before the run (time step)"}),
+    ]
+    if specimen:
+        variants.append(("stones_at_faces", "a specimen with stones in both end layers "
+                         "(the platen's glue)", {"specimen": specimen}, {}))
+    out = []
+    for scene in ("creep", "dynamic_modulus"):
+        for name, what, change, expect in variants:
+            params = {**base, **load[scene], **change}
+            if name == "rate_1":
+                params = {**base, "rate_speedup": 1.0, **(
+                    {"hold_time_s": 100.0} if scene == "creep" else
+                    {"frequencies_hz": "25,0.1"})}
+            if scene == "dynamic_modulus" and name.startswith("stones"):
+                params["seating_fraction"] = 1.0
+            out.append({"name": f"{scene}_{name}", "what": what, "scene": scene,
+                        "params": params, "expect": expect.get(scene, "stable"),
+                        "assess": assess_stress_control})
+    return out
+
+
 def attempt(scene: str, params: dict[str, Any], run_dir: Path,
             assess: Callable[[Path], dict[str, Any]]) -> dict[str, Any]:
     """Run one case; classify it (stable / stopped / unstable)."""
@@ -211,7 +303,7 @@ def cases(scale: str, work: Path, specimen: str | None) -> list[dict[str, Any]]:
             "initial_solid_fraction": 0.15, "servo_strain_rate_per_s": 20.0})
     add("sar_3.5_triaxial", "SAR 3.5 ellipsoid clumps (11 spheres), limestone E, 10 MPa",
         "triaxial", tri, "stable", assess_packing)
-    return out
+    return out + stress_control_cases(tiny, mats, specimen)
 
 
 def run_all(scale: str, work: Path, specimen: str | None,
@@ -257,7 +349,10 @@ def main() -> int:
         extra = (r.get("message") or "").splitlines()[0][:110] if r["outcome"] == "stopped" else (
             f"KE/W {r.get('ke_over_work')}, peak {r.get('peak_stress_Pa')}, "
             f"dt {r.get('timestep_s')}"
-            if "ke_over_work" in r else f"porosity {r.get('porosity')}")
+            if "ke_over_work" in r else
+            f"KE/bound {r.get('ke_over_bound')}, strain max {r.get('strain_max')}, "
+            f"dt {r.get('timestep_s')}" if "ke_over_bound" in r else
+            f"porosity {r.get('porosity')}")
         print(f"{r['name']:<22} {r['outcome']:<9} {extra}")
     return 0
 

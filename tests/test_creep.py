@@ -139,6 +139,19 @@ def test_creep_of_a_chain_lattice_with_the_parallel_bond(tmp_path):
     assert err < 0.01 and rise > 0.05
 
 
+@pytest.mark.engine
+def test_a_blow_up_is_stopped_by_the_energy_guard(tmp_path):
+    """At 8x the proposed step (allowed by above_critical_step) the creep run blows up; the
+    deck's guard (kinetic energy against the load's work) stops it with what to change."""
+    from lmpdem.errors import EngineError
+
+    params = {"diameter_m": 0.01, "height_m": 0.01, "fill_diameter_m": 0.002,
+              "hold_time_s": 1.0, "timestep_factor": 8.0, "above_critical_step": True}
+    with pytest.raises(EngineError) as exc:
+        runner.run("creep", params, out=tmp_path / "c", progress=False)
+    assert "fix-id blowup" in str(exc.value) and "Lower the time step" in str(exc.value)
+
+
 def test_golden_deck(golden):
     golden("creep_chain.lmp", get_scene("creep").prepare(CreepParams(**CHAIN)).deck)
 

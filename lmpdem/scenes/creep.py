@@ -84,7 +84,9 @@ class CreepScene(Scene):
         ctx.update({"contact_lines": contact_lines(s.mats, p, S),
                     "bond_coeff_lines": s.bond_lines(S), "stress_Pa": p.stress_Pa,
                     "ramp_s": ramp_run, "ramp_twice_s": 2.0 * ramp_run, "steps": steps,
-                    "print_every": every, "curve_file": CURVE})
+                    "print_every": every, "curve_file": CURVE,
+                    "stress_max_Pa": p.stress_Pa, "guard_every": every,
+                    "work_scale_J": p.stress_Pa * s.area_m2 * s.gauge_m})
         files: dict[str, str | bytes] = {**s.spec.files()}
         deck = render("creep.lmp.j2", ctx)
         derived = {"specimen": s.meta, "setup": setup_values(s), "rate_speedup": S,

@@ -192,7 +192,9 @@ class DynamicModulusScene(Scene):
         ctx = dict(s.context)
         ctx.update({"contact_lines": blocks[0]["contact_lines"],
                     "bond_coeff_lines": blocks[0]["bond_coeff_lines"], "blocks": blocks,
-                    "curve_file": CURVE})
+                    "curve_file": CURVE, "stress_max_Pa": seat + max(amps),
+                    "guard_every": min(b["print_every"] for b in blocks),
+                    "work_scale_J": (seat + max(amps)) * s.area_m2 * s.gauge_m})
         deck = render("dynamic_modulus.lmp.j2", ctx)
         keep = ("frequency_hz", "speedup", "run_frequency_hz", "amplitude_Pa",
                 "modulus_estimate_Pa", "start_step", "steps", "print_every", "ramp_run_s")
