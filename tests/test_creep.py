@@ -99,6 +99,8 @@ def test_creep_of_a_chain_lattice_matches_the_exact_burgers_creep(tmp_path):
     held = t >= v["ramp_lab_s"]
     exact = chain_strain(t[held], v["ramp_lab_s"], force)
     err = float(np.max(np.abs(strain[held] - exact) / exact))
+    gauge_err = float(np.max(np.abs(curve[held, 5] - exact) / exact))
+    assert gauge_err < 0.01  # between the gauge points the chain strains as between the platens
     assert np.allclose(J, strain / CHAIN["stress_Pa"], rtol=1e-9)
     # the macro Burger's parameters of the chain: one bond's, times d N_columns / A
     per_area = 2.0 * RADIUS * v["n_load_layer"] / v["area_m2"]
@@ -109,7 +111,8 @@ def test_creep_of_a_chain_lattice_matches_the_exact_burgers_creep(tmp_path):
     print(f"creep: chain {v['n_atoms']} spheres, {len(t)} points, rate_speedup "
           f"{CHAIN['rate_speedup']:g}: max rel err after the ramp {err:.2e}; Burger's fit "
           + ", ".join(f"{k} {e:+.2e}" for k, e in fit_err.items())
-          + f", rms {fit['rms_residual_rel']:.1e}; timings {timings(tmp_path / 'c')}")
+          + f", rms {fit['rms_residual_rel']:.1e}; gauge points max rel err {gauge_err:.2e}; "
+          f"timings {timings(tmp_path / 'c')}")
     assert err < 0.01
     assert all(abs(e) < 0.01 for e in fit_err.values())
     assert fit["rms_residual_rel"] < 1e-3

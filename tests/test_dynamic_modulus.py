@@ -80,6 +80,13 @@ def test_modulus_and_phase_of_a_chain_lattice_match_the_bond(tmp_path):
               f"{row['strain_amplitude'] * 1e6:.1f} microstrain")
         worst_e, worst_p = max(worst_e, abs(e_err)), max(worst_p, abs(p_err))
         assert 50e-6 <= row["strain_amplitude"] <= 150e-6
+        # between the gauge points (a quarter and three quarters of the height) the chain
+        # strains as between the platens
+        g_err = row["dynamic_modulus_gauge_Pa"] / (abs(k) * per_area) - 1.0
+        g_p = row["phase_angle_gauge_deg"] - math.degrees(np.angle(k))
+        print(f"dynamic_modulus: gauge points {row['frequency_hz']:g} Hz: |E*| err "
+              f"{g_err:+.2e}, phase err {g_p:+.4f} deg")
+        assert abs(g_err) < 0.02 and abs(g_p) < 1.0
     t = json.loads((tmp_path / "d/manifest.json").read_text())["timings_s"]
     print(f"dynamic_modulus: worst |E*| {worst_e:.2e}, phase {worst_p:.4f} deg; {v['steps']} "
           f"steps; timings " + ", ".join(f"{k} {x:.2f} s" for k, x in t.items()

@@ -57,12 +57,16 @@ def test_dynamic_modulus_runs_on_a_specimen_with_stones_at_its_faces(stony, tmp_
         print(f"platen: dynamic_modulus {r['frequency_hz']:g} Hz: |E*| "
               f"{r['dynamic_modulus_Pa'] / 1e6:.2f} MPa, phase {r['phase_angle_deg']:.2f} deg, "
               f"strain amplitude {r['strain_amplitude'] * 1e6:.1f} microstrain, fit residual "
-              f"{r['strain_fit_rms_rel']:.1e}")
+              f"{r['strain_fit_rms_rel']:.1e}; between the gauge points |E*| "
+              f"{r['dynamic_modulus_gauge_Pa'] / 1e6:.2f} MPa, phase "
+              f"{r['phase_angle_gauge_deg']:.2f} deg")
     print(f"platen: dynamic_modulus {v['steps']} steps, dt {v['timestep_s']:.3g} s; timings "
           f"{_timings(tmp_path / 'd')}")
     moduli = [r["dynamic_modulus_Pa"] for r in rows]
     assert all(math.isfinite(e) and e > 0 for e in moduli)
     assert moduli[0] > moduli[1] > moduli[2]  # 25 Hz, 1 Hz, 0.1 Hz
+    gauge = [r["dynamic_modulus_gauge_Pa"] for r in rows]
+    assert all(math.isfinite(e) and e > 0 for e in gauge) and gauge[0] > gauge[1] > gauge[2]
     assert all(0.0 < r["phase_angle_deg"] < 90.0 for r in rows)
     assert all(r["strain_fit_rms_rel"] < 0.03 for r in rows)
     assert v["broken_bonds_final"] == 0
@@ -78,9 +82,12 @@ def test_creep_runs_on_a_specimen_with_stones_at_its_faces(stony, tmp_path):
     t, strain = curve[:, 0], curve[:, 1]
     held = t >= v["ramp_lab_s"]
     print(f"platen: creep at {params['stress_Pa']:g} Pa: strain {v['strain_at_hold_start']:.4e} "
-          f"at the hold's start, {v['strain_final']:.4e} after {v['time_final_s']:.3g} s; "
+          f"at the hold's start, {v['strain_final']:.4e} after {v['time_final_s']:.3g} s "
+          f"(between the gauge points {v['gauge_strain_at_hold_start']:.4e}, "
+          f"{v['gauge_strain_final']:.4e}); "
           f"{v['steps']} steps; timings {_timings(tmp_path / 'c')}")
     assert np.all(np.isfinite(strain)) and v["strain_at_hold_start"] > 0
+    assert v["gauge_strain_final"] > v["gauge_strain_at_hold_start"] > 0
     assert v["strain_final"] > 1.005 * v["strain_at_hold_start"]  # it creeps (0.8 %)
     # after the ramp the strain grows; what rings on it is under 1e-3 of it
     h = strain[held]

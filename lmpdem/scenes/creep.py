@@ -117,6 +117,9 @@ class CreepScene(Scene):
             "ramp_lab_s": d["ramp_lab_s"],
             "strain_at_hold_start": float(strain[held][0]) if held.any() else float("nan"),
             "strain_final": float(strain[-1]), "compliance_final_1_Pa": float(J[-1]),
+            "gauge_strain_at_hold_start": (float(curve[held, 5][0]) if held.any()
+                                           else float("nan")),
+            "gauge_strain_final": float(curve[-1, 5]),
             "time_final_s": float(t_lab[-1]), "broken_bonds_final": int(curve[-1, 4]),
             "points": int(len(curve)), "steps": int(d["steps"]),
             "time_scaling": {"rate_speedup": S, "viscosity_scale": 1.0 / S,
@@ -131,18 +134,20 @@ class CreepScene(Scene):
             res["burgers_fit"] = None
         if warnings:
             res["warning"] = "; ".join(warnings)
-        csv = ["time_s,strain,stress_Pa,compliance_1_Pa,broken_bonds"]
-        csv += [f"{t:.10g},{e:.10g},{sg:.10g},{j:.10g},{int(b)}"
-                for t, e, sg, j, b in zip(t_lab, strain, curve[:, 2], J, curve[:, 4], strict=True)]
+        csv = ["time_s,strain,stress_Pa,compliance_1_Pa,broken_bonds,gauge_strain"]
+        csv += [f"{t:.10g},{e:.10g},{sg:.10g},{j:.10g},{int(b)},{g:.10g}"
+                for t, e, sg, j, b, g in zip(t_lab, strain, curve[:, 2], J, curve[:, 4],
+                                             curve[:, 5], strict=True)]
         return Outcome(res, files={"creep.csv": "\n".join(csv) + "\n"},
                        figures={"creep.png": creep_figure(t_lab, J, res)})
 
 
 def read_curve(path: Path) -> np.ndarray:
-    """The creep file: columns step, run time (s), stress (Pa), strain, broken bonds."""
+    """The creep file: columns step, run time (s), stress (Pa), strain (the platens'), broken
+    bonds, strain between the gauge points."""
     if not path.is_file():
-        return np.zeros((0, 5))
-    return np.loadtxt(path, comments="#", ndmin=2).reshape(-1, 5)
+        return np.zeros((0, 6))
+    return np.loadtxt(path, comments="#", ndmin=2).reshape(-1, 6)
 
 
 def creep_figure(t_lab: np.ndarray, J: np.ndarray, res: dict[str, Any]) -> Any:

@@ -224,14 +224,20 @@ class DynamicModulusScene(Scene):
             w = 2.0 * math.pi * f_run
             sig = fit_sinusoid(win[:, 2], win[:, 3], w)
             eps = fit_sinusoid(win[:, 2], win[:, 4], w)
+            gauge = fit_sinusoid(win[:, 2], win[:, 6], w)
             phase = math.degrees(sig.phase_rad - eps.phase_rad)
             phase = (phase + 180.0) % 360.0 - 180.0
+            phase_gauge = math.degrees(sig.phase_rad - gauge.phase_rad)
+            phase_gauge = (phase_gauge + 180.0) % 360.0 - 180.0
             row = {"frequency_hz": b["frequency_hz"], "speedup": b["speedup"],
                    "run_frequency_hz": f_run,
                    "dynamic_modulus_Pa": sig.amplitude / eps.amplitude,
                    "phase_angle_deg": phase, "stress_amplitude_Pa": sig.amplitude,
                    "strain_amplitude": eps.amplitude,
                    "strain_fit_rms_rel": eps.rms_residual / eps.amplitude,
+                   "dynamic_modulus_gauge_Pa": sig.amplitude / gauge.amplitude,
+                   "phase_angle_gauge_deg": phase_gauge,
+                   "gauge_strain_amplitude": gauge.amplitude,
                    "modulus_estimate_Pa": b["modulus_estimate_Pa"],
                    "cycles_fitted": p.fit_cycles, "cycles_discarded": p.cycles - p.fit_cycles,
                    "samples_fitted": eps.samples}
@@ -261,20 +267,23 @@ class DynamicModulusScene(Scene):
             for w_ in warnings[len(d["warnings"]):]:
                 log.warning(w_)
         csv = ["frequency_hz,dynamic_modulus_Pa,phase_angle_deg,stress_amplitude_Pa,"
-               "strain_amplitude,speedup,run_frequency_hz"]
+               "strain_amplitude,speedup,run_frequency_hz,dynamic_modulus_gauge_Pa,"
+               "phase_angle_gauge_deg"]
         csv += [f"{r['frequency_hz']:.6g},{r['dynamic_modulus_Pa']:.10g},"
                 f"{r['phase_angle_deg']:.8g},{r['stress_amplitude_Pa']:.10g},"
-                f"{r['strain_amplitude']:.10g},{r['speedup']:.8g},{r['run_frequency_hz']:.8g}"
+                f"{r['strain_amplitude']:.10g},{r['speedup']:.8g},{r['run_frequency_hz']:.8g},"
+                f"{r['dynamic_modulus_gauge_Pa']:.10g},{r['phase_angle_gauge_deg']:.8g}"
                 for r in rows]
         return Outcome(res, files={"dynamic_modulus.csv": "\n".join(csv) + "\n"},
                        figures={"dynamic_modulus.png": modulus_figure(rows)})
 
 
 def read_cycles(path: Path) -> np.ndarray:
-    """The sweep's samples: columns block, step, tau (s), stress (Pa), strain, broken bonds."""
+    """The sweep's samples: columns block, step, tau (s), stress (Pa), strain (the platens'),
+    broken bonds, strain between the gauge points."""
     if not path.is_file():
-        return np.zeros((0, 6))
-    return np.loadtxt(path, comments="#", ndmin=2).reshape(-1, 6)
+        return np.zeros((0, 7))
+    return np.loadtxt(path, comments="#", ndmin=2).reshape(-1, 7)
 
 
 def modulus_figure(rows: list[dict[str, Any]]) -> Any:

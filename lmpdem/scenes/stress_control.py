@@ -267,6 +267,17 @@ def setup(p: StressControlParams, scene: str, title: str) -> Setup:
         "area_m2": math.pi * D**2 / 4.0, "gauge_m": gauge,
         "intact_bond_sum": 2 * int(meta["n_bonds"]), "thermo_every": p.thermo_every,
     }
+    # gauge points near a quarter and three quarters of the height (the laboratory's LVDTs,
+    # away from the platens): the plane through the sphere nearest to each (a lattice layer),
+    # the spheres within half a diameter of it, stones' included
+    slabs = []
+    for frac in (0.25, 0.75):
+        zc = float(z[np.argmin(np.abs(z - (z_bot + frac * (z_top - z_bot))))])
+        in_slab = np.abs(z - zc) < 0.5 * d
+        slabs.append((zc - 0.5 * d, zc + 0.5 * d, float(z[in_slab].mean())))
+    gauge_points = slabs[1][2] - slabs[0][2]
+    ctx.update({"gauge_lo_z_m": slabs[0][:2], "gauge_hi_z_m": slabs[1][:2],
+                "gauge_points_m": gauge_points})
     mode = (glue_mode_hz(atoms, in_load | in_hold, spec.infile, glue)
             if spec.infile is not None else None)
     return Setup(spec, meta, mats, coeffs, ts, dt, n_load, n_hold, load_z, hold_z, gauge,
@@ -351,7 +362,7 @@ def setup_values(s: Setup) -> dict[str, Any]:
     """What a result reports about the specimen and its loading."""
     return {"n_atoms": int(s.meta["n_atoms"]), "n_bonds": int(s.meta["n_bonds"]),
             "n_load_layer": s.n_load, "n_hold_layer": s.n_hold,  # the layers' mortar spheres
-            "gauge_length_m": s.gauge_m,
+            "gauge_length_m": s.gauge_m, "gauge_points_m": s.context["gauge_points_m"],
             "area_m2": s.area_m2, "timestep_s": s.dt_s,
             "resonance_estimate_hz": s.resonance_hz(),
             "parallel_bond_stiffness_N_m": s.k_pb_N_m,
