@@ -99,6 +99,8 @@ def test_creep_of_a_chain_lattice_matches_the_exact_burgers_creep(tmp_path):
     held = t >= v["ramp_lab_s"]
     exact = chain_strain(t[held], v["ramp_lab_s"], force)
     err = float(np.max(np.abs(strain[held] - exact) / exact))
+    gauge_err = float(np.max(np.abs(curve[held, 5] - exact) / exact))
+    assert gauge_err < 0.01  # between the gauge points the chain strains as between the platens
     assert np.allclose(J, strain / CHAIN["stress_Pa"], rtol=1e-9)
     # the macro Burger's parameters of the chain: one bond's, times d N_columns / A
     per_area = 2.0 * RADIUS * v["n_load_layer"] / v["area_m2"]
@@ -109,7 +111,8 @@ def test_creep_of_a_chain_lattice_matches_the_exact_burgers_creep(tmp_path):
     print(f"creep: chain {v['n_atoms']} spheres, {len(t)} points, rate_speedup "
           f"{CHAIN['rate_speedup']:g}: max rel err after the ramp {err:.2e}; Burger's fit "
           + ", ".join(f"{k} {e:+.2e}" for k, e in fit_err.items())
-          + f", rms {fit['rms_residual_rel']:.1e}; timings {timings(tmp_path / 'c')}")
+          + f", rms {fit['rms_residual_rel']:.1e}; gauge points max rel err {gauge_err:.2e}; "
+          f"timings {timings(tmp_path / 'c')}")
     assert err < 0.01
     assert all(abs(e) < 0.01 for e in fit_err.values())
     assert fit["rms_residual_rel"] < 1e-3
@@ -139,6 +142,19 @@ def test_creep_of_a_chain_lattice_with_the_parallel_bond(tmp_path):
     assert err < 0.01 and rise > 0.05
 
 
+@pytest.mark.engine
+def test_a_blow_up_is_stopped_by_the_energy_guard(tmp_path):
+    """At 8x the proposed step (allowed by above_critical_step) the creep run blows up; the
+    deck's guard (kinetic energy against the load's work) stops it with what to change."""
+    from lmpdem.errors import EngineError
+
+    params = {"diameter_m": 0.01, "height_m": 0.01, "fill_diameter_m": 0.002,
+              "hold_time_s": 1.0, "timestep_factor": 8.0, "above_critical_step": True}
+    with pytest.raises(EngineError) as exc:
+        runner.run("creep", params, out=tmp_path / "c", progress=False)
+    assert "fix-id blowup" in str(exc.value) and "Lower the time step" in str(exc.value)
+
+
 def test_golden_deck(golden):
     golden("creep_chain.lmp", get_scene("creep").prepare(CreepParams(**CHAIN)).deck)
 
@@ -157,18 +173,24 @@ def test_bad_input_is_refused_before_running(change, words):
     assert all(w in str(exc.value) for w in words), str(exc.value)
 
 
-def test_a_rigid_aggregate_in_an_end_layer_is_refused(tmp_path):
+def test_a_top_layer_without_mortar_is_refused(tmp_path):
+    """The loading plate is the top layer's mortar spheres (stones there are glued to it): a
+    top layer made only of stone spheres has none and is refused before any run."""
     spec = mortar_cylinder(0.01, 0.02, 0.0025, void_fraction=0.0, lattice="sc")
     lines = spec.data.splitlines()
     k = lines.index("Atoms # bpm/sphere") + 2
-    cols = lines[k].split()
-    cols[2] = "2"  # the first sphere (bottom layer) made an aggregate sphere
-    lines[k] = " ".join(cols)
+    n = int(spec.meta["n_atoms"])
+    z_load = float(spec.meta["z_top_m"]) - 0.0025
+    for i in range(k, k + n):
+        cols = lines[i].split()
+        if float(cols[7]) > z_load:
+            cols[2] = "2"  # every sphere of the top layer made a stone's
+            lines[i] = " ".join(cols)
     folder = tmp_path / "spec"
     folder.mkdir()
     (folder / DATA).write_text("\n".join(lines) + "\n")
     (folder / META).write_text(json.dumps(spec.meta))
     (folder / "bodies.infile").write_text("")
-    with pytest.raises(InputError, match="aggregate sphere") as exc:
+    with pytest.raises(InputError, match="no mortar sphere in its top layer") as exc:
         get_scene("creep").prepare(CreepParams(specimen=str(folder)))
-    assert "bottom (held)" in str(exc.value) and "mortar only" in str(exc.value)
+    assert "4 aggregate spheres" in str(exc.value), str(exc.value)

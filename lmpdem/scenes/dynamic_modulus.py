@@ -47,6 +47,9 @@ MAX_STEPS = 50_000_000
 STRAIN_BAND = (50e-6, 150e-6)
 #: a run frequency above this share of the estimated first axial resonance gets a warning
 INERTIA_SHARE = 0.1
+#: a strain fit whose rms residual is above this share of its amplitude gets a warning (the
+#: response is not one sinusoid: on specimens with stones, contacts that open in tension)
+FIT_RESIDUAL_MAX = 0.03
 
 
 @dataclass(frozen=True)
@@ -63,8 +66,10 @@ class DynamicModulusParams(StressControlParams):
     stress_amplitude_Pa: float = param(0.0, unit="Pa", doc="stress amplitude at every "
                                        "frequency (0: target_strain x the estimate at each "
                                        "frequency)", lo=0.0, hi=1.0e8)
-    seating_fraction: float = param(0.05, doc="seating stress / the sweep's largest amplitude",
-                                    lo=0.0, hi=1.0)
+    seating_fraction: float = param(0.05, doc="seating stress / the sweep's largest amplitude "
+                                    "(at 1 or more the stress stays compressive, as the "
+                                    "standard's haversine: specimens with stones, whose contacts "
+                                    "open in tension)", lo=0.0, hi=2.0)
     run_frequency_hz: float = param(50.0, unit="Hz", doc="the frequency every block runs at "
                                     "(speed-up run_frequency_hz / f, viscosities divided by "
                                     "it), used when rate_speedup = 0; keep it under 0.1 of the "
@@ -77,6 +82,14 @@ class DynamicModulusParams(StressControlParams):
                                 lo=0.0, hi=1.0e7)
     points_per_cycle: int = param(40, doc="samples per cycle written and fitted", lo=8,
                                   hi=100_000)
+
+    def __post_init__(self) -> None:
+        # one frequency given as a number (`--set frequencies_hz=25`, TOML `frequencies_hz =
+        # 25`) is a one-frequency sweep: kept as its text so the manifest reads back the same
+        f = self.frequencies_hz
+        if isinstance(f, int | float) and not isinstance(f, bool):
+            object.__setattr__(self, "frequencies_hz", repr(f))
+        super().__post_init__()
 
 
 def parse_frequencies(text: str) -> tuple[float, ...]:
@@ -168,12 +181,20 @@ class DynamicModulusScene(Scene):
                 f"the run frequency {f_run_max:.4g} Hz is above {INERTIA_SHARE:g} of the "
                 f"specimen's estimated first axial resonance ({f1:.4g} Hz): inertia enters "
                 "|E*| and the phase angle; lower run_frequency_hz or rate_speedup")
+        if s.glue_mode_hz is not None and f_run_max > INERTIA_SHARE * s.glue_mode_hz:
+            warnings.append(
+                f"the run frequency {f_run_max:.4g} Hz is above {INERTIA_SHARE:g} of the lowest "
+                f"mode of a stone on the platens' glue ({s.glue_mode_hz:.4g} Hz, a lower bound): "
+                "the platen's own response may enter; raise platen_glue_scale or lower "
+                "run_frequency_hz")
         for w in warnings:
             log.warning(w)
         ctx = dict(s.context)
         ctx.update({"contact_lines": blocks[0]["contact_lines"],
                     "bond_coeff_lines": blocks[0]["bond_coeff_lines"], "blocks": blocks,
-                    "curve_file": CURVE})
+                    "curve_file": CURVE, "stress_max_Pa": seat + max(amps),
+                    "guard_every": min(b["print_every"] for b in blocks),
+                    "work_scale_J": (seat + max(amps)) * s.area_m2 * s.gauge_m})
         deck = render("dynamic_modulus.lmp.j2", ctx)
         keep = ("frequency_hz", "speedup", "run_frequency_hz", "amplitude_Pa",
                 "modulus_estimate_Pa", "start_step", "steps", "print_every", "ramp_run_s")
@@ -203,14 +224,20 @@ class DynamicModulusScene(Scene):
             w = 2.0 * math.pi * f_run
             sig = fit_sinusoid(win[:, 2], win[:, 3], w)
             eps = fit_sinusoid(win[:, 2], win[:, 4], w)
+            gauge = fit_sinusoid(win[:, 2], win[:, 6], w)
             phase = math.degrees(sig.phase_rad - eps.phase_rad)
             phase = (phase + 180.0) % 360.0 - 180.0
+            phase_gauge = math.degrees(sig.phase_rad - gauge.phase_rad)
+            phase_gauge = (phase_gauge + 180.0) % 360.0 - 180.0
             row = {"frequency_hz": b["frequency_hz"], "speedup": b["speedup"],
                    "run_frequency_hz": f_run,
                    "dynamic_modulus_Pa": sig.amplitude / eps.amplitude,
                    "phase_angle_deg": phase, "stress_amplitude_Pa": sig.amplitude,
                    "strain_amplitude": eps.amplitude,
                    "strain_fit_rms_rel": eps.rms_residual / eps.amplitude,
+                   "dynamic_modulus_gauge_Pa": sig.amplitude / gauge.amplitude,
+                   "phase_angle_gauge_deg": phase_gauge,
+                   "gauge_strain_amplitude": gauge.amplitude,
                    "modulus_estimate_Pa": b["modulus_estimate_Pa"],
                    "cycles_fitted": p.fit_cycles, "cycles_discarded": p.cycles - p.fit_cycles,
                    "samples_fitted": eps.samples}
@@ -219,6 +246,12 @@ class DynamicModulusScene(Scene):
                                 f"{eps.amplitude * 1e6:.1f} microstrain is outside "
                                 f"{STRAIN_BAND[0] * 1e6:g}-{STRAIN_BAND[1] * 1e6:g}: the elastic "
                                 "estimate is off for this specimen; set stress_amplitude_Pa")
+            if row["strain_fit_rms_rel"] > FIT_RESIDUAL_MAX:
+                warnings.append(f"at {b['frequency_hz']:g} Hz the strain is not sinusoidal (fit "
+                                f"residual {row['strain_fit_rms_rel']:.1%} of its amplitude, "
+                                f"over {FIT_RESIDUAL_MAX:.0%}): the specimen is stiffer in "
+                                "compression than in tension (its stones' contacts open); load "
+                                "in compression only, seating_fraction = 1")
             rows.append(row)
         res: dict[str, Any] = {
             "frequencies": rows, "seating_stress_Pa": d["seating_stress_Pa"],
@@ -234,20 +267,23 @@ class DynamicModulusScene(Scene):
             for w_ in warnings[len(d["warnings"]):]:
                 log.warning(w_)
         csv = ["frequency_hz,dynamic_modulus_Pa,phase_angle_deg,stress_amplitude_Pa,"
-               "strain_amplitude,speedup,run_frequency_hz"]
+               "strain_amplitude,speedup,run_frequency_hz,dynamic_modulus_gauge_Pa,"
+               "phase_angle_gauge_deg"]
         csv += [f"{r['frequency_hz']:.6g},{r['dynamic_modulus_Pa']:.10g},"
                 f"{r['phase_angle_deg']:.8g},{r['stress_amplitude_Pa']:.10g},"
-                f"{r['strain_amplitude']:.10g},{r['speedup']:.8g},{r['run_frequency_hz']:.8g}"
+                f"{r['strain_amplitude']:.10g},{r['speedup']:.8g},{r['run_frequency_hz']:.8g},"
+                f"{r['dynamic_modulus_gauge_Pa']:.10g},{r['phase_angle_gauge_deg']:.8g}"
                 for r in rows]
         return Outcome(res, files={"dynamic_modulus.csv": "\n".join(csv) + "\n"},
                        figures={"dynamic_modulus.png": modulus_figure(rows)})
 
 
 def read_cycles(path: Path) -> np.ndarray:
-    """The sweep's samples: columns block, step, tau (s), stress (Pa), strain, broken bonds."""
+    """The sweep's samples: columns block, step, tau (s), stress (Pa), strain (the platens'),
+    broken bonds, strain between the gauge points."""
     if not path.is_file():
-        return np.zeros((0, 6))
-    return np.loadtxt(path, comments="#", ndmin=2).reshape(-1, 6)
+        return np.zeros((0, 7))
+    return np.loadtxt(path, comments="#", ndmin=2).reshape(-1, 7)
 
 
 def modulus_figure(rows: list[dict[str, Any]]) -> Any:
