@@ -9,6 +9,9 @@ smallest limit and the manifest records which one was binding.
   largest expected impact speed; about 20 steps per collision resolve it.
 - Springs and bonds (linear): the central-difference critical step ``2 sqrt(m/k)``; with
   a safety share.
+- Dashpots of rigid clumps: ``2 m_rel / eta`` (:func:`dashpot_limit`), ``eta`` the sum of the
+  dashpots of the disk or sphere pairs that one body contact engages: a clump whose spheres
+  crowd one face puts many pairs, each damped for the whole body's mass, on one contact.
 - Bonded lattices: ``2 / omega_max`` of the whole lattice of bonded spheres (every sphere's
   three translations and three rotations, normal, shear, bending and twisting springs to its
   nearest neighbours), from the eigenvalues of the lattice's dynamical matrix over the
@@ -294,6 +297,38 @@ def rigid_contact_limit(name: str, masses: np.ndarray, inertias: np.ndarray,
     return Limit(name, share * bound, bound,
                  f"2/(sqrt(2) omega_max) of the stiffest body (mass {masses[worst]:.3g} kg, "
                  f"{len(lever_arms[worst])} contacts, kn {k_n:.3g} N/m) x {share}")
+
+
+#: share of the dashpot bound of :func:`dashpot_limit`. Measured on the 60 x 120 mm PGF 4 case
+#: (docs/packing.md): at 1.23 of the bound its square clumps lock into the cycle that alternates
+#: every step, at 0.62 and 0.5 they settle; PGF 5-8 run at 0.13-0.35 of it (mono 8 mm, AC-20)
+DASHPOT_SHARE = 0.5
+
+
+def dashpot_limit(name: str, mass_kg: float, dashpot_N_s_m: float, *, relative_mass_kg: float |
+                  None = None, share: float = DASHPOT_SHARE, what: str = "") -> Limit:
+    """The explicit dashpot bound ``2 m_rel / eta`` of a body on dashpots summing to ``eta``.
+
+    LAMMPS computes the contact forces after the first half kick, so a dashpot reads the
+    half-step velocity: on a pure dashpot velocity Verlet gives
+    ``v(n+1/2) = (1 - eta dt / m_rel) v(n-1/2)``, which grows with alternating sign once
+    ``eta dt / m_rel > 2``. Coulomb slip then caps it into a cycle of period two steps: the
+    force flips sign every step, the whole-step velocity stays near zero and the body jitters
+    in place by ``dt^2 F / (2 m)`` while the force it reports is that of the cycle, not of the
+    packing. ``m_rel`` is ``m / 2`` for two equal free bodies on one contact (the default) and
+    ``m`` against a wall.
+
+    >>> lim = dashpot_limit("d", 1e-3, 1e3)
+    >>> lim.bound_s, lim.dt_s
+    (1e-06, 5e-07)
+    """
+    m = check_positive("mass_kg", mass_kg, unit="kg")
+    eta = check_positive("dashpot_N_s_m", dashpot_N_s_m, unit="N s/m")
+    m_rel = m / 2.0 if relative_mass_kg is None else check_positive(
+        "relative_mass_kg", relative_mass_kg, unit="kg")
+    bound = 2.0 * m_rel / eta
+    return Limit(name, share * bound, bound,
+                 f"2 m_rel / sum(eta) (m_rel {m_rel:.3g} kg, eta {eta:.3g} N s/m{what}) x {share}")
 
 
 def propose(limits: list[Limit], user_dt_s: float | None = None) -> TimestepChoice:

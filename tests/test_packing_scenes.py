@@ -175,3 +175,43 @@ def test_biaxial_polygon_clumps_are_rigid_and_confined(tmp_path):
     assert res["equilibrated"], res.values
     assert res["pressure_error"] < BiaxialParams().pressure_tolerance
     assert 0.4 < res["area_fraction"] < 0.9
+
+
+# PGF 4: the greedy cover of a square leaves 17 of its 25 disks within 0.5 mm of its centre,
+# so a face contact between two squares engages up to 13 x 13 disk pairs, each with a dashpot
+# for the whole body; above the dashpot bound 2 m_rel / sum(eta) the bodies lock into a cycle
+# that flips their forces every step (docs/packing.md, "PGF 4")
+TINY_PGF4 = {"width_m": 0.036, "height_m": 0.072, "diameter_m": 0.008, "particle": "polygon",
+             "pgf": 4, "seed": 2, "initial_solid_fraction": 0.3, "wall_margin": 0.25,
+             "servo_strain_rate_per_s": 20.0, "max_time_s": 0.04}
+
+
+def test_clump_dashpot_limit_binds_for_pgf4_only():
+    scene = get_scene("biaxial")
+    for pgf in (4, 5, 6, 7, 8):
+        ts = scene.prepare(BiaxialParams(**{**TINY_PGF4, "pgf": pgf})).timestep
+        dashpot = [lim for lim in ts.limits if lim.name == "clump-dashpot"]
+        assert len(dashpot) == 1
+        if pgf == 4:
+            # a face contact of 169 disk pairs; the step is half its bound, 0.41 of Rayleigh's
+            assert ts.binding == "clump-dashpot" and "169 disk pairs" in dashpot[0].rule
+            rayleigh = next(lim for lim in ts.limits if lim.name == "rayleigh")
+            assert ts.dt_s == pytest.approx(0.5 * dashpot[0].bound_s)
+            assert 0.3 < ts.dt_s / rayleigh.dt_s < 0.5
+        else:  # PGF 5-8 keep the Rayleigh step they ran with (0.13-0.32 of the bound)
+            assert ts.binding == "rayleigh" and ts.dt_s < 0.35 * dashpot[0].bound_s
+    disks = scene.prepare(BiaxialParams(**{**TINY_PGF4, "particle": "disk"})).timestep
+    assert disks.binding == "rayleigh"
+    assert not [lim for lim in disks.limits if lim.name == "clump-dashpot"]
+
+
+@pytest.mark.engine
+def test_biaxial_pgf4_squares_reach_equilibrium(tmp_path):
+    # at the Rayleigh step (5.3e-7 s, 1.2 x the dashpot bound) this case reaches 10 MPa by
+    # 0.032 s and then stays at an unbalanced-force ratio of 2.34 to the cap; at the step of
+    # the dashpot limit (2.1e-7 s) it settles at 0.025 s
+    res = runner.run("biaxial", TINY_PGF4, out=tmp_path / "pgf4")
+    assert res["equilibrated"], res.values
+    assert res["unbalanced_force_ratio"] < BiaxialParams().unbalanced_force_ratio
+    assert res.manifest["timestep"]["binding"] == "clump-dashpot"
+    assert res["pressure_error"] < BiaxialParams().pressure_tolerance

@@ -88,10 +88,12 @@ class BiaxialScene(Scene):
         files: dict[str, str | bytes] = {**molecules, "bodies.lmp": include}
         if rigid is not None:
             files["bodies_rigid.txt"] = rigid
-        ts = pk.packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(xw, yw))
+        thickness = sum(d * s for d, s in classes)
+        dashpot = pk.face_dashpot_limit(tpl, p, thickness)
+        ts = pk.packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(xw, yw),
+                                 extra=[dashpot] if dashpot is not None else None)
         r_max_sphere = max(float(t.clump.radii.max()) for t in tpl)
         margin = 2.0 * extent
-        thickness = sum(d * s for d, s in classes)
         context: dict[str, Any] = {
             **p.to_dict(),
             "scene": self.name, "title": self.summary, "lmpdem_version": __version__,

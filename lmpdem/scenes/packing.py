@@ -32,12 +32,20 @@ from scipy.spatial.transform import Rotation
 from ..clumps import Clump, ellipsoid_clump, polygon_clump
 from ..clumps.lammps_io import molecule_text, rigid_infile_text
 from ..clumps.massprops import MassProperties, ellipsoid_mass_properties
-from ..contact import wall_effective_modulus
+from ..contact import restitution_damping, wall_effective_modulus
 from ..errors import InputError
 from ..materials import load_materials
 from ..params import Params, param
 from ..specimen.gradation import builtin, coarse_groups
-from ..timestep import TimestepChoice, hertz_limit, hertz_wall_limit, propose, rayleigh_limit
+from ..timestep import (
+    Limit,
+    TimestepChoice,
+    dashpot_limit,
+    hertz_limit,
+    hertz_wall_limit,
+    propose,
+    rayleigh_limit,
+)
 
 log = logging.getLogger(__name__)
 
@@ -276,10 +284,11 @@ def inertial_numbers(thermo: dict[str, np.ndarray], walls: list[str], dt_s: floa
 
 
 def packing_timestep(templates: list[BodyTemplate], p: PackingParams,
-                     wall_speed_m_s: float) -> TimestepChoice:
+                     wall_speed_m_s: float, extra: list[Limit] | None = None) -> TimestepChoice:
     """Rayleigh limit of the smallest sphere (material density: conservative for clumps,
     whose spheres carry more mass) and the Hertz limits of a sphere pair and of a sphere
-    against the steel walls at the largest wall speed."""
+    against the steel walls at the largest wall speed; ``extra``: the scene's own limits
+    (``biaxial``: :func:`face_dashpot_limit` of its polygon clumps)."""
     r_min = min(float(t.clump.radii.min()) for t in templates)
     limits = [rayleigh_limit(r_min, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson),
               hertz_limit(r_min, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson,
@@ -287,7 +296,87 @@ def packing_timestep(templates: list[BodyTemplate], p: PackingParams,
               hertz_wall_limit(r_min, p.density_kg_m3,
                                wall_effective_modulus(p.youngs_modulus_Pa, p.poisson),
                                wall_speed_m_s)]
-    return propose(limits, p.timestep_s)
+    return propose(limits + list(extra or []), p.timestep_s)
+
+
+def face_dashpot(clump: Clump, load_N: float, pair_modulus_Pa: float, restitution: float, *,
+                 wall_modulus_Pa: float | None = None, directions: int = 1440
+                 ) -> tuple[float, int, float]:
+    """Sum of the dashpots (N s/m) on the most crowded face contact of a 2D disk clump:
+    ``(eta, disk pairs, overlap)``.
+
+    For each outward direction ``n`` in the plane the clump's disks reach ``c.n + r``; a disk
+    short of the extreme by ``g`` meets a flat counter-face at overlap ``delta - g``. Against
+    a second clump of the same template at its most crowded face (``wall_modulus_Pa`` None)
+    every pair of the two faces' disks is counted at overlap ``delta - g_i - g_j`` (a bound: it
+    leaves out their offsets along the face); against a wall each disk at ``delta - g``. The
+    overlap ``delta`` is the one at which the Hertz forces of the pairs carry ``load_N``, and
+    each pair's dashpot is LAMMPS's ``damping coeff_restitution`` for the body masses
+    (``lmpdem.contact``): ``d sqrt(m* F/delta)``, ``m*`` half the body mass between two
+    clumps, the body mass against a wall.
+    """
+    from scipy.optimize import brentq
+
+    xy, r, m = clump.centres[:, :2], clump.radii, clump.mass_kg
+    d = restitution_damping(restitution)
+    if wall_modulus_Pa is None:
+        e_eff, m_eff = pair_modulus_Pa, m / 2.0
+        r_eff = r[:, None] * r[None, :] / (r[:, None] + r[None, :])
+    else:
+        e_eff, m_eff, r_eff = wall_modulus_Pa, m, r
+    best = (0.0, 0, 0.0)
+    for a in np.linspace(0.0, 2.0 * math.pi, directions, endpoint=False):
+        reach = xy @ np.array([math.cos(a), math.sin(a)]) + r
+        g = reach.max() - reach
+        gaps = g[:, None] + g[None, :] if wall_modulus_Pa is None else g
+
+        def excess(delta: float, gaps: np.ndarray = gaps) -> float:
+            ov = np.clip(delta - gaps, 0.0, None)
+            return float((4.0 / 3.0 * e_eff * np.sqrt(r_eff) * ov**1.5).sum()) - load_N
+
+        delta = brentq(excess, 1e-15, float(r.max()))
+        ov = np.clip(delta - gaps, 0.0, None)
+        on = ov > 0.0
+        eta = float((d * np.sqrt(m_eff * 4.0 / 3.0 * e_eff * np.sqrt(r_eff[on] * ov[on]))).sum())
+        if eta > best[0]:
+            best = (eta, int(on.sum()), float(delta))
+    return best
+
+
+def face_dashpot_limit(templates: list[BodyTemplate], p: PackingParams,
+                       thickness_m: float) -> Limit | None:
+    """:func:`lmpdem.timestep.dashpot_limit` of the 2D polygon clumps on their most crowded
+    face contact (:func:`face_dashpot`), with another clump of their template (two free
+    bodies) and with a steel wall, each face loaded with the confining pressure over its side
+    times ``thickness_m``; the smallest over the clump templates. None without clumps.
+
+    The greedy disk cover of a square (PGF 4) is complete after 8 of its 25 disks; the other
+    17 lie within 0.5 mm of its centre, each touching the faces near their middle, so one
+    face contact between two squares engages up to 13 x 13 disk pairs, each with a dashpot
+    sized for the whole body (docs/packing.md).
+    """
+    e_pair = p.youngs_modulus_Pa / (2.0 * (1.0 - p.poisson**2))
+    e_wall = wall_effective_modulus(p.youngs_modulus_Pa, p.poisson)
+    out: Limit | None = None
+    for t in templates:
+        if not t.rigid:
+            continue
+        c = t.clump
+        k = int(c.drawn.get("PGF", 0)) if c.drawn else 0
+        if k < 3:
+            continue
+        side = 2.0 * float(c.drawn["circumradius_m"]) * math.sin(math.pi / k)
+        load = p.confining_pressure_Pa * side * thickness_m
+        for wall in (None, e_wall):
+            eta, pairs, delta = face_dashpot(c, load, e_pair, p.restitution, wall_modulus_Pa=wall)
+            m_rel = c.mass_kg / 2.0 if wall is None else c.mass_kg
+            where = "wall" if wall is not None else "clump"
+            lim = dashpot_limit("clump-dashpot", c.mass_kg, eta, relative_mass_kg=m_rel,
+                                what=f"; {c.name} on a {where}, face contact of {pairs} disk "
+                                     f"pairs at {delta * 1e6:.3g} um")
+            if out is None or lim.dt_s < out.dt_s:
+                out = lim
+    return out
 
 
 @dataclass
