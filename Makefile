@@ -29,7 +29,7 @@ test: install
 	$(VENV)/bin/mypy lmpdem
 	$(PY) -m pytest -q
 
-# benchmarks (not tests): about 30 minutes, plus about an hour for the 100 mm tests the first time
+# benchmarks (not tests): about an hour, plus about an hour for the 100 mm tests the first time
 # (bench/speedup.py, timestep_limit.py, mpi_comm.py keep their runs in bench/out/ and reuse them);
 # writes bench/results.json and prints a table
 bench: install

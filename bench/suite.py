@@ -34,6 +34,10 @@ SUITE: dict[str, tuple[str, list[str], str]] = {
     # the method's 100 mm test (each finished run is kept in bench/out/ and not rerun)
     "speedup": ("speedup.py", [], "speedup.json"),
     "timestep_limit": ("timestep_limit.py", [], "timestep_limit.json"),
+    # cost per atom-step against size (about 30 minutes), the new scenes' time-scaling ladders
+    "atomstep_scaling": ("atomstep_scaling.py", [], "atomstep_scaling.json"),
+    "viscoelastic_ladder": ("viscoelastic_ladder.py", [], "viscoelastic_ladder.json"),
+    "idt_ladder": ("idt_ladder.py", [], "idt_ladder.json"),
     "mpi_comm": ("mpi_comm.py", ["--specimen", str(BENCH / "out" / "speedup" / "spec_drop_seed1"),
                                  "--work", str(BENCH / "out" / "mpi")], "mpi_comm.json"),
 }
@@ -66,6 +70,13 @@ def headline(name: str, rec: dict) -> str:
     if name == "timestep_limit":
         return (f"blow-up at {rec['limit_over_lattice_bound']:.2f} of the lattice bound, "
                 f"default step margin {rec['margin_of_default']:.2f}x")
+    if name == "atomstep_scaling":
+        e = rec["summary"]["cylinder:default"]["exponents_vs_atoms_from_1000"]
+        return (f"CPU per step ~ N^{e['total_cpu']:.3f} from 1,000 atoms (bonds per atom "
+                f"N^{e['bonds_per_atom']:.3f}, per bond-step N^{e['bond_per_bond_step']:.3f})")
+    if name == "idt_ladder":
+        return (f"recommended rate_speedup {rec['recommended_rate_speedup']} against "
+                f"{rec['reference_rate_speedup']} (tolerance {rec['tolerance']:.0%})")
     if name == "scenes":
         return "; ".join(f"{k} {r['wall_s']:.0f} s, "
                          f"{r['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s"
