@@ -118,7 +118,8 @@ def read_dump_frames(path: str | Path) -> list[tuple[int, list[str], np.ndarray]
     """Read a text ``dump custom`` file: a list of (timestep, column names, float64 array).
 
     Unlike MDAnalysis's reader it keeps float64, the box as LAMMPS wrote it and a changing
-    atom count (see docs/engine.md).
+    atom count (see docs/engine.md). A last frame cut short (a run killed while it wrote) is
+    left out.
     """
     frames: list[tuple[int, list[str], np.ndarray]] = []
     with open(path) as fh:
@@ -136,6 +137,11 @@ def read_dump_frames(path: str | Path) -> list[tuple[int, list[str], np.ndarray]
             for _ in range(ndim):
                 fh.readline()
             cols = fh.readline().split()[2:]
-            data = np.loadtxt(fh, max_rows=n, ndmin=2) if n else np.empty((0, len(cols)))
+            try:
+                data = np.loadtxt(fh, max_rows=n, ndmin=2) if n else np.empty((0, len(cols)))
+            except ValueError:  # a row cut short
+                break
+            if data.shape != (n, len(cols)):
+                break
             frames.append((step, cols, data))
     return frames

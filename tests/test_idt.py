@@ -88,7 +88,10 @@ def test_breakage_reaches_the_post_peak_stop_and_records_the_first_broken_bonds(
     assert v["fracture_energy_J_m2"] > 0
     assert 0 < c["n_spheres"] <= 2 * 20 and len(c["positions_m"]) == c["n_spheres"]
     assert 0.0 <= c["mean_distance_from_centre_over_R"] <= 1.0
-    assert (tmp_path / "br/broken_atoms_final.dump").is_file()
+    for f in ("cracks.dump", "cracks_final.dump", "crack_peak.png", "crack_end.png"):
+        assert (tmp_path / "br" / f).stat().st_size > 0, f
+    assert sum(v["cracks"]["end"]["broken_bonds"].values()) == v["broken_bonds_final"]
+    assert sum(v["cracks"]["peak"]["broken_bonds"].values()) == v["broken_bonds_at_peak"]
 
 
 def test_golden_deck(golden):

@@ -13,10 +13,12 @@ import time
 import numpy as np
 import pytest
 
-from lmpdem import runner
+from lmpdem import cracks, runner
 from lmpdem.errors import InputError, RunFolderError
+from lmpdem.logparse import read_dump_frames
 from lmpdem.scenes import get_scene
 from lmpdem.scenes.uniaxial import UniaxialParams, read_curve, summarize_curve
+from lmpdem.specimen.datafile import atoms_table, bonds_table
 
 # the mortar-only cylinder is rate-converged at 1000 (bench/errortime.json: -0.03 % against 100)
 SMALL = {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 1000.0}
@@ -72,7 +74,8 @@ def test_resume_deck_sets_up_what_the_first_segment_had(specimen, tmp_path):
                 "group bottom_", "bond_style", "bond_coeff")
     only_fresh = [c for c in fresh if c not in resumed]
     only_resumed = [c for c in resumed if c not in fresh]
-    segment = ("fix curve", "variable peak ")  # its own curve file; the running peak so far
+    # its own curve file and crack dump; the running peak so far
+    segment = ("fix curve", "variable peak ", "dump cracks")
     assert all(c.startswith(restored) for c in only_fresh if "fix bodies" not in c
                and not c.startswith(segment)), only_fresh
     assert only_resumed[0] == "read_restart restart.a.bin"
@@ -139,12 +142,83 @@ def test_compression_to_post_peak(compressed):
 
 @pytest.mark.engine
 def test_deck_alone_with_lmp_gives_the_same_curve(compressed, lmp_bin, tmp_path):
-    for f in ("in.lmp", "specimen.data", "specimen.json"):
+    """The deck and the files it names run alone under `lmp`: the same curve; and (a line
+    added after the run writes every sphere's bonds at the end) the crack dump's last frame
+    holds exactly the spheres whose bond count fell, by the count of each kind lost."""
+    for f in ("in.lmp", "specimen.data", "specimen.json", "bonds0.mortar_mortar.atom",
+              "bonds0.aggregate_mortar.atom"):
         shutil.copy(compressed.run_dir / f, tmp_path / f)
+    deck = (tmp_path / "in.lmp").read_text()
+    (tmp_path / "in.lmp").write_text(
+        deck + "write_dump all custom final_nbond.dump id c_nbond_mm c_nbond_am\n")
     subprocess.run([lmp_bin, "-in", "in.lmp"], cwd=tmp_path, check=True, capture_output=True)
     a = np.loadtxt(compressed.run_dir / "stress_strain.txt")
     b = np.loadtxt(tmp_path / "stress_strain.txt")
     assert np.array_equal(a, b)
+    step, cols, final = read_dump_frames(tmp_path / "final_nbond.dump")[0]
+    final = final[np.argsort(final[:, 0])]
+    data = (tmp_path / "specimen.data").read_text()
+    ids, bonds = atoms_table(data)[:, 0].astype(int), bonds_table(data)
+    lost = {}
+    for k, (kind, btype, _) in enumerate(cracks.KINDS):
+        start = np.bincount(bonds[bonds[:, 1] == btype][:, 2:].ravel(), minlength=ids.max() + 1)
+        lost[kind] = start[final[:, 0].astype(int)] - final[:, 1 + k].astype(int)
+    mask = (lost["mortar_mortar"] + lost["aggregate_mortar"]) > 0
+    fell = final[:, 0].astype(int)[mask]
+    last = cracks.read_frames(tmp_path / cracks.DUMP)[-1]
+    assert last.step == step == int(a[-1, 0])
+    order = np.argsort(last.ids)
+    assert np.array_equal(last.ids[order], fell) and len(fell) > 0
+    for kind in lost:
+        assert np.array_equal(last.lost[kind][order], lost[kind][mask])
+
+
+@pytest.mark.engine
+def test_the_crack_dump_changes_nothing_of_the_run(compressed, tmp_path):
+    """With the crack dump off the thermo output is the same bit for bit (all but the cpu
+    column) and so is the curve."""
+    off = runner.run("uniaxial", {**SMALL, "crack_dump": False}, out=tmp_path / "off",
+                     progress=False)
+    on_t, off_t = compressed.thermo(), off.thermo()
+    assert len(on_t) == len(off_t)
+    for a, b in zip(on_t, off_t, strict=True):
+        cols = [c for c in a if c != "CPU"]
+        assert cols == [c for c in b if c != "CPU"] and len(cols) > 5
+        for c in cols:
+            assert np.array_equal(a[c], b[c]), c
+    assert np.array_equal(np.loadtxt(compressed.run_dir / "stress_strain.txt"),
+                          np.loadtxt(off.run_dir / "stress_strain.txt"))
+    assert not (off.run_dir / "cracks.dump").exists() and "cracks" not in off.values
+    assert "dump" not in (off.run_dir / "in.lmp").read_text()
+
+
+@pytest.mark.engine
+def test_crack_pictures_at_the_peak_and_the_end(compressed):
+    """The figures and the final dump are written; each frame's lost bonds are twice the
+    curve's broken bonds at its step; every sphere's breakage strain is that of the first
+    frame it is in, so they rise with the frame order."""
+    r = compressed
+    for f in ("crack_peak.png", "crack_end.png", "cracks.dump", "cracks_final.dump"):
+        assert (r.run_dir / f).stat().st_size > 0, f
+    c = r["cracks"]
+    assert c["peak"]["step"] <= c["end"]["step"] == r["steps"]
+    assert sum(c["end"]["broken_bonds"].values()) == r["broken_bonds_final"]
+    assert sum(c["peak"]["broken_bonds"].values()) == r["broken_bonds_at_peak"]
+    frames = cracks.read_frames(r.run_dir / cracks.DUMP)
+    curve = read_curve(r.run_dir / "stress_strain.txt")
+    broken = dict(zip(curve[:, 0].astype(int), curve[:, 3].astype(int), strict=True))
+    assert [f.step for f in frames] == sorted({f.step for f in frames})
+    for f in frames:
+        if f.step in broken:
+            assert sum(cracks.broken_bonds(f).values()) == broken[f.step]
+    first = cracks.first_loss(frames, curve[:, 0], curve[:, 1])["mortar_mortar"]
+    seen: list[int] = []
+    for f in frames:
+        seen += [int(i) for i in f.ids if int(i) not in seen]
+    at = [first[i] for i in seen]
+    assert at == sorted(at) and 0 < at[0] <= r["final_strain"]
+    _, cols, final = read_dump_frames(r.run_dir / cracks.FINAL)[0]
+    assert cols[-2:] == ["strain_mm", "strain_am"] and len(final) == len(frames[-1].ids)
 
 
 @pytest.mark.engine

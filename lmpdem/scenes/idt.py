@@ -37,12 +37,11 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, cracks
 from ..clumps.lammps_io import scale_infile_masses
 from ..contact import wall_gran_modulus
 from ..deck import render
 from ..errors import InputError
-from ..logparse import read_dump_frames
 from ..materials import bond_coeff_line, burgers_bond_coeffs, load_materials
 from ..params import Params, param
 from ..specimen.datafile import atoms_table
@@ -56,8 +55,6 @@ from .uniaxial import body_contact_limit, bond_lattice_limit
 log = logging.getLogger(__name__)
 
 CURVE = "idt_curve.txt"
-BROKEN_DUMP = "broken_atoms.dump"
-BROKEN_FINAL = "broken_atoms_final.dump"
 LAB_SPEED_M_S = 50e-3 / 60.0  # 50 mm/min, the standard's
 #: thickness over diameter allowed (a disc to a cylinder as long as it is wide)
 THICKNESS_RATIO = (0.1, 1.0)
@@ -110,7 +107,8 @@ class IdtParams(Params):
                                          "the stop criterion", lo=1e-7, hi=0.01)
     curve_points_per_check: int = param(5, doc="curve points written per check", lo=1, hi=1000)
     first_cracks: int = param(20, doc="broken bonds whose positions are recorded as the first "
-                              "crack (dumped until that many have broken)", lo=1, hi=100000)
+                              "crack (the crack dump's frames until that many have "
+                              "broken)", lo=1, hi=100000)
     mortar_friction: float = param(0.5, doc="mortar contact and strip friction (assumed)",
                                    lo=0.0, hi=10.0)
     aggregate_friction: float = param(0.5, doc="aggregate slip-model and strip friction "
@@ -130,6 +128,13 @@ class IdtParams(Params):
     inertial_number_max: float = param(1e-3, doc="quasi-static limit of the inertial number",
                                        lo=0.0, lo_open=True)
     thermo_every: int = param(1000, doc="steps between thermo lines", lo=1)
+    crack_dump: bool = param(True, doc="dump the spheres that have lost a bond (cracks.dump, "
+                             "OVITO/ParaView), draw where bonds broke (crack_peak.png, "
+                             "crack_end.png) and find the first cracks (docs/cracks.md); reads "
+                             "only: the run is the same without it")
+    crack_dump_every: int = param(1, doc="curve points between two crack frames (the "
+                                  "breakage displacement is known to one interval)", lo=1,
+                                  hi=10**6)
 
 
 def check_geometry(D: float, t: float, w: float, d: float, where: str) -> None:
@@ -352,8 +357,10 @@ class IdtScene(Scene):
             "centre_radius_m": b,
             "centre_volume_m3": counts["centre"] * sphere_volume(meta, D, t),
             "intact_bond_sum": 2 * int(meta["n_bonds"]), "thermo_every": p.thermo_every,
-            "print_every": every, "curve_file": CURVE, "broken_dump": BROKEN_DUMP,
-            "broken_final": BROKEN_FINAL, "first_cracks": p.first_cracks,
+            "print_every": every, "curve_file": CURVE,
+            "cracks": ({"every": every * p.crack_dump_every, "file": cracks.DUMP,
+                        "bond_files": {k: cracks.bonds0_file(k) for k, _, _ in cracks.KINDS}}
+                       if p.crack_dump else None),
             "post_peak_fraction": p.post_peak_fraction, "max_step": max_step,
         }
         deck = render("idt.lmp.j2", ctx)
@@ -362,7 +369,10 @@ class IdtScene(Scene):
                    "timestep_used_s": dt, "chunk_steps": chunk, "max_step": max_step,
                    "diameter_m": D, "thickness_m": t, "groups": counts,
                    "centre_radius_m": b, "bond_coeffs": coeffs,
-                   "seating_m": {"upper_axis_x": x_up, "lower_axis_x": x_lo}}
+                   "seating_m": {"upper_axis_x": x_up, "lower_axis_x": x_lo},
+                   "crack_every_steps": every * p.crack_dump_every if p.crack_dump else 0}
+        if p.crack_dump:
+            files.update(cracks.initial_bond_files(spec.data))
         return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
@@ -381,9 +391,10 @@ class IdtScene(Scene):
         res.update(elastic_check(curve, D, t, atoms, meta, der["centre_radius_m"]))
         hy, hx = hondros_centre_factors(p.strip_width_m, D)
         res["hondros_centre_factors"] = {"horizontal": hy, "vertical": hx}
-        cracks = first_cracks(run_dir / BROKEN_DUMP, p.first_cracks, D / 2.0, p.strip_width_m,
-                              float(meta["fill_diameter_m"]))
-        res["first_cracks"] = cracks
+        frames = cracks.read_frames(run_dir / cracks.DUMP) if p.crack_dump else []
+        first = first_cracks(frames, p.first_cracks, D / 2.0, p.strip_width_m,
+                             float(meta["fill_diameter_m"]))
+        res["first_cracks"] = first
         d = float(meta["fill_diameter_m"])
         rho = mortar_density(meta) * p.mass_scale
         rate = der["strip_speed_m_s"] / D
@@ -406,8 +417,8 @@ class IdtScene(Scene):
                             f"(travel_max_fraction = {p.travel_max_fraction:g}) before the load "
                             f"fell to {p.post_peak_fraction:g} of its peak: the peak and the "
                             "fracture energy are those at the cap")
-        if cracks.get("n_spheres", 0) and cracks["share_at_strips"] > 0.5:
-            warnings.append(f"{cracks['share_at_strips']:.0%} of the first broken bonds' spheres "
+        if first.get("n_spheres", 0) and first["share_at_strips"] > 0.5:
+            warnings.append(f"{first['share_at_strips']:.0%} of the first broken bonds' spheres "
                             "lie under the strips (within 2 mortar diameters of a strip's face):"
                             " the first failure is the strips' local crushing, not the splitting"
                             " along the loaded diameter; the peak load may not be a tensile "
@@ -419,8 +430,23 @@ class IdtScene(Scene):
         if warnings:
             res["warning"] = "; ".join(warnings)
             log.warning(res["warning"])
-        return Outcome(res, files={"idt_curve.csv": curve_csv_text(curve)},
-                       figures={"idt_curve.png": curve_figure(curve, res)})
+        files: dict[str, str | bytes] = {"idt_curve.csv": curve_csv_text(curve)}
+        figures = {"idt_curve.png": curve_figure(curve, res)}
+        if p.crack_dump:
+            R, d = D / 2.0, float(meta["fill_diameter_m"])
+            zb, zt = float(meta["z_bottom_m"]), float(meta["z_top_m"])
+            # the laboratory's view: the face (y across, x the load's vertical), the cut a
+            # slab of one mortar diameter either side of the mid-thickness
+            view = cracks.View(1, 0, 2, 0.5 * (zb + zt), d, ((-R - d, R + d), (-R - d, R + d)))
+            peak_step = int(curve[int(np.argmax(curve[:, 2])), 0])
+            values, more, drawn = cracks.crack_outputs(
+                frames, curve[:, 0], curve[:, 1], peak_step, view,
+                every_steps=der["crack_every_steps"], loading_name="travel_m",
+                loading_label="vertical displacement (mm)", loading_scale=1e3, what="idt")
+            res["cracks"] = values
+            files.update(more)
+            figures.update(drawn)
+        return Outcome(res, files=files, figures=figures)
 
 
 #: the curve file's columns
@@ -511,27 +537,24 @@ def elastic_check(curve: np.ndarray, D: float, t: float, atoms: np.ndarray,
     return out
 
 
-def first_cracks(path: Path, n_bonds: int, R: float, strip_width_m: float, d: float
-                 ) -> dict[str, Any]:
+def first_cracks(frames: list[cracks.CrackFrame], n_bonds: int, R: float, strip_width_m: float,
+                 d: float) -> dict[str, Any]:
     """Where the first ``n_bonds`` broken bonds lie: from the dump of the spheres that have
     lost a bond (each broken bond marks its two spheres), the spheres in the order they first
     appear, two per bond; their mean distance from the axis (over R), from the loaded diameter
     (``|y|`` over R) and from the nearer strip's middle (over R), and the share lying in the
     central third of the loaded diameter (``|x| < R/3``, ``|y| < R/3``) and within 2 mortar
     diameters of a strip's face."""
-    if not path.is_file():
-        return {"n": 0}
     seen: dict[int, np.ndarray] = {}
     step_of: dict[int, int] = {}
-    for step, cols, data in read_dump_frames(path):
-        if not len(data):
-            continue
-        c = {name: data[:, i] for i, name in enumerate(cols)}
-        for k in np.argsort(c["id"]):
-            i = int(c["id"][k])
+    for f in frames:
+        if sum(cracks.broken_bonds(f).values()) > n_bonds:
+            break
+        for k in np.argsort(f.ids):
+            i = int(f.ids[k])
             if i not in seen:
-                seen[i] = np.array([c["x"][k], c["y"][k], c["z"][k]])
-                step_of[i] = step
+                seen[i] = f.xyz[k]
+                step_of[i] = f.step
         if len(seen) >= 2 * n_bonds:
             break
     if not seen:

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, cracks
 from ..clumps.lammps_io import scale_infile_masses
 from ..contact import wall_gran_modulus
 from ..deck import render
@@ -132,6 +132,12 @@ class UniaxialParams(Params):
     inertial_number_max: float = param(1e-3, doc="quasi-static limit of the inertial number",
                                        lo=0.0, lo_open=True)
     thermo_every: int = param(1000, doc="steps between thermo lines", lo=1)
+    crack_dump: bool = param(True, doc="dump the spheres that have lost a bond (cracks.dump, "
+                             "OVITO/ParaView) and draw where bonds broke (crack_peak.png, "
+                             "crack_end.png; docs/cracks.md); reads only: the run is the same "
+                             "without it")
+    crack_dump_every: int = param(1, doc="stress-strain points between two crack frames (the "
+                                  "breakage strain is known to one interval)", lo=1, hi=10**6)
 
 
 def bond_lattice_limit(coeffs: dict[str, float], mats: Any, mass_kg: float, radius_m: float,
@@ -275,6 +281,13 @@ class UniaxialScene(Scene):
             groups.append({"name": "aggregate", "E_eff_Pa": e_eff["aggregate"],
                            "nu": mats.limestone.nu, "friction": p.aggregate_friction})
         intact = 2 * int(meta["n_bonds"])  # nbond/atom counts each bond on both atoms (newton off)
+        every = chunk // p.curve_points_per_check
+        crack_ctx = None
+        if p.crack_dump:
+            files.update(cracks.initial_bond_files(spec.data))
+            crack_ctx = {"every": every * p.crack_dump_every,
+                         "file": cracks.dump_file((resume or {}).get("segment", 0)),
+                         "bond_files": {k: cracks.bonds0_file(k) for k, _, _ in cracks.KINDS}}
         ctx: dict[str, Any] = {
             "scene": self.name, "title": self.summary, "lmpdem_version": __version__,
             "restart_file": (resume or {}).get("restart_file", ""),
@@ -299,7 +312,7 @@ class UniaxialScene(Scene):
             "platen_band_m": 3.0 * d + p.strain_max * H, "area_m2": math.pi * D**2 / 4.0,
             "height_m": H,
             "intact_bond_sum": intact, "thermo_every": p.thermo_every,
-            "print_every": chunk // p.curve_points_per_check,
+            "print_every": every, "cracks": crack_ctx,
             "curve_file": curve_file((resume or {}).get("segment", 0)), "curve_mode": "file",
             "curve_title": ' title "# step strain stress_Pa broken_bonds' + (
                 f' (segment {resume["segment"]}, from step {resume["step"]})"' if resume else '"'),
@@ -314,7 +327,8 @@ class UniaxialScene(Scene):
                    "bond_coeffs": coeffs, "chunk_steps": chunk, "max_step": max_step,
                    "mass_scale": p.mass_scale, "rate_speedup": p.rate_speedup,
                    "contact_model": p.contact_model,
-                   "viscosity_scale": 1.0 / p.rate_speedup, "timestep_used_s": dt}
+                   "viscosity_scale": 1.0 / p.rate_speedup, "timestep_used_s": dt,
+                   "crack_every_steps": every * p.crack_dump_every if p.crack_dump else 0}
         return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
     def resume_point(self, run_dir: Path, restart_file: str, step: int, segment: int
@@ -379,8 +393,32 @@ class UniaxialScene(Scene):
         if warnings:
             res["warning"] = "; ".join(warnings)
             log.warning(res["warning"])
-        return Outcome(res, files={"stress_strain.csv": curve_csv_text(curve)},
-                       figures={"stress_strain.png": curve_figure(curve, res)})
+        files: dict[str, str | bytes] = {"stress_strain.csv": curve_csv_text(curve)}
+        figures = {"stress_strain.png": curve_figure(curve, res)}
+        if p.crack_dump:
+            values, more, drawn = crack_pictures(run_dir, curve, meta,
+                                                 prepared.derived["crack_every_steps"])
+            res["cracks"] = values
+            files.update(more)
+            figures.update(drawn)
+        return Outcome(res, files=files, figures=figures)
+
+
+def crack_pictures(run_dir: Path, curve: np.ndarray, meta: dict[str, Any], every_steps: int
+                   ) -> tuple[dict[str, Any], dict[str, str], dict[str, Any]]:
+    """Where bonds broke (:mod:`lmpdem.cracks`): the crack frames of all segments joined, each
+    sphere coloured by the axial strain at which it first lost a bond of each kind; the side
+    projection on x-z and the central cut ``|y| < d`` (one mortar diameter), at the peak and
+    at the end."""
+    frames = cracks.joined_frames(run_dir, segment_starts(run_dir))
+    R, d = float(meta["diameter_m"]) / 2.0, float(meta["fill_diameter_m"])
+    zb, zt = float(meta["z_bottom_m"]), float(meta["z_top_m"])
+    view = cracks.View(0, 2, 1, 0.0, d, ((-R - d, R + d), (zb - d, zt + d)))
+    steps, strain = np.concatenate([[0], curve[:, 0]]), np.concatenate([[0.0], curve[:, 1]])
+    peak_step = int(curve[int(np.argmax(curve[:, 2])), 0])
+    return cracks.crack_outputs(frames, steps, strain, peak_step, view, every_steps=every_steps,
+                                loading_name="strain", loading_label="axial strain (%)",
+                                loading_scale=100.0, what="uniaxial")
 
 
 def contact_lines(mats: Any, p: UniaxialParams) -> list[str]:
@@ -414,16 +452,9 @@ def joined_curve(run_dir: Path, upto_step: int | None = None) -> np.ndarray:
     one resumed from (its header says which: a killed segment ran on past its last restart,
     and those points are replaced by the next segment's), then the last segment whole;
     ``upto_step`` cuts the end. No point is doubled and none is missing."""
-    numbered = sorted(int(m.group(1)) for f in run_dir.glob("stress_strain.*.txt")
-                      if (m := re.fullmatch(r"stress_strain\.(\d+)\.txt", f.name)))
-    segments, starts = [], []
-    for k in [0, *numbered]:  # a segment killed before it printed has no file: skip it
-        path = run_dir / curve_file(k)
-        if not path.is_file():
-            continue
-        segments.append(read_curve(path))
-        m = _FROM.search(path.read_text().split("\n", 1)[0])
-        starts.append(int(m.group(1)) if m else 0)
+    found = segment_starts(run_dir)
+    segments = [read_curve(run_dir / curve_file(k)) for k, _ in found]
+    starts = [s for _, s in found]
     parts = []
     for j, seg in enumerate(segments):
         # a segment counts up to (not including) the earliest restart resumed after it: the
@@ -434,6 +465,21 @@ def joined_curve(run_dir: Path, upto_step: int | None = None) -> np.ndarray:
     if upto_step is not None:
         curve = curve[curve[:, 0] <= upto_step]
     return curve
+
+
+def segment_starts(run_dir: Path) -> list[tuple[int, int]]:
+    """The segments that printed a curve and the step each started from (its curve file's
+    header: ``(segment K, from step N)``; the first run's 0), in order. A segment killed before
+    it printed has no file and is left out."""
+    numbered = sorted(int(m.group(1)) for f in run_dir.glob("stress_strain.*.txt")
+                      if (m := re.fullmatch(r"stress_strain\.(\d+)\.txt", f.name)))
+    out = []
+    for k in [0, *numbered]:
+        path = run_dir / curve_file(k)
+        if path.is_file():
+            m = _FROM.search(path.read_text().split("\n", 1)[0])
+            out.append((k, int(m.group(1)) if m else 0))
+    return out
 
 
 def rigid_file_step(path: Path) -> int | None:

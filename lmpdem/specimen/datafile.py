@@ -17,7 +17,7 @@ from io import StringIO
 
 import numpy as np
 
-__all__ = ["data_text", "atoms_table"]
+__all__ = ["data_text", "atoms_table", "bonds_table"]
 
 
 def data_text(
@@ -69,3 +69,15 @@ def atoms_table(data: str) -> np.ndarray:
     end = body.find("\n\n", 1)
     block = body[: end if end > 0 else None].strip()
     return np.array(block.split(), dtype=float).reshape(-1, 8)
+
+
+def bonds_table(data: str) -> np.ndarray:
+    """The Bonds section of a data file: one row per bond, the columns id, type, atom1, atom2
+    (integers; no rows without a Bonds section)."""
+    start = data.find("\nBonds")
+    if start < 0:
+        return np.zeros((0, 4), dtype=np.int64)
+    body = data[start + 1:].split("\n", 2)[2]
+    end = body.find("\n\n", 1)
+    block = body[: end if end > 0 else None].strip()
+    return np.array(block.split(), dtype=np.int64).reshape(-1, 4)
