@@ -16,8 +16,10 @@ import numpy as np
 import pytest
 
 from lmpdem import runner
+from lmpdem.cracks import broken_bonds, joined_frames
 from lmpdem.logparse import parse_log
 from lmpdem.runfolder import RunFolder
+from lmpdem.scenes.uniaxial import segment_starts
 
 # rate 150: long enough (about 29,000 steps) to be killed twice between restarts on a quiet machine
 CYLINDER = {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 150.0, "restart_every": 2000}
@@ -92,6 +94,10 @@ def _check_joined(out: Path, man: dict, uninterrupted: runner.Result, *,
     ref = uninterrupted.curve()["step"]
     n = min(len(ref), len(steps))  # a chaotic run may reach its stop a few points apart
     assert np.array_equal(steps[:n], ref[:n])
+    # the crack frames join as the curve does: no step doubled, the end's broken bonds
+    frames = joined_frames(out, segment_starts(out))
+    assert (np.diff([f.step for f in frames]) > 0).all() and (out / "cracks.1.dump").is_file()
+    assert sum(broken_bonds(frames[-1]).values()) == res["broken_bonds_final"]
     thermo_steps = np.concatenate([t["Step"] for t in res.thermo()])
     assert (np.diff(thermo_steps) >= 0).all() and len(set(thermo_steps)) == len(thermo_steps)
     seg = man["timings_s"]["segments"]
