@@ -271,9 +271,11 @@ def cases(scale: str, work: Path, specimen: str | None) -> list[dict[str, Any]]:
              {"diameter_m": 0.015, "height_m": 0.015, "fill_diameter_m": 0.001,
               "strain_max": 0.004})
     add("small_fill", "fill spheres 1 mm (method 2.5 mm)", "uniaxial", small, "stable")
-    for r in ((1e5, 1e7) if tiny else (1e5, 1e6, 1e7)):
+    for r in (1e5, 1e6):
         add(f"rate_{r:.0e}", f"rate_speedup {r:.0e} (platen {r * 2e-3 / 60:.3g} m/s)",
             "uniaxial", {**mortar, "rate_speedup": r}, "stable (not quasi-static)")
+    add("rate_1e+07", "rate_speedup 1e+07 (platen 333 m/s: a tenth of a sphere a step)",
+        "uniaxial", {**mortar, "rate_speedup": 1e7}, "stopped before the run")
     add("rate_1", "rate_speedup 1 (the lab's 2 mm/min)", "uniaxial",
         {"diameter_m": 0.05, "height_m": 0.05, "rate_speedup": 1.0}, "stopped before the run")
     add("viscous_x1e4", "Burger's dashpots C x1e4", "uniaxial",

@@ -209,3 +209,25 @@ def test_execute_resume_reruns_a_task_killed_before_its_first_restart(tmp_path):
     again.update(resumed=[{"segment": 1, "step": 2000}])
     with pytest.raises(Exception, match="resumed segments"):
         runner.execute(again.path)
+
+
+def test_a_run_begun_without_the_crack_dump_resumes_without_it(tmp_path):
+    """A folder whose first segment wrote no crack dump (begun by an lmpdem without it, or with
+    crack_dump off) resumes with no crack dump and no crack pictures, instead of a deck that
+    reads bond files the folder never had and an analysis that looks for frames it never
+    wrote; a folder with the dump resumes with it. No LAMMPS run."""
+    from lmpdem.scenes import get_scene
+
+    sc = get_scene("uniaxial")
+    p = sc.Params.from_mapping({"diameter_m": 0.01, "height_m": 0.01})
+    (tmp_path / "stress_strain.txt").write_text("# step strain stress_Pa broken_bonds\n"
+                                                "0 0 0 0\n100 1e-5 1000 0\n200 2e-5 2000 0\n")
+    point = sc.resume_point(tmp_path, "restart.a.bin", 200, 1)
+    assert point["cracks"] is False
+    prep = sc.prepare(p, resume=point)
+    assert prep.derived["crack_every_steps"] == 0 and "cracks" not in prep.deck
+    (tmp_path / "cracks.dump").write_text("")
+    point = sc.resume_point(tmp_path, "restart.a.bin", 200, 1)
+    prep = sc.prepare(p, resume=point)
+    assert point["cracks"] is True and prep.derived["crack_every_steps"] > 0
+    assert "cracks.1.dump" in prep.deck

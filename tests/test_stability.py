@@ -35,14 +35,14 @@ def test_materials_variant_is_a_valid_parameter_set(stab, tmp_path):
     assert "parallel_bond" in tomllib.loads(path.read_text())
 
 
-STABLE = ["reference", "rate_1e+07", "viscous_x1e4", "soft_burgers_x1e-3", "soft_viscous",
+STABLE = ["reference", "rate_1e+06", "viscous_x1e4", "soft_burgers_x1e-3", "soft_viscous",
           "stiff_burgers_x1e3", "soft_mortar_E_x1e-2"]
 
 
 @pytest.fixture(scope="module")
 def outcomes(stab, tmp_path_factory):
     work = tmp_path_factory.mktemp("stability")
-    rows = stab.run_all("tiny", work, None, STABLE + ["rate_1", "timestep_x8"])
+    rows = stab.run_all("tiny", work, None, STABLE + ["rate_1", "rate_1e+07", "timestep_x8"])
     return {r["name"]: r for r in rows}
 
 
@@ -60,7 +60,13 @@ def test_stiff_burgers_springs_lower_the_step(outcomes):
 
 
 def test_highest_rate_is_flagged_not_quasi_static(outcomes):
-    assert outcomes["rate_1e+07"]["quasi_static"] is False
+    assert outcomes["rate_1e+06"]["quasi_static"] is False
+
+
+def test_a_platen_jumping_a_tenth_of_a_sphere_a_step_is_refused(outcomes):
+    r = outcomes["rate_1e+07"]
+    assert r["outcome"] == "stopped" and r["when"] == "before the run"
+    assert "of the smallest sphere" in r["message"] and "allowed up to 5%" in r["message"]
 
 
 def test_lab_rate_is_refused_before_the_run(outcomes):

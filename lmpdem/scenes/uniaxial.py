@@ -65,6 +65,13 @@ from .base import AnyParams, Outcome, Prepared, Results, Scene
 log = logging.getLogger(__name__)
 
 CURVE = "stress_strain.txt"
+#: the strain between two crack frames when ``crack_dump_every`` is 0 (the default): a 100 mm
+#: test to 1 % strain writes 100 frames, not the 500 of a point every 2e-5 strain
+CRACK_STRAIN = 1e-4
+#: the platen may move at most this share of the smallest sphere's diameter a step: beyond
+#: it the contact cannot resolve the impact (bench/stability.py: 1 % a step at rate 1e6 runs,
+#: 11 % at rate 1e7 drove the 20 mm cylinder's stress to 146 MPa in 4 steps)
+PLATEN_STEP_SHARE = 0.05
 #: a run asked to stop (SIGINT/SIGTERM: :mod:`lmpdem.engine` writes ``STOP_NAME``) ends at its
 #: next check and writes this restart to resume from
 STOP_RESTART = "restart.stop.bin"
@@ -136,8 +143,9 @@ class UniaxialParams(Params):
                              "OVITO/ParaView) and draw where bonds broke (crack_peak.png, "
                              "crack_end.png; docs/cracks.md); reads only: the run is the same "
                              "without it")
-    crack_dump_every: int = param(1, doc="stress-strain points between two crack frames (the "
-                                  "breakage strain is known to one interval)", lo=1, hi=10**6)
+    crack_dump_every: int = param(0, doc="stress-strain points between two crack frames (the "
+                                  "breakage strain is known to one interval); 0: a frame about "
+                                  f"every {CRACK_STRAIN:g} strain", lo=0, hi=10**6)
 
 
 def bond_lattice_limit(coeffs: dict[str, float], mats: Any, mass_kg: float, radius_m: float,
@@ -264,6 +272,14 @@ class UniaxialScene(Scene):
                 f"{binding.name} ({binding.rule}); allowed up to {binding.bound_s:.4g} s, "
                 f"proposed {ts.dt_s:.4g} s: lower timestep_factor or timestep_s (a stability "
                 "study sets above_critical_step=true).")
+        if v * dt > PLATEN_STEP_SHARE * d:
+            raise InputError(
+                f"rate_speedup = {p.rate_speedup:g} (mass_scale = {p.mass_scale:g}) moves the "
+                f"platen {v * dt:.3g} m a step at the time step {dt:.3g} s, {v * dt / d:.1%} of "
+                f"the smallest sphere ({d:g} m); allowed up to {PLATEN_STEP_SHARE:.0%}, i.e. "
+                f"rate_speedup up to {p.rate_speedup * PLATEN_STEP_SHARE * d / (v * dt):.3g}: "
+                "lower rate_speedup (a contact cannot follow a wall that jumps a tenth of a "
+                "sphere a step).")
         step_strain = v * dt / H
         chunk = max(p.curve_points_per_check, int(round(p.check_strain / step_strain)))
         chunk -= chunk % p.curve_points_per_check
@@ -282,10 +298,13 @@ class UniaxialScene(Scene):
                            "nu": mats.limestone.nu, "friction": p.aggregate_friction})
         intact = 2 * int(meta["n_bonds"])  # nbond/atom counts each bond on both atoms (newton off)
         every = chunk // p.curve_points_per_check
+        # a run begun without the crack dump (an older lmpdem) is resumed without it
+        dump_cracks = p.crack_dump and bool((resume or {}).get("cracks", True))
+        crack_points = p.crack_dump_every or max(1, round(CRACK_STRAIN / (every * step_strain)))
         crack_ctx = None
-        if p.crack_dump:
+        if dump_cracks:
             files.update(cracks.initial_bond_files(spec.data))
-            crack_ctx = {"every": every * p.crack_dump_every,
+            crack_ctx = {"every": every * crack_points,
                          "file": cracks.dump_file((resume or {}).get("segment", 0)),
                          "bond_files": {k: cracks.bonds0_file(k) for k, _, _ in cracks.KINDS}}
         ctx: dict[str, Any] = {
@@ -328,7 +347,7 @@ class UniaxialScene(Scene):
                    "mass_scale": p.mass_scale, "rate_speedup": p.rate_speedup,
                    "contact_model": p.contact_model,
                    "viscosity_scale": 1.0 / p.rate_speedup, "timestep_used_s": dt,
-                   "crack_every_steps": every * p.crack_dump_every if p.crack_dump else 0}
+                   "crack_every_steps": every * crack_points if dump_cracks else 0}
         return Prepared(deck=deck, timestep=ts, files=files, derived=derived)
 
     def resume_point(self, run_dir: Path, restart_file: str, step: int, segment: int
@@ -351,6 +370,7 @@ class UniaxialScene(Scene):
             point["rigid_file"] = rigid.name
         curve = joined_curve(run_dir, upto_step=step)
         point["peak_Pa"] = float(curve[:, 2].max()) if len(curve) else 0.0
+        point["cracks"] = (run_dir / cracks.dump_file(0)).is_file()
         return point
 
     def analyze(self, run_dir: Path, results: Results, prepared: Prepared,
@@ -395,7 +415,7 @@ class UniaxialScene(Scene):
             log.warning(res["warning"])
         files: dict[str, str | bytes] = {"stress_strain.csv": curve_csv_text(curve)}
         figures = {"stress_strain.png": curve_figure(curve, res)}
-        if p.crack_dump:
+        if p.crack_dump and prepared.derived["crack_every_steps"]:
             values, more, drawn = crack_pictures(run_dir, curve, meta,
                                                  prepared.derived["crack_every_steps"])
             res["cracks"] = values
