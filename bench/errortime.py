@@ -85,9 +85,10 @@ def run_case(name: str, verify: bool = True, summarize_only: bool = False) -> di
     t0 = time.perf_counter()
     if name in SPECIMENS and not (ROOT / SPECIMENS[name][0] / "result.json").is_file():
         runner.run("specimen", SPECIMENS[name][1], out=ROOT / SPECIMENS[name][0], overwrite=True)
+    verify = verify and case.get("verify", True) and \
+        "fill_diameter_m" not in " ".join(case["ladders"])
     st = study.errortime("uniaxial", [study.parse_ladder(t) for t in case["ladders"]],
-                         case["base"], out=out, reference=case.get("reference"), verify=verify and case.get("verify", True) and
-                         "fill_diameter_m" not in " ".join(case["ladders"]),
+                         case["base"], out=out, reference=case.get("reference"), verify=verify,
                          summarize_only=summarize_only)
     study.write_errortime(st, out)
     table = study.errortime_table(st)
