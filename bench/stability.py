@@ -221,6 +221,72 @@ def stress_control_cases(tiny: bool, mats: Path, specimen: str | None) -> list[d
     return out
 
 
+def assess_idt(run_dir: Path) -> dict[str, Any]:
+    """``idt``: finite thermo, the kinetic energy below the strips' work (the area under the
+    load-travel curve) and the load below the stress bound times the loaded section D t."""
+    from lmpdem.runner import Result
+
+    res = Result.load(run_dir)
+    thermo = [t for t in res.thermo() if "c_kinetic" in t]
+    finite = bool(all(np.all(np.isfinite(c)) for t in res.thermo() for c in t.values()))
+    ke = np.concatenate([t["c_kinetic"] for t in thermo]) if thermo else np.zeros(0)
+    v = res.values
+    work = float(v.get("fracture_work_J") or 0.0)
+    curve = np.loadtxt(run_dir / "idt_curve.csv", delimiter=",", skiprows=1, ndmin=2)
+    travel, load = curve[:, 1], curve[:, 2]
+    work_all = float(np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(travel))) \
+        if len(travel) > 1 else work
+    section = float(res.manifest["derived"]["specimen"]["diameter_m"]) * float(
+        res.manifest["derived"]["specimen"]["height_m"])
+    ke_max = float(np.max(ke)) if ke.size else 0.0
+    out = {"finite": finite, "ke_max_J": ke_max, "strip_work_J": work_all,
+           "ke_over_work": ke_max / work_all if work_all > 0 else None,
+           "peak_load_N": v["peak_load_N"], "idt_strength_Pa": v["idt_strength_Pa"],
+           "post_peak_reached": v["post_peak_reached"], "quasi_static": v["quasi_static"],
+           "timestep_s": res.manifest["timestep"]["dt_s"],
+           "binding_limit": res.manifest["timestep"]["binding"], "warning": v.get("warning"),
+           "wall_s": res.manifest["timings_s"].get("lammps")}
+    ok = finite and (work_all <= 0 or ke_max <= work_all) and \
+        float(np.max(np.abs(load))) < STRESS_BOUND_PA * section
+    out["outcome"] = "stable" if ok else "unstable"
+    return out
+
+
+def idt_cases(mats: Path) -> list[dict[str, Any]]:
+    """The uniaxial table's stiff and extreme cases for ``idt``: a 10 mm x 3 mm fcc mortar disc
+    of 1 mm spheres (strips 1.27 mm, the Marshall width over D), both scales."""
+    base = {"diameter_m": 0.01, "thickness_m": 0.003, "fill_diameter_m": 0.001,
+            "strip_width_m": 0.00127, "travel_max_fraction": 0.02}
+    variants: list[tuple[str, str, dict[str, Any], str]] = [
+        ("reference", "the scene's defaults (rate 30)", {}, "stable"),
+        ("rate_1e5", "rate_speedup 1e5", {"rate_speedup": 1e5}, "stable (not quasi-static)"),
+        ("rate_1e7", "rate_speedup 1e7 (the strip jumps a sphere a step)",
+         {"rate_speedup": 1e7}, "stopped before the run"),
+        ("rate_1", "rate_speedup 1 (the lab's 50 mm/min)", {"rate_speedup": 1.0,
+                                                             "diameter_m": 0.1,
+                                                             "thickness_m": 0.0635},
+         "stopped before the run"),
+        ("viscous_x1e4", "Burger's dashpots C x1e4", {"materials": str(write_materials(
+            mats / "viscous_x1e4.toml", {"burgers.*.C_*": 1e4}))}, "stable"),
+        ("soft_viscous", "Burger's K x1e-3 and C x1e-3 (fast, soft)", {
+            "materials": str(write_materials(mats / "soft_fast.toml",
+                                             {"burgers.*.K_*": 1e-3, "burgers.*.C_*": 1e-3}))},
+         "stable"),
+        ("stiff_burgers_x1e3", "Burger's springs K x1e3 (stiffer than the parallel bond)", {
+            "materials": str(write_materials(mats / "stiff_x1e3.toml",
+                                             {"burgers.*.K_*": 1e3}))}, "stable"),
+        ("soft_mortar_E_x1e-2", "mortar E x1e-2 (parallel bond and contacts)", {
+            "materials": str(write_materials(mats / "soft_mortar.toml", {"mortar.E": 1e-2}))},
+         "stable"),
+        ("timestep_x8", "timestep_factor 8, above_critical_step", {
+            "timestep_factor": 8.0, "above_critical_step": True}, "stopped during the run"),
+        ("timestep_x8_refused", "timestep_factor 8 without above_critical_step",
+         {"timestep_factor": 8.0}, "stopped before the run (time step)"),
+    ]
+    return [{"name": f"idt_{name}", "what": what, "scene": "idt", "params": {**base, **change},
+             "expect": expect, "assess": assess_idt} for name, what, change, expect in variants]
+
+
 def attempt(scene: str, params: dict[str, Any], run_dir: Path,
             assess: Callable[[Path], dict[str, Any]]) -> dict[str, Any]:
     """Run one case; classify it (stable / stopped / unstable)."""
@@ -305,7 +371,7 @@ def cases(scale: str, work: Path, specimen: str | None) -> list[dict[str, Any]]:
             "initial_solid_fraction": 0.15, "servo_strain_rate_per_s": 20.0})
     add("sar_3.5_triaxial", "SAR 3.5 ellipsoid clumps (11 spheres), limestone E, 10 MPa",
         "triaxial", tri, "stable", assess_packing)
-    return out + stress_control_cases(tiny, mats, specimen)
+    return out + stress_control_cases(tiny, mats, specimen) + idt_cases(mats)
 
 
 def run_all(scale: str, work: Path, specimen: str | None,

@@ -37,6 +37,7 @@ import numpy as np
 
 from .checks import check_number, check_positive
 from .contact import restitution_damping
+from .errors import InputError
 
 log = logging.getLogger(__name__)
 
@@ -348,3 +349,31 @@ def propose(limits: list[Limit], user_dt_s: float | None = None) -> TimestepChoi
             "time step %.3g s is above the stable estimate %.3g s (%s limit, %s); the run may "
             "blow up or lose accuracy", user, best.dt_s, best.name, best.rule)
     return TimestepChoice(user, "user", best.dt_s, user, tuple(limits))
+
+
+#: a loading wall (platen, strip) may move at most this share of the smallest sphere's
+#: diameter a step: beyond it the contact cannot resolve the impact (bench/stability.py: 1 % a
+#: step at rate 1e6 runs; 11 % at rate 1e7 drove the 20 mm cylinder's stress to 146 MPa in 4
+#: steps)
+WALL_STEP_SHARE = 0.05
+
+
+def check_wall_step(speed_m_s: float, dt_s: float, d_m: float, rate_speedup: float,
+                    wall: str = "platen") -> None:
+    """Refuse a loading wall that moves more than :data:`WALL_STEP_SHARE` of the smallest
+    sphere's diameter ``d_m`` a step, naming the largest ``rate_speedup`` allowed.
+
+    >>> check_wall_step(33.3, 8.4e-7, 0.0025, 1e6)
+    >>> check_wall_step(333.0, 8.4e-7, 0.0025, 1e7)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    lmpdem.errors.InputError: rate_speedup = 1e+07 moves the platen 0.00028 m a step ...
+    """
+    jump = speed_m_s * dt_s
+    if jump > WALL_STEP_SHARE * d_m:
+        raise InputError(
+            f"rate_speedup = {rate_speedup:g} moves the {wall} {jump:.3g} m a step at the time "
+            f"step {dt_s:.3g} s, {jump / d_m:.1%} of the smallest sphere ({d_m:g} m); allowed up "
+            f"to {WALL_STEP_SHARE:.0%}, i.e. rate_speedup up to "
+            f"{rate_speedup * WALL_STEP_SHARE * d_m / jump:.3g}: lower rate_speedup (a contact "
+            f"cannot follow a wall that jumps a tenth of a sphere a step).")

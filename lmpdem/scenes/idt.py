@@ -47,7 +47,7 @@ from ..params import Params, param
 from ..specimen.datafile import atoms_table
 from ..specimen.folder import DATA, INFILE, SpecimenFiles, load_specimen, mortar_density
 from ..specimen.mortar import mortar_cylinder
-from ..timestep import propose, rayleigh_limit
+from ..timestep import check_wall_step, propose, rayleigh_limit
 from .base import AnyParams, Outcome, Prepared, Results, Scene
 from .stress_control import contact_lines
 from .uniaxial import body_contact_limit, bond_lattice_limit
@@ -311,6 +311,7 @@ class IdtScene(Scene):
                 f"{binding.name} ({binding.rule}); allowed up to {binding.bound_s:.4g} s, "
                 f"proposed {ts.dt_s:.4g} s: lower timestep_factor or timestep_s (a stability "
                 "study sets above_critical_step=true).")
+        check_wall_step(v, dt, d, p.rate_speedup, wall="upper strip")
         step_travel = v * dt
         chunk = max(p.curve_points_per_check,
                     int(round(p.check_travel_fraction * D / step_travel)))

@@ -53,6 +53,7 @@ from ..specimen.mortar import mortar_cylinder
 from ..timestep import (
     CONTACT_OVERLAP_SHARE,
     Limit,
+    check_wall_step,
     contact_damping_ratio,
     hertz_limit,
     hertz_mindlin_tangent,
@@ -68,10 +69,6 @@ CURVE = "stress_strain.txt"
 #: the strain between two crack frames when ``crack_dump_every`` is 0 (the default): a 100 mm
 #: test to 1 % strain writes 100 frames, not the 500 of a point every 2e-5 strain
 CRACK_STRAIN = 1e-4
-#: the platen may move at most this share of the smallest sphere's diameter a step: beyond
-#: it the contact cannot resolve the impact (bench/stability.py: 1 % a step at rate 1e6 runs,
-#: 11 % at rate 1e7 drove the 20 mm cylinder's stress to 146 MPa in 4 steps)
-PLATEN_STEP_SHARE = 0.05
 #: a run asked to stop (SIGINT/SIGTERM: :mod:`lmpdem.engine` writes ``STOP_NAME``) ends at its
 #: next check and writes this restart to resume from
 STOP_RESTART = "restart.stop.bin"
@@ -272,14 +269,7 @@ class UniaxialScene(Scene):
                 f"{binding.name} ({binding.rule}); allowed up to {binding.bound_s:.4g} s, "
                 f"proposed {ts.dt_s:.4g} s: lower timestep_factor or timestep_s (a stability "
                 "study sets above_critical_step=true).")
-        if v * dt > PLATEN_STEP_SHARE * d:
-            raise InputError(
-                f"rate_speedup = {p.rate_speedup:g} (mass_scale = {p.mass_scale:g}) moves the "
-                f"platen {v * dt:.3g} m a step at the time step {dt:.3g} s, {v * dt / d:.1%} of "
-                f"the smallest sphere ({d:g} m); allowed up to {PLATEN_STEP_SHARE:.0%}, i.e. "
-                f"rate_speedup up to {p.rate_speedup * PLATEN_STEP_SHARE * d / (v * dt):.3g}: "
-                "lower rate_speedup (a contact cannot follow a wall that jumps a tenth of a "
-                "sphere a step).")
+        check_wall_step(v, dt, d, p.rate_speedup)
         step_strain = v * dt / H
         chunk = max(p.curve_points_per_check, int(round(p.check_strain / step_strain)))
         chunk -= chunk % p.curve_points_per_check
