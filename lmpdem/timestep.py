@@ -11,7 +11,9 @@ smallest limit and the manifest records which one was binding.
   a safety share.
 - Dashpots of rigid clumps: ``2 m_rel / eta`` (:func:`dashpot_limit`), ``eta`` the sum of the
   dashpots of the disk or sphere pairs that one body contact engages: a clump whose spheres
-  crowd one face puts many pairs, each damped for the whole body's mass, on one contact.
+  crowd one face puts many pairs, each damped for the whole body's mass, on one contact; with
+  the body's rotation, ``2 / lambda`` (:func:`damping_rate_limit`), ``lambda`` the largest
+  eigenvalue of ``M^-1 C`` over its translations and rotation (the dashpots' lever arms).
 - Bonded lattices: ``2 / omega_max`` of the whole lattice of bonded spheres (every sphere's
   three translations and three rotations, normal, shear, bending and twisting springs to its
   nearest neighbours), from the eigenvalues of the lattice's dynamical matrix over the
@@ -329,6 +331,22 @@ def dashpot_limit(name: str, mass_kg: float, dashpot_N_s_m: float, *, relative_m
     bound = 2.0 * m_rel / eta
     return Limit(name, share * bound, bound,
                  f"2 m_rel / sum(eta) (m_rel {m_rel:.3g} kg, eta {eta:.3g} N s/m{what}) x {share}")
+
+
+def damping_rate_limit(name: str, rate_per_s: float, *, share: float = DASHPOT_SHARE,
+                       what: str = "") -> Limit:
+    """The explicit dashpot bound ``2 / lambda`` of a mode whose dashpots damp it at the rate
+    ``lambda`` (1/s): the largest eigenvalue of ``M^-1 C``, ``C`` the damping matrix of the
+    body's translations and rotation (:func:`dashpot_limit` is its one-degree-of-freedom case,
+    ``lambda = eta / m_rel``). Velocity Verlet on the half-step velocity is unstable above it.
+
+    >>> damping_rate_limit("d", 2e6).bound_s
+    1e-06
+    """
+    lam = check_positive("rate_per_s", rate_per_s, unit="1/s")
+    bound = 2.0 / lam
+    return Limit(name, share * bound, bound,
+                 f"2 / max eig(M^-1 C) (rate {lam:.3g} 1/s{what}) x {share}")
 
 
 def propose(limits: list[Limit], user_dt_s: float | None = None) -> TimestepChoice:

@@ -186,20 +186,20 @@ TINY_PGF4 = {"width_m": 0.036, "height_m": 0.072, "diameter_m": 0.008, "particle
              "servo_strain_rate_per_s": 20.0, "max_time_s": 0.04}
 
 
-def test_clump_dashpot_limit_binds_for_pgf4_only():
+def test_clump_dashpot_limit_binds_for_pgf4_5_7():
     scene = get_scene("biaxial")
     for pgf in (4, 5, 6, 7, 8):
         ts = scene.prepare(BiaxialParams(**{**TINY_PGF4, "pgf": pgf})).timestep
         dashpot = [lim for lim in ts.limits if lim.name == "clump-dashpot"]
         assert len(dashpot) == 1
-        if pgf == 4:
-            # a face contact of 169 disk pairs; the step is half its bound, 0.41 of Rayleigh's
-            assert ts.binding == "clump-dashpot" and "169 disk pairs" in dashpot[0].rule
-            rayleigh = next(lim for lim in ts.limits if lim.name == "rayleigh")
+        rayleigh = next(lim for lim in ts.limits if lim.name == "rayleigh")
+        if pgf in (4, 5, 7):
+            # the rotation of two bodies on a face contact (PGF 4: of 169 disk pairs)
+            assert ts.binding == "clump-dashpot"
             assert ts.dt_s == pytest.approx(0.5 * dashpot[0].bound_s)
-            assert 0.3 < ts.dt_s / rayleigh.dt_s < 0.5
-        else:  # PGF 5-8 keep the Rayleigh step they ran with (0.13-0.32 of the bound)
-            assert ts.binding == "rayleigh" and ts.dt_s < 0.35 * dashpot[0].bound_s
+            assert ts.dt_s < {4: 0.2, 5: 0.6, 7: 0.8}[pgf] * rayleigh.dt_s
+        else:  # PGF 6 and 8 keep the Rayleigh step they ran with
+            assert ts.binding == "rayleigh"
     disks = scene.prepare(BiaxialParams(**{**TINY_PGF4, "particle": "disk"})).timestep
     assert disks.binding == "rayleigh"
     assert not [lim for lim in disks.limits if lim.name == "clump-dashpot"]

@@ -40,7 +40,7 @@ from ..specimen.gradation import builtin, coarse_groups
 from ..timestep import (
     Limit,
     TimestepChoice,
-    dashpot_limit,
+    damping_rate_limit,
     hertz_limit,
     hertz_wall_limit,
     propose,
@@ -301,9 +301,11 @@ def packing_timestep(templates: list[BodyTemplate], p: PackingParams,
 
 def face_dashpot(clump: Clump, load_N: float, pair_modulus_Pa: float, restitution: float, *,
                  wall_modulus_Pa: float | None = None, directions: int = 1440
-                 ) -> tuple[float, int, float]:
-    """Sum of the dashpots (N s/m) on the most crowded face contact of a 2D disk clump:
-    ``(eta, disk pairs, overlap)``.
+                 ) -> tuple[float, int, float, float]:
+    """The dashpots on the face contact of a 2D disk clump whose mode they damp fastest:
+    ``(rate, disk pairs, overlap, eta)``; ``rate`` (1/s) the largest eigenvalue of ``M^-1 C``
+    over the body's two translations and its rotation, ``eta`` (N s/m) the sum of the pairs'
+    dashpots.
 
     For each outward direction ``n`` in the plane the clump's disks reach ``c.n + r``; a disk
     short of the extreme by ``g`` meets a flat counter-face at overlap ``delta - g``. Against
@@ -313,20 +315,31 @@ def face_dashpot(clump: Clump, load_N: float, pair_modulus_Pa: float, restitutio
     overlap ``delta`` is the one at which the Hertz forces of the pairs carry ``load_N``, and
     each pair's dashpot is LAMMPS's ``damping coeff_restitution`` for the body masses
     (``lmpdem.contact``): ``d sqrt(m* F/delta)``, ``m*`` half the body mass between two
-    clumps, the body mass against a wall.
+    clumps, the body mass against a wall. The decks' tangential dashpot is the normal one
+    (``tangential mindlin NULL 1.0``), so a pair damps the velocity of its contact point
+    ``c + r n`` in both directions: ``C = sum eta B^T B``, ``B = [[1, 0, -y], [0, 1, x]]``,
+    ``M = diag(m, m, I_z)``. Between two clumps the rate is doubled: two equal free bodies that
+    move or turn against each other double the contact point's relative velocity (against
+    the wall ``eta / m`` is the rate, against a clump ``eta / (m / 2)``). The rotation damps
+    fastest: the pairs sit on the face, at the apothem from the centre, and a polygon's
+    ``I_z / m`` is smaller than the apothem squared (a PGF 5 face's rate is 2.7 times its
+    translation's, docs/packing.md).
     """
     from scipy.optimize import brentq
 
     xy, r, m = clump.centres[:, :2], clump.radii, clump.mass_kg
+    inertia = float(clump.props.inertia[2, 2])
     d = restitution_damping(restitution)
     if wall_modulus_Pa is None:
-        e_eff, m_eff = pair_modulus_Pa, m / 2.0
+        e_eff, m_eff, factor = pair_modulus_Pa, m / 2.0, 2.0
         r_eff = r[:, None] * r[None, :] / (r[:, None] + r[None, :])
     else:
-        e_eff, m_eff, r_eff = wall_modulus_Pa, m, r
-    best = (0.0, 0, 0.0)
+        e_eff, m_eff, r_eff, factor = wall_modulus_Pa, m, r, 1.0
+    m_inv_sqrt = 1.0 / np.sqrt(np.array([m, m, inertia]))
+    best = (0.0, 0, 0.0, 0.0)
     for a in np.linspace(0.0, 2.0 * math.pi, directions, endpoint=False):
-        reach = xy @ np.array([math.cos(a), math.sin(a)]) + r
+        n = np.array([math.cos(a), math.sin(a)])
+        reach = xy @ n + r
         g = reach.max() - reach
         gaps = g[:, None] + g[None, :] if wall_modulus_Pa is None else g
 
@@ -336,24 +349,34 @@ def face_dashpot(clump: Clump, load_N: float, pair_modulus_Pa: float, restitutio
 
         delta = brentq(excess, 1e-15, float(r.max()))
         ov = np.clip(delta - gaps, 0.0, None)
-        on = ov > 0.0
-        eta = float((d * np.sqrt(m_eff * 4.0 / 3.0 * e_eff * np.sqrt(r_eff[on] * ov[on]))).sum())
-        if eta > best[0]:
-            best = (eta, int(on.sum()), float(delta))
+        eta_pairs = d * np.sqrt(m_eff * 4.0 / 3.0 * e_eff * np.sqrt(r_eff * ov))
+        eta_disk = eta_pairs.sum(axis=1) if wall_modulus_Pa is None else eta_pairs
+        pts = xy + r[:, None] * n[None, :]  # the contact points of this body's disks
+        bmat = np.zeros((len(r), 2, 3))
+        bmat[:, 0, 0] = bmat[:, 1, 1] = 1.0
+        bmat[:, 0, 2], bmat[:, 1, 2] = -pts[:, 1], pts[:, 0]
+        c = np.einsum("k,kij,kil->jl", eta_disk, bmat, bmat)
+        rate = factor * float(np.linalg.eigvalsh(m_inv_sqrt[:, None] * c
+                                                 * m_inv_sqrt[None, :]).max())
+        if rate > best[0]:
+            best = (rate, int((ov > 0.0).sum()), float(delta), float(eta_pairs.sum()))
     return best
 
 
 def face_dashpot_limit(templates: list[BodyTemplate], p: PackingParams,
                        thickness_m: float) -> Limit | None:
-    """:func:`lmpdem.timestep.dashpot_limit` of the 2D polygon clumps on their most crowded
-    face contact (:func:`face_dashpot`), with another clump of their template (two free
-    bodies) and with a steel wall, each face loaded with the confining pressure over its side
-    times ``thickness_m``; the smallest over the clump templates. None without clumps.
+    """:func:`lmpdem.timestep.damping_rate_limit` of the 2D polygon clumps on their face
+    contact with the fastest damped mode (:func:`face_dashpot`: translations and rotation),
+    with another clump of their template (two free bodies) and with a steel wall, each face
+    loaded with the confining pressure over its side times ``thickness_m``; the smallest over
+    the clump templates. None without clumps.
 
     The greedy disk cover of a square (PGF 4) is complete after 8 of its 25 disks; the other
     17 lie within 0.5 mm of its centre, each touching the faces near their middle, so one
     face contact between two squares engages up to 13 x 13 disk pairs, each with a dashpot
-    sized for the whole body (docs/packing.md).
+    sized for the whole body (docs/packing.md). For PGF 5-8 the rotation of two bodies on a
+    face contact damps fastest: at the Rayleigh step two PGF 5 bodies on one face contact
+    turned in a cycle that flips their torques every step (docs/packing.md).
     """
     e_pair = p.youngs_modulus_Pa / (2.0 * (1.0 - p.poisson**2))
     e_wall = wall_effective_modulus(p.youngs_modulus_Pa, p.poisson)
@@ -368,12 +391,13 @@ def face_dashpot_limit(templates: list[BodyTemplate], p: PackingParams,
         side = 2.0 * float(c.drawn["circumradius_m"]) * math.sin(math.pi / k)
         load = p.confining_pressure_Pa * side * thickness_m
         for wall in (None, e_wall):
-            eta, pairs, delta = face_dashpot(c, load, e_pair, p.restitution, wall_modulus_Pa=wall)
-            m_rel = c.mass_kg / 2.0 if wall is None else c.mass_kg
+            rate, pairs, delta, eta = face_dashpot(c, load, e_pair, p.restitution,
+                                                   wall_modulus_Pa=wall)
             where = "wall" if wall is not None else "clump"
-            lim = dashpot_limit("clump-dashpot", c.mass_kg, eta, relative_mass_kg=m_rel,
-                                what=f"; {c.name} on a {where}, face contact of {pairs} disk "
-                                     f"pairs at {delta * 1e6:.3g} um")
+            lim = damping_rate_limit("clump-dashpot", rate,
+                                     what=f"; {c.name} (mass {c.mass_kg:.3g} kg) on a {where}, "
+                                          f"face contact of {pairs} disk pairs at "
+                                          f"{delta * 1e6:.3g} um, eta {eta:.3g} N s/m")
             if out is None or lim.dt_s < out.dt_s:
                 out = lim
     return out
