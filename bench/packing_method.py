@@ -134,6 +134,22 @@ def job_params(case: str, gradation: str, seed: int, rate: float) -> dict:
     return p
 
 
+def stale_step(rec: dict, job: tuple, cache: dict[tuple[str, str], float]) -> bool:
+    """A polygon record run at another time step than the scene proposes today (the clumps'
+    dashpot limit changed on 2026-12-16 for PGF 4, 5 and 7: docs/packing.md) is run again.
+    The step depends on the shape and the gradation, not the seed: one ``prepare`` each."""
+    scene, case, gradation = job[0], job[1], job[2]
+    if not case.startswith("PGF") or "timestep_s" not in rec:
+        return False
+    if (case, gradation) not in cache:
+        from lmpdem.scenes import get_scene
+
+        sc = get_scene(scene)
+        prep = sc.prepare(sc.Params.from_mapping(job_params(*job[1:])))
+        cache[(case, gradation)] = float(prep.timestep.dt_s)
+    return abs(rec["timestep_s"] / cache[(case, gradation)] - 1.0) > 1e-6
+
+
 def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> dict:
     from lmpdem import runner
 
@@ -189,6 +205,7 @@ def cmd_run(args: argparse.Namespace) -> None:
         hh, mm = (int(x) for x in args.deadline.split(":"))
         now = time.localtime()
         deadline = time.mktime((now.tm_year, now.tm_mon, now.tm_mday, hh, mm, 0, 0, 0, -1))
+    steps: dict[tuple[str, str], float] = {}  # the step the scene proposes now, per shape
     for job in jobs():
         if STOP.exists():
             logging.warning("%s exists: stopping before the next job", STOP)
@@ -196,7 +213,8 @@ def cmd_run(args: argparse.Namespace) -> None:
             return
         k = key(*job)
         rec = data["records"].get(k)
-        same = rec is not None and rec["params"] == job_params(*job[1:])
+        same = rec is not None and rec["params"] == job_params(*job[1:]) and \
+            not stale_step(rec, job, steps)
         if same and (rec["status"] == "ok" or not args.retry_failed):
             continue
         if args.only and not any(s in k for s in args.only):
@@ -234,9 +252,12 @@ def _stats(xs: list[float]) -> dict:
 
 
 def current(data: dict) -> list[dict]:
-    """The finished records made with today's parameters of their job."""
+    """The finished records made with today's parameters of their job and today's step."""
+    cache: dict[tuple[str, str], float] = {}
     return [r for r in data["records"].values() if r.get("status") == "ok" and r["params"]
-            == job_params(r["case"], r["gradation"], r["seed"], r["servo_strain_rate_per_s"])]
+            == job_params(r["case"], r["gradation"], r["seed"], r["servo_strain_rate_per_s"])
+            and not stale_step(r, (r["scene"], r["case"], r["gradation"], r["seed"],
+                                   r["servo_strain_rate_per_s"]), cache)]
 
 
 def summarize(data: dict) -> dict:
