@@ -253,19 +253,17 @@ def assess_idt(run_dir: Path) -> dict[str, Any]:
 
 
 def idt_cases(mats: Path) -> list[dict[str, Any]]:
-    """The uniaxial table's stiff and extreme cases for ``idt``: a 10 mm x 3 mm fcc mortar disc
-    of 1 mm spheres (strips 1.27 mm, the Marshall width over D), both scales."""
-    base = {"diameter_m": 0.01, "thickness_m": 0.003, "fill_diameter_m": 0.001,
-            "strip_width_m": 0.00127, "travel_max_fraction": 0.02}
+    """The uniaxial table's stiff and extreme cases for ``idt``: a 12 mm x 4 mm fcc mortar disc
+    of 1 mm spheres (strips 1.52 mm, the Marshall width over D), both scales."""
+    base = {"diameter_m": 0.012, "thickness_m": 0.004, "fill_diameter_m": 0.001,
+            "strip_width_m": 0.00152, "travel_max_fraction": 0.02}
     variants: list[tuple[str, str, dict[str, Any], str]] = [
         ("reference", "the scene's defaults (rate 30)", {}, "stable"),
         ("rate_1e5", "rate_speedup 1e5", {"rate_speedup": 1e5}, "stable (not quasi-static)"),
         ("rate_1e7", "rate_speedup 1e7 (the strip jumps a sphere a step)",
          {"rate_speedup": 1e7}, "stopped before the run"),
-        ("rate_1", "rate_speedup 1 (the lab's 50 mm/min)", {"rate_speedup": 1.0,
-                                                             "diameter_m": 0.1,
-                                                             "thickness_m": 0.0635},
-         "stopped before the run"),
+        # no rate-1 case: the Marshall disc at the lab's 50 mm/min needs about 6 M steps, under
+        # the 50 M cap, so it is a long run (hours), not a refusal
         ("viscous_x1e4", "Burger's dashpots C x1e4", {"materials": str(write_materials(
             mats / "viscous_x1e4.toml", {"burgers.*.C_*": 1e4}))}, "stable"),
         ("soft_viscous", "Burger's K x1e-3 and C x1e-3 (fast, soft)", {
