@@ -395,3 +395,26 @@ def check_wall_step(speed_m_s: float, dt_s: float, d_m: float, rate_speedup: flo
             f"to {WALL_STEP_SHARE:.0%}, i.e. rate_speedup up to "
             f"{rate_speedup * WALL_STEP_SHARE * d_m / jump:.3g}: lower rate_speedup (a contact "
             f"cannot follow a wall that jumps a tenth of a sphere a step).")
+
+
+def scene_step(limits: list[Limit], timestep_s: float | None, timestep_factor: float,
+               above_critical_step: bool) -> tuple[TimestepChoice, float, Limit]:
+    """A scene's time step from its limits: the proposed step (:func:`propose`) times
+    ``timestep_factor``, or the user's ``timestep_s``; returns (choice, step, binding limit).
+
+    Raises:
+        InputError: the step is above the smallest critical step and ``above_critical_step``
+            is not set (stability studies set it), with the step, the bound, its rule and the
+            proposed step.
+    """
+    ts = propose(limits, timestep_s)
+    dt = ts.dt_s * (timestep_factor if timestep_s is None else 1.0)
+    binding = min(limits, key=lambda lim: lim.bound_s)
+    if dt > binding.bound_s and not above_critical_step:
+        raise InputError(
+            f"the time step {dt:.4g} s (timestep_factor = {timestep_factor:g}, timestep_s "
+            f"= {timestep_s}) is above the critical step {binding.bound_s:.4g} s of the "
+            f"{binding.name} ({binding.rule}); allowed up to {binding.bound_s:.4g} s, "
+            f"proposed {ts.dt_s:.4g} s: lower timestep_factor or timestep_s (a stability "
+            "study sets above_critical_step=true).")
+    return ts, dt, binding

@@ -47,7 +47,7 @@ from ..params import Params, param
 from ..specimen.datafile import atoms_table
 from ..specimen.folder import SpecimenFiles, load_specimen, mortar_density
 from ..specimen.mortar import mortar_cylinder
-from ..timestep import Limit, TimestepChoice, propose, rigid_contact_limit
+from ..timestep import Limit, TimestepChoice, rigid_contact_limit, scene_step
 from ..viscoelastic import bond_complex_stiffness
 from .uniaxial import body_contact_limit, bond_lattice_limit
 
@@ -242,16 +242,8 @@ def setup(p: StressControlParams, scene: str, title: str) -> Setup:
         both = combined_limit(body, on_glue)
         if both is not None:
             limits.append(both)
-    ts = propose(limits, p.timestep_s)
-    dt = ts.dt_s * (p.timestep_factor if p.timestep_s is None else 1.0)
-    binding = min(limits, key=lambda lim: lim.bound_s)
-    if dt > binding.bound_s and not p.above_critical_step:
-        raise InputError(
-            f"the time step {dt:.4g} s (timestep_factor = {p.timestep_factor:g}, timestep_s "
-            f"= {p.timestep_s}) is above the critical step {binding.bound_s:.4g} s of the "
-            f"{binding.name} ({binding.rule}); allowed up to {binding.bound_s:.4g} s, "
-            f"proposed {ts.dt_s:.4g} s: lower timestep_factor or timestep_s (a stability "
-            "study sets above_critical_step=true).")
+    ts, dt, binding = scene_step(limits, p.timestep_s, p.timestep_factor,
+                                  p.above_critical_step)
     H, D = float(meta["height_m"]), float(meta["diameter_m"])
     volume = math.pi * D**2 / 4.0 * H
     mass = float(np.sum(mortar)) * m_sphere

@@ -57,9 +57,9 @@ from ..timestep import (
     contact_damping_ratio,
     hertz_limit,
     hertz_mindlin_tangent,
-    propose,
     rayleigh_limit,
     rigid_contact_limit,
+    scene_step,
 )
 from .base import AnyParams, Outcome, Prepared, Results, Scene
 
@@ -259,16 +259,8 @@ class UniaxialScene(Scene):
             body = body_contact_limit(spec.data, str(files.get(INFILE, spec.infile)), mats)
             if body is not None:
                 limits.append(body)
-        ts = propose(limits, p.timestep_s)
-        dt = ts.dt_s * (p.timestep_factor if p.timestep_s is None else 1.0)
-        binding = min(limits, key=lambda lim: lim.bound_s)
-        if dt > binding.bound_s and not p.above_critical_step:
-            raise InputError(
-                f"the time step {dt:.4g} s (timestep_factor = {p.timestep_factor:g}, timestep_s "
-                f"= {p.timestep_s}) is above the critical step {binding.bound_s:.4g} s of the "
-                f"{binding.name} ({binding.rule}); allowed up to {binding.bound_s:.4g} s, "
-                f"proposed {ts.dt_s:.4g} s: lower timestep_factor or timestep_s (a stability "
-                "study sets above_critical_step=true).")
+        ts, dt, binding = scene_step(limits, p.timestep_s, p.timestep_factor,
+                                      p.above_critical_step)
         check_wall_step(v, dt, d, p.rate_speedup)
         step_strain = v * dt / H
         chunk = max(p.curve_points_per_check, int(round(p.check_strain / step_strain)))
