@@ -6,15 +6,16 @@ through :func:`lmpdem.study.run_specimens`, in ``bench/out/contact_study/<set>/<
 Each finished test's record (results, cost, a decimated stress-strain curve) is written to
 ``bench/contact_study/<set>/<point>.json`` (and committed with ``--commit``) as it lands; a
 point with a record is skipped, and a test killed part-way resumes from its last restart, so
-an interrupted study carries on where it stopped, in this session or the next. ``--lane K/N``
-takes every N-th point from the K-th: run two lanes, one per core. Each test stops at 1.5 %
+an interrupted study carries on where it stopped, in this session or the next. Run two lanes,
+one per core: each takes the next point in study order that no other lane holds (a claim file
+beside the point's folder; a dead lane's claim is taken over). Each test stops at 1.5 %
 strain at the latest (``TEST``). ``--summarize`` reads the records only and writes
 ``bench/contact_study.json`` and ``bench/contact_study.png`` (mean, std, 95 % CI per setting,
 one curve per setting, and each of the method's findings: reproduced, reversed or not
 resolved).
 
-    .venv/bin/python bench/contact_study.py --lane 1/2 --commit &
-    .venv/bin/python bench/contact_study.py --lane 2/2 --commit &
+    .venv/bin/python bench/contact_study.py --lane 1 --commit &
+    .venv/bin/python bench/contact_study.py --lane 2 --commit &
     .venv/bin/python bench/contact_study.py --summarize
 """
 
@@ -150,30 +151,94 @@ def commit(path: Path, message: str) -> None:
         time.sleep(3 + attempt)
 
 
-def run_lane(lane: int, lanes: int, np_ranks: int, do_commit: bool, limit: int | None) -> None:
-    todo = [pt for pt in points()[lane - 1::lanes] if not record_path(pt).is_file()]
-    logging.info("lane %d/%d: %d points without a record", lane, lanes, len(todo))
-    for k, pt in enumerate(todo[:limit] if limit else todo, start=1):
-        if record_path(pt).is_file():  # the other lane or an earlier session did it
+def _claim(pt: dict[str, Any], lane: str) -> Path | None:
+    """Claim a point for this lane: ``<point folder>.lane`` made exclusively, with the lane's
+    host and pid. A point is another lane's while its claim names a live process on this host,
+    or while one of its run folders is running (a lane that claims nothing, or another host);
+    a dead lane's claim is taken over. Returns the claim file, or None if the point is taken."""
+    import os
+    import socket
+
+    from lmpdem.runfolder import RUNNING, RunFolder
+
+    base = WORK / pt["set"] / pt["name"]
+    for stage in ("specimen", "uniaxial"):
+        if (base / stage / "manifest.json").is_file() and \
+                RunFolder.open(base / stage).live_status() == RUNNING:
+            return None
+    claim = base.with_name(base.name + ".lane")
+    claim.parent.mkdir(parents=True, exist_ok=True)
+    me = {"host": socket.gethostname(), "pid": os.getpid(), "lane": lane}
+    for _ in range(2):
+        try:
+            fd = os.open(claim, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                other = json.loads(claim.read_text())
+                pid = int(other["pid"])
+                alive = other.get("host") != me["host"] or pid == os.getpid() or _alive(pid)
+            except (OSError, ValueError, KeyError, TypeError):
+                alive = False  # half-written or unreadable: its writer died on it
+            if alive:
+                return None
+            claim.unlink(missing_ok=True)  # a dead lane's claim
             continue
-        logging.info("lane %d/%d: point %d of %d: %s %s", lane, lanes, k, len(todo), pt["set"],
-                     pt["name"])
-        rec = run_point(pt, np_ranks)
-        if rec["status"] not in ("complete", "failed"):  # stopped (SIGINT/SIGTERM): resumable
-            logging.info("lane %d/%d: %s %s; no record, it resumes next time", lane, lanes,
-                         pt["name"], rec["status"])
+        with os.fdopen(fd, "w") as f:
+            f.write(json.dumps(me))
+        return claim
+    return None
+
+
+def _alive(pid: int) -> bool:
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def run_lane(lane: str, np_ranks: int, do_commit: bool, limit: int | None) -> None:
+    """Run the points without a record in study order, each claimed by one lane (``_claim``):
+    any number of lanes share the work and the order, and a lane stopped early leaves its point
+    to the next one that comes by."""
+    done = 0
+    todo = [pt for pt in points() if not record_path(pt).is_file()]
+    logging.info("lane %s: %d points without a record", lane, len(todo))
+    for pt in todo:
+        if limit is not None and done >= limit:
             return
-        path = record_path(pt)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(rec, indent=1, sort_keys=True) + "\n")
-        v = rec.get("values", {})
-        msg = (f"bench/contact_study: {pt['set']} {pt['name']}: {rec['status']}" +
-               (f", peak {v['peak_stress_Pa'] / 1e6:.3f} MPa at {100 * v['strain_at_peak']:.3f} %"
-                f", {rec['cost']['steps']} steps, {rec['cost']['test_wall_s']:.0f} s"
-                if v else ""))
-        logging.info(msg)
-        if do_commit:
-            commit(path, msg)
+        if record_path(pt).is_file():  # another lane or an earlier session did it
+            continue
+        claim = _claim(pt, lane)
+        if claim is None:
+            continue
+        try:
+            if record_path(pt).is_file():  # it landed between the check and the claim
+                continue
+            logging.info("lane %s: %s %s", lane, pt["set"], pt["name"])
+            done += 1
+            rec = run_point(pt, np_ranks)
+            if rec["status"] not in ("complete", "failed"):  # stopped (SIGINT/SIGTERM)
+                logging.info("lane %s: %s %s; no record, it resumes next time", lane,
+                             pt["name"], rec["status"])
+                return
+            path = record_path(pt)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(rec, indent=1, sort_keys=True) + "\n")
+            v = rec.get("values", {})
+            msg = (f"bench/contact_study: {pt['set']} {pt['name']}: {rec['status']}" +
+                   (f", peak {v['peak_stress_Pa'] / 1e6:.3f} MPa at "
+                    f"{100 * v['strain_at_peak']:.3f} %, {rec['cost']['steps']} steps, "
+                    f"{rec['cost']['test_wall_s']:.0f} s" if v else ""))
+            logging.info(msg)
+            if do_commit:
+                commit(path, msg)
+        finally:
+            claim.unlink(missing_ok=True)
 
 
 def t95(n: int) -> float:
@@ -267,7 +332,7 @@ def figure(recs: list[dict[str, Any]]) -> Path:
 def main() -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--lane", default="1/1", help="K/N: every N-th point from the K-th")
+    ap.add_argument("--lane", default="1", help="the lane's name in the log and its claims")
     ap.add_argument("--np", type=int, default=1, help="MPI ranks per run")
     ap.add_argument("--commit", action="store_true", help="git-commit each record as it lands")
     ap.add_argument("--limit", type=int, help="at most this many points in this call")
@@ -282,10 +347,7 @@ def main() -> int:
     if a.summarize:
         print(summarize())
         return 0
-    k, n = (int(x) for x in a.lane.split("/"))
-    if not 1 <= k <= n:
-        raise SystemExit(f"--lane {a.lane}: K must be in 1..N")
-    run_lane(k, n, a.np, a.commit, a.limit)
+    run_lane(a.lane, a.np, a.commit, a.limit)
     return 0
 
 
