@@ -152,7 +152,8 @@ def final_dump_text(frame: CrackFrame, first: dict[str, dict[int, float]], name:
               else (np.zeros(3), np.zeros(3)))
     cols = ["id", "type", "x", "y", "z", "lost_mm", "lost_am", f"{name}_mm", f"{name}_am"]
     lines = ["ITEM: TIMESTEP", str(frame.step), "ITEM: NUMBER OF ATOMS", str(len(frame.ids)),
-             "ITEM: BOX BOUNDS mm mm mm"] + [f"{a!r} {b!r}" for a, b in zip(lo, hi, strict=True)]
+             "ITEM: BOX BOUNDS mm mm mm"]
+    lines += [f"{float(a):.17g} {float(b):.17g}" for a, b in zip(lo, hi, strict=True)]
     lines.append("ITEM: ATOMS " + " ".join(cols))
     for k, i in enumerate(frame.ids):
         at = [first[kind].get(int(i), -1.0) for kind, _, _ in KINDS]

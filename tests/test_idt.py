@@ -90,6 +90,9 @@ def test_breakage_reaches_the_post_peak_stop_and_records_the_first_broken_bonds(
     assert 0.0 <= c["mean_distance_from_centre_over_R"] <= 1.0
     for f in ("cracks.dump", "cracks_final.dump", "crack_peak.png", "crack_end.png"):
         assert (tmp_path / "br" / f).stat().st_size > 0, f
+    final = (tmp_path / "br" / "cracks_final.dump").read_text().splitlines()
+    box = final[final.index("ITEM: BOX BOUNDS mm mm mm") + 1:][:3]  # numbers, as OVITO reads
+    assert [len([float(x) for x in line.split()]) for line in box] == [2, 2, 2], box
     assert sum(v["cracks"]["end"]["broken_bonds"].values()) == v["broken_bonds_final"]
     assert sum(v["cracks"]["peak"]["broken_bonds"].values()) == v["broken_bonds_at_peak"]
 
