@@ -95,6 +95,13 @@ def test_breakage_reaches_the_post_peak_stop_and_records_the_first_broken_bonds(
     assert [len([float(x) for x in line.split()]) for line in box] == [2, 2, 2], box
     assert sum(v["cracks"]["end"]["broken_bonds"].values()) == v["broken_bonds_final"]
     assert sum(v["cracks"]["peak"]["broken_bonds"].values()) == v["broken_bonds_at_peak"]
+    pat = v["crack_pattern"]
+    print("crack pattern:", pat)
+    for when in ("peak", "end"):  # a sphere may have lost bonds of both kinds
+        per_kind = v["cracks"][when]["spheres"].values()
+        assert max(per_kind) <= pat[when]["n_spheres"] <= sum(per_kind)
+        assert 0.0 <= pat[when]["share_at_strips"] + pat[when]["share_loaded_band"] <= 1.0
+    assert pat["splits"] == ("warning" not in v or "local crushing" not in v["warning"])
 
 
 def test_golden_deck(golden):

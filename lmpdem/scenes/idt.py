@@ -377,6 +377,10 @@ class IdtScene(Scene):
         first = first_cracks(frames, p.first_cracks, D / 2.0, p.strip_width_m,
                              float(meta["fill_diameter_m"]))
         res["first_cracks"] = first
+        peak_step = int(curve[int(np.argmax(curve[:, 2])), 0])
+        pattern = (crack_pattern(frames, peak_step, D / 2.0, p.strip_width_m,
+                                 float(meta["fill_diameter_m"])) if frames else {})
+        res["crack_pattern"] = pattern
         d = float(meta["fill_diameter_m"])
         rho = mortar_density(meta) * p.mass_scale
         rate = der["strip_speed_m_s"] / D
@@ -399,11 +403,12 @@ class IdtScene(Scene):
                             f"(travel_max_fraction = {p.travel_max_fraction:g}) before the load "
                             f"fell to {p.post_peak_fraction:g} of its peak: the peak and the "
                             "fracture energy are those at the cap")
-        if first.get("n_spheres", 0) and first["share_at_strips"] > 0.5:
-            warnings.append(f"{first['share_at_strips']:.0%} of the first broken bonds' spheres "
-                            "lie under the strips (within 2 mortar diameters of a strip's face):"
-                            " the first failure is the strips' local crushing, not the splitting"
-                            " along the loaded diameter; the peak load may not be a tensile "
+        if pattern.get("splits") is False:
+            warnings.append(f"at the peak {pattern['peak']['share_central_third']:.0%} of the "
+                            "spheres that have lost a bond lie in the central third (under "
+                            f"{SPLIT_SHARE_MIN:.0%}), {pattern['peak']['share_at_strips']:.0%} "
+                            "at the strips: the peak is the strips' local crushing, not the "
+                            "splitting along the loaded diameter, and may not be a tensile "
                             "strength (docs/idt.md)")
         if not res["quasi_static"]:
             warnings.append(f"inertial number {inertial:.3g} exceeds "
@@ -420,7 +425,6 @@ class IdtScene(Scene):
             # the laboratory's view: the face (y across, x the load's vertical), the cut a
             # slab of one mortar diameter either side of the mid-thickness
             view = cracks.View(1, 0, 2, 0.5 * (zb + zt), d, ((-R - d, R + d), (-R - d, R + d)))
-            peak_step = int(curve[int(np.argmax(curve[:, 2])), 0])
             values, more, drawn = cracks.crack_outputs(
                 frames, curve[:, 0], curve[:, 1], peak_step, view,
                 every_steps=der["crack_every_steps"], loading_name="travel_m",
@@ -519,6 +523,17 @@ def elastic_check(curve: np.ndarray, D: float, t: float, atoms: np.ndarray,
     return out
 
 
+def _regions(xyz: np.ndarray, R: float, strip_width_m: float, d: float) -> dict[str, np.ndarray]:
+    """Masks of the places :func:`first_cracks` and :func:`crack_pattern` count spheres in:
+    the central third of the loaded diameter (``|x| < R/3``, ``|y| < R/3``), within 2 mortar
+    diameters of a strip's face, and the loaded-diameter band (``|y| < R/3``) off the strips."""
+    x, y = xyz[:, 0], xyz[:, 1]
+    r = np.hypot(x, y)
+    at_strip = (R - r < 2.0 * d) & (np.abs(y) <= strip_width_m / 2.0 + 2.0 * d)
+    return {"central_third": (np.abs(x) < R / 3.0) & (np.abs(y) < R / 3.0),
+            "at_strips": at_strip, "loaded_band": (np.abs(y) < R / 3.0) & ~at_strip}
+
+
 def first_cracks(frames: list[cracks.CrackFrame], n_bonds: int, R: float, strip_width_m: float,
                  d: float) -> dict[str, Any]:
     """Where the first ``n_bonds`` broken bonds lie: from the dump of the spheres that have
@@ -546,16 +561,44 @@ def first_cracks(frames: list[cracks.CrackFrame], n_bonds: int, R: float, strip_
     x, y = xyz[:, 0], xyz[:, 1]
     r = np.hypot(x, y)
     to_strip = np.hypot(np.abs(x) - R, y)
-    at_strip = (R - r < 2.0 * d) & (np.abs(y) <= strip_width_m / 2.0 + 2.0 * d)
-    central = (np.abs(x) < R / 3.0) & (np.abs(y) < R / 3.0)
+    where = _regions(xyz, R, strip_width_m, d)
     return {"n_spheres": len(ids), "first_step": int(min(step_of.values())),
             "last_step": int(max(step_of[i] for i in ids)),
             "mean_distance_from_centre_over_R": float(np.mean(r) / R),
             "mean_distance_from_loaded_diameter_over_R": float(np.mean(np.abs(y)) / R),
             "mean_distance_from_nearer_strip_over_R": float(np.mean(to_strip) / R),
-            "share_in_central_third": float(np.mean(central)),
-            "share_at_strips": float(np.mean(at_strip)),
+            "share_in_central_third": float(np.mean(where["central_third"])),
+            "share_at_strips": float(np.mean(where["at_strips"])),
             "positions_m": [[round(float(v), 7) for v in p] for p in xyz]}
+
+
+#: below this share of the spheres that have lost a bond by the peak in the central third, the
+#: peak is the strips' local crushing (a uniform spread puts 4/(9 pi) = 14 % there)
+SPLIT_SHARE_MIN = 0.05
+
+
+def crack_pattern(frames: list[cracks.CrackFrame], peak_step: int, R: float,
+                  strip_width_m: float, d: float) -> dict[str, Any]:
+    """Where the spheres that have lost a bond (either kind) lie at the peak and at the end:
+    their number and the shares in the central third, at the strips and in the loaded-diameter
+    band off the strips (:func:`_regions`); ``splits`` says whether the peak's share in the
+    central third reaches :data:`SPLIT_SHARE_MIN` (the crack runs through the centre)."""
+    out: dict[str, Any] = {}
+    for name, f in (("peak", cracks.frame_at(frames, peak_step)),
+                    ("end", frames[-1] if frames else None)):
+        if f is None:
+            continue
+        lost = np.sum([f.lost[k] for k, _, _ in cracks.KINDS], axis=0) > 0
+        if not lost.any():
+            out[name] = {"step": f.step, "n_spheres": 0}
+            continue
+        where = _regions(f.xyz[lost], R, strip_width_m, d)
+        out[name] = {"step": f.step, "n_spheres": int(lost.sum()),
+                     **{f"share_{k}": float(np.mean(m)) for k, m in where.items()}}
+    peak = out.get("peak", {})
+    if peak.get("n_spheres"):
+        out["splits"] = bool(peak["share_central_third"] >= SPLIT_SHARE_MIN)
+    return out
 
 
 def curve_csv_text(curve: np.ndarray) -> str:
