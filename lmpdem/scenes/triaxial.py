@@ -113,6 +113,9 @@ class TriaxialScene(Scene):
             "box_zlo_m": -margin, "box_zhi_m": h0 + margin,
             "comm_cutoff_m": extent + 0.4 * r_max_sphere,
             "skin_m": 0.2 * r_max_sphere,
+            # the side wall's radial force sums the spheres this close to it (a contact needs
+            # the centre within one radius; twice the largest is the margin)
+            "near_wall_m": 2.0 * r_max_sphere,
             "wall_modulus_Pa": wall_gran_modulus(p.youngs_modulus_Pa, p.poisson),
             # a multiple of check_every: the run's last thermo line must fall on a window output
             "max_steps": p.check_every * int(math.ceil(p.max_time_s / ts.dt_s / p.check_every)),
