@@ -151,6 +151,28 @@ def commit(path: Path, message: str) -> None:
         time.sleep(3 + attempt)
 
 
+def _effective(pt: dict[str, Any]) -> str:
+    """What a point's run is: specimen, seed and the test settings that differ from the
+    uniaxial scene's defaults (two points with the same text are the same run)."""
+    from lmpdem.scenes import get_scene
+
+    defaults = get_scene("uniaxial").Params().to_dict()
+    test = {k: v for k, v in pt["test"].items() if k not in defaults or defaults[k] != v}
+    return json.dumps({"specimen": pt["specimen"], "seed": pt["seed"], "test": test},
+                      sort_keys=True)
+
+
+def same_recorded(pt: dict[str, Any]) -> dict[str, Any] | None:
+    """Another point of the study with the same run and a record (e.g. the pb stiffness x1
+    point is the gradation set's AC-20 seed 1), or None."""
+    key = _effective(pt)
+    for other in points():
+        if (other["set"], other["name"]) != (pt["set"], pt["name"]) and \
+                record_path(other).is_file() and _effective(other) == key:
+            return other
+    return None
+
+
 def _claim(pt: dict[str, Any], lane: str) -> Path | None:
     """Claim a point for this lane: ``<point folder>.lane`` made exclusively, with the lane's
     host and pid. A point is another lane's while its claim names a live process on this host,
@@ -212,6 +234,21 @@ def run_lane(lane: str, np_ranks: int, do_commit: bool, limit: int | None) -> No
         if limit is not None and done >= limit:
             return
         if record_path(pt).is_file():  # another lane or an earlier session did it
+            continue
+        twin = same_recorded(pt)
+        if twin is not None:  # the same run is recorded under another set: reuse it
+            rec = json.loads(record_path(twin).read_text())
+            rec.update({k: pt[k] for k in ("set", "key", "value", "seed", "specimen", "test",
+                                            "name")})
+            rec["same_run_as"] = f"{twin['set']}/{twin['name']}"
+            path = record_path(pt)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(rec, indent=1, sort_keys=True) + "\n")
+            msg = (f"bench/contact_study: {pt['set']} {pt['name']}: the same run as "
+                   f"{rec['same_run_as']} (settings identical), its record reused")
+            logging.info(msg)
+            if do_commit:
+                commit(path, msg)
             continue
         claim = _claim(pt, lane)
         if claim is None:
