@@ -61,6 +61,10 @@ SETS: list[tuple[str, str, tuple[Any, ...], dict[str, Any]]] = [
 ]
 #: sensitivity, one seed: the parallel bond's stiffness (the method gives none); (set, factor)
 PB_SCALES = (0.1, 1.0)
+#: sensitivity, not the method: one mortar lattice layer at each end face (the specimen's
+#: end_mortar_layers), on the specimens whose stones jam between the platens (AC-25; docs/
+#: studies.md) and on AC-20 seed 1; (gradation, seeds)
+ENDS = (("AC-25", (2, 3, 1, 4, 5)), ("AC-20", (1,)))
 
 #: the method's findings: (set, the order of the means it reports, its sentence)
 FINDINGS = [
@@ -83,6 +87,12 @@ def points() -> list[dict[str, Any]]:
                 out.append({"set": set_name, "key": key, "value": v, "seed": seed,
                             "specimen": spec, "test": {**TEST, **test},
                             "name": f"{key}-{v}_seed-{seed}"})
+    for g, seeds in ENDS:
+        for seed in seeds:
+            out.append({"set": "ends_method", "key": "gradation", "value": g, "seed": seed,
+                        "specimen": {**SIZE, "gradation": g, "end_mortar_layers": 1},
+                        "test": {**TEST, "contact_model": "method"},
+                        "name": f"gradation-{g}_seed-{seed}"})
     for f in PB_SCALES:
         out.append({"set": "pb_stiffness_method", "key": "pb_stiffness_scale", "value": f,
                     "seed": 1, "specimen": {**SIZE, "gradation": "AC-20"},
@@ -223,12 +233,14 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def run_lane(lane: str, np_ranks: int, do_commit: bool, limit: int | None) -> None:
+def run_lane(lane: str, np_ranks: int, do_commit: bool, limit: int | None,
+             only: str | None = None) -> None:
     """Run the points without a record in study order, each claimed by one lane (``_claim``):
     any number of lanes share the work and the order, and a lane stopped early leaves its point
     to the next one that comes by."""
     done = 0
-    todo = [pt for pt in points() if not record_path(pt).is_file()]
+    todo = [pt for pt in points() if not record_path(pt).is_file()
+            and (only is None or pt["set"] == only)]
     logging.info("lane %s: %d points without a record", lane, len(todo))
     for pt in todo:
         if limit is not None and done >= limit:
@@ -373,6 +385,7 @@ def main() -> int:
     ap.add_argument("--np", type=int, default=1, help="MPI ranks per run")
     ap.add_argument("--commit", action="store_true", help="git-commit each record as it lands")
     ap.add_argument("--limit", type=int, help="at most this many points in this call")
+    ap.add_argument("--only", help="only the points of this set (e.g. ends_method)")
     ap.add_argument("--summarize", action="store_true", help="only summarise the records")
     ap.add_argument("--list", action="store_true", help="print the points and their records")
     a = ap.parse_args()
@@ -384,7 +397,10 @@ def main() -> int:
     if a.summarize:
         print(summarize())
         return 0
-    run_lane(a.lane, a.np, a.commit, a.limit)
+    if a.only and a.only not in {pt["set"] for pt in points()}:
+        raise SystemExit(f"--only {a.only}: not a set of the study; the sets are "
+                         f"{', '.join(sorted({pt['set'] for pt in points()}))}")
+    run_lane(a.lane, a.np, a.commit, a.limit, a.only)
     return 0
 
 

@@ -75,6 +75,28 @@ def test_fill_assigns_each_sphere_once_and_hits_the_void_target(small):
     assert over["aggregate_spheres"] > s["aggregate_spheres"]
 
 
+def test_end_mortar_layers_keep_the_faces_mortar_and_change_nothing_else(small):
+    _, d = small
+    H, dia = 2.5 * D, 0.0025
+    base = fill(d.placed, radius_m=D / 2, height_m=H, fill_diameter_m=dia, seed=2)
+    ends = fill(d.placed, radius_m=D / 2, height_m=H, fill_diameter_m=dia, seed=2,
+                end_mortar_layers=2)
+
+    def in_ends(fr):
+        z = fr.xyz[:, 2]
+        return (z < 2 * dia) | (z > H - 2 * dia)
+
+    assert (base.body[in_ends(base)] >= 0).sum() > 0  # the method's fill has stones there
+    assert (ends.body[in_ends(ends)] >= 0).sum() == 0
+    assert ends.stats["end_layer_sites"] >= in_ends(ends).sum() > 0  # voids are removed too
+    assert set(np.unique(ends.body[ends.body >= 0])) == set(range(len(d.placed)))
+    assert ends.stats["aggregate_spheres"] < base.stats["aggregate_spheres"]
+    for bad in (-1, 1.5, True, 100):
+        with pytest.raises(InputError, match=r"end_mortar_layers = .* outside the allowed"):
+            fill(d.placed, radius_m=D / 2, height_m=H, fill_diameter_m=dia,
+                 end_mortar_layers=bad)
+
+
 def test_fill_sphere_larger_than_the_smallest_feature_is_refused(small):
     _, d = small
     with pytest.raises(InputError, match=r"fill_diameter_m = 0.006 m is larger than the smallest "

@@ -73,6 +73,10 @@ class SpecimenParams(CompactionParams):
                                   "neighbour within sqrt(3) d is of the same aggregate: keep, or "
                                   "drop (fewer atoms; the bodies keep their solids' mass, centre "
                                   "and inertia)", choices=("keep", "drop"))
+    end_mortar_layers: int = param(0, doc="lattice layers at the bottom and top faces kept "
+                                   "mortar (no stone reaches the platens); 0 is the method's "
+                                   "fill, which cuts stones flush with the faces "
+                                   "(docs/specimen.md)", lo=0, hi=20)
 
 
 class SpecimenScene(CompactionScene):
@@ -124,7 +128,7 @@ class SpecimenScene(CompactionScene):
         rc, h, dia = p.specimen_diameter_m / 2, p.specimen_height_m, p.fill_diameter_m
         fr = fill(d.placed, radius_m=rc, height_m=h, fill_diameter_m=dia, lattice=p.lattice,
                   rule=p.fill_rule, void_fraction=p.air_voids_pct / 100, seed=p.seed,
-                  interior=p.interior_spheres)
+                  interior=p.interior_spheres, end_mortar_layers=p.end_mortar_layers)
         spec = self._specimen(fr, prepared, p)
         files = {**skeleton.files, DATA: spec.data}
         if spec.infile is not None:

@@ -184,6 +184,7 @@ def fill(
     seed: int = 1,
     bond_factor: float = 1.001,
     interior: str = "keep",
+    end_mortar_layers: int = 0,
 ) -> FillResult:
     """Fill the cylinder, assign spheres to aggregates or mortar, remove voids, find bonds.
 
@@ -192,12 +193,23 @@ def fill(
     cylinder): nothing can touch it before a neighbour body has moved about ``0.7 d`` into its
     aggregate, and the body keeps its solid's mass, centre and inertia from the infile, so the
     test loses atoms, not physics. At least two spheres per body stay.
+
+    ``end_mortar_layers = k`` keeps the sites whose centres lie within ``k`` diameters of the
+    bottom or top face mortar (no aggregate claims them): a mortar layer between the stones and
+    the platens, a departure from the method (0, the default, is the method's fill; docs/
+    specimen.md "Mortar at the ends"). The bodies keep their solids' mass, centre and inertia.
     """
     d = check_positive("fill_diameter_m", fill_diameter_m, unit="m")
     check_choice("rule", rule, RULES)
     vf = check_number("void_fraction", void_fraction, lo=0.0, hi=0.5, hi_open=True)
     sites = lattice_sites(lattice, d, radius_m, height_m)
     n = len(sites)
+    if isinstance(end_mortar_layers, bool) or not isinstance(end_mortar_layers, int) or not (
+            0 <= end_mortar_layers and 2 * end_mortar_layers * d < 0.5 * height_m):
+        raise InputError(f"end_mortar_layers = {end_mortar_layers!r} is outside the allowed "
+                         f"range: a whole number from 0 up to a quarter of the height over the "
+                         f"sphere diameter ({int(0.25 * height_m / d)} here).")
+    ends = (sites[:, 2] < end_mortar_layers * d) | (sites[:, 2] > height_m - end_mortar_layers * d)
     tree = cKDTree(sites)
     depth = np.full(n, np.inf)  # signed distance of the centre to the claiming solid (< 0 inside)
     owner = np.full(n, -1)
@@ -207,6 +219,7 @@ def fill(
         eq = _hull_equations(p)
         cand = np.array(tree.query_ball_point(p.com_m, p.clump.bounding_radius + reach + d),
                         dtype=int)
+        cand = cand[~ends[cand]] if len(cand) else cand
         if len(cand):
             sd = (sites[cand] @ eq[:, :3].T + eq[:, 3]).max(axis=1)
             hit = sd < (reach if rule == "overlap" else 0.0)
@@ -216,7 +229,7 @@ def fill(
         if not len(cand) or not (owner[cand] == k).any():
             # no site inside: the nearest free site stands for the whole aggregate
             _, near = tree.query(p.com_m, k=8)
-            free = [j for j in np.atleast_1d(near) if owner[j] == -1]
+            free = [j for j in np.atleast_1d(near) if owner[j] == -1 and not ends[j]]
             j = free[0] if free else int(np.atleast_1d(near)[0])
             owner[j], depth[j] = k, -np.inf
             lost += 1
@@ -227,7 +240,8 @@ def fill(
     topped = 0
     for k in np.nonzero(counts < MIN_BODY_SPHERES)[0].tolist():
         _, near = tree.query(placed[k].com_m, k=32)
-        free = [int(j) for j in near if owner[j] == -1][: MIN_BODY_SPHERES - int(counts[k])]
+        free = [int(j) for j in near if owner[j] == -1 and not ends[j]][
+            : MIN_BODY_SPHERES - int(counts[k])]
         owner[free], depth[free] = k, -np.inf
         topped += 1
     counts = np.bincount(owner[owner >= 0], minlength=len(placed))
@@ -277,6 +291,7 @@ def fill(
         "bonds_per_sphere": 2.0 * len(pairs) / max(1, len(xyz)),
         "bond_factor": bond_factor,
         "interior": interior, "interior_spheres_dropped": int(inner.sum()),
+        "end_mortar_layers": end_mortar_layers, "end_layer_sites": int(ends.sum()),
     }
     log.info("fill: %d sites, %d aggregate, %d mortar, %d removed, %d bonds", n, n_agg,
              stats["mortar_spheres"], n_remove, len(pairs))
