@@ -61,10 +61,11 @@ SETS: list[tuple[str, str, tuple[Any, ...], dict[str, Any]]] = [
 ]
 #: sensitivity, one seed: the parallel bond's stiffness (the method gives none); (set, factor)
 PB_SCALES = (0.1, 1.0)
-#: sensitivity, not the method: one mortar lattice layer at each end face (the specimen's
-#: end_mortar_layers), on the specimens whose stones jam between the platens (AC-25; docs/
-#: studies.md) and on AC-20 seed 1; (gradation, seeds)
-ENDS = (("AC-25", (2, 3, 1, 4, 5)), ("AC-20", (1,)))
+#: sensitivity, not the method: the gradation set with one mortar lattice layer at each end
+#: face (the specimen's end_mortar_layers), since the AC-25 specimens whose stones are cut flush
+#: with the top face jam between the platens (docs/studies.md); seed-major, seed 2 first (the
+#: first jammed specimen)
+ENDS_SEEDS = (2, 1, 3, 4, 5)
 
 #: the method's findings: (set, the order of the means it reports, its sentence)
 FINDINGS = [
@@ -72,6 +73,8 @@ FINDINGS = [
      "strength rises as the maximum aggregate size falls (AC-16 > AC-20 > AC-25)"),
     ("pgf_method", (7.0, 6.0, 5.0), "strength rises with PGF from 5 to 7"),
     ("sar_method", (1.75, 2.4, 3.0), "strength falls with SAR from 1.75 to 3.0"),
+    ("ends_method", ("AC-16", "AC-20", "AC-25"), "with a mortar layer at each face (not the "
+     "method's fill): strength rises as the maximum aggregate size falls"),
 ]
 
 
@@ -87,8 +90,8 @@ def points() -> list[dict[str, Any]]:
                 out.append({"set": set_name, "key": key, "value": v, "seed": seed,
                             "specimen": spec, "test": {**TEST, **test},
                             "name": f"{key}-{v}_seed-{seed}"})
-    for g, seeds in ENDS:
-        for seed in seeds:
+    for seed in ENDS_SEEDS:
+        for g in ("AC-25", "AC-20", "AC-16"):
             out.append({"set": "ends_method", "key": "gradation", "value": g, "seed": seed,
                         "specimen": {**SIZE, "gradation": g, "end_mortar_layers": 1},
                         "test": {**TEST, "contact_model": "method"},
