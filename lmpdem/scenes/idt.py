@@ -89,8 +89,9 @@ class IdtParams(Params):
                                        "speed of the upper strip (the standard's 50 mm/min)",
                                        lo=0.0, lo_open=True, hi=1.0)
     rate_speedup: float = param(30.0, doc="factor on the strip speed (viscosities divided by "
-                                "it); on a 20 mm disc 3-300 scatter by +-7 % without a trend, "
-                                "no converged value yet (docs/idt.md, bench/idt_ladder.json)",
+                                "it); on the Marshall AC-20 specimen 30 is within 0.2 % of 10 "
+                                "in strength (noise floor 10 %), 100 and 300 are 23 and 38 % "
+                                "above (docs/idt.md, bench/idt_ladder_marshall.json)",
                                 lo=1.0, hi=1e7)
     mass_scale: float = fields.mass_scale()
     post_peak_fraction: float = param(0.8, doc="stop when the load < this x its peak, after "
