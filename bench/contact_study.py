@@ -359,7 +359,8 @@ def figure(recs: list[dict[str, Any]]) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names = [s[0] for s in SETS]
+    present = {r["set"] for r in recs}
+    names = [n for n in dict.fromkeys(pt["set"] for pt in points()) if n in present]
     fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 3.6), squeeze=False)
     for ax, set_name in zip(axes[0], names, strict=True):
         shown = set()
