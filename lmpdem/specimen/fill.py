@@ -206,9 +206,10 @@ def fill(
     n = len(sites)
     if isinstance(end_mortar_layers, bool) or not isinstance(end_mortar_layers, int) or not (
             0 <= end_mortar_layers and 2 * end_mortar_layers * d < 0.5 * height_m):
+        most = max(0, math.ceil(0.25 * height_m / d) - 1)
         raise InputError(f"end_mortar_layers = {end_mortar_layers!r} is outside the allowed "
-                         f"range: a whole number from 0 up to a quarter of the height over the "
-                         f"sphere diameter ({int(0.25 * height_m / d)} here).")
+                         f"range: a whole number from 0 while the layers at each face stay "
+                         f"under a quarter of the height (0-{most} here).")
     ends = (sites[:, 2] < end_mortar_layers * d) | (sites[:, 2] > height_m - end_mortar_layers * d)
     tree = cKDTree(sites)
     depth = np.full(n, np.inf)  # signed distance of the centre to the claiming solid (< 0 inside)
