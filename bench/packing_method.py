@@ -198,6 +198,17 @@ def cost_s(data: dict, job: tuple, *, wall: bool = False) -> float | None:
     return float(np.mean([r["wall_s"] if wall else r.get("cpu_s", r["wall_s"]) for r in same]))
 
 
+def cost_from_wall(data: dict, job: tuple) -> bool:
+    """Whether :func:`cost_s` of a job rests on a wall time (runs that recorded no CPU time:
+    on a shared machine an upper bound, up to 10x the CPU time)."""
+    recs = [r for r in data["records"].values() if r.get("status") == "ok"]
+    same = [r for r in recs if r["scene"] == job[0] and r["case"] == job[1]
+            and r["servo_strain_rate_per_s"] == job[4]] or \
+        [r for r in recs if r["kind"] == kind(job[0], job[1])
+         and r["servo_strain_rate_per_s"] == job[4]]
+    return any("cpu_s" not in r for r in same)
+
+
 def cmd_run(args: argparse.Namespace) -> None:
     data = load()
     deadline = None
@@ -375,6 +386,7 @@ def cmd_plan(args: argparse.Namespace) -> None:
     total = known = 0.0
     missing = 0
     per_kind: dict[str, list[float]] = {}
+    from_wall: set[str] = set()
     for job in jobs():
         k = key(*job)
         rec = data["records"].get(k)
@@ -387,10 +399,14 @@ def cmd_plan(args: argparse.Namespace) -> None:
         known += 1
         total += est
         per_kind.setdefault(kind(job[0], job[1]), []).append(est)
+        if cost_from_wall(data, job):
+            from_wall.add(kind(job[0], job[1]))
     print(f"{len(jobs())} jobs, {missing} to run; {known:.0f} of them with a measured cost: "
           f"{total / 3600:.1f} core-hours")
     for kd, xs in per_kind.items():
-        print(f"  {kd}: {len(xs)} runs, {sum(xs) / 3600:.2f} core-hours")
+        print(f"  {kd}: {len(xs)} runs, {sum(xs) / 3600:.2f} core-hours" +
+              (" (from wall times of runs that recorded no CPU time: an upper bound on a "
+               "shared machine; docs/packing.md)" if kd in from_wall else ""))
 
 
 def markdown(summary: dict, data: dict) -> str:
