@@ -151,3 +151,20 @@ def test_remesh_keeps_the_solid_and_coarsens_the_spheres():
     assert 0 < m.n_spheres < c.n_spheres and (m.radii == r).all()
     eq = ConvexHull(m.solid_vertices).equations
     assert (m.centres @ eq[:, :3].T + eq[:, 3] <= 1e-12).all()  # centres inside the solid
+
+
+def test_remesh_gives_a_thin_solid_two_spheres_inside_it():
+    # a solid that holds one lattice point or none at this radius (PGF 7, seed 5 of the contact
+    # study failed its compaction on such a body: LAMMPS refuses one-particle rigid bodies)
+    from scipy.spatial import ConvexHull
+
+    from lmpdem.clumps import CuboidCutGenerator
+    from lmpdem.specimen.delivery import remesh
+
+    c = CuboidCutGenerator(4.75, seed=3).clump(0)
+    eq = ConvexHull(c.solid_vertices).equations
+    for r in (4e-3, 2e-2):
+        m = remesh(c, r)
+        assert m.n_spheres == 2 and (m.radii == r).all() and m.mass_kg == c.mass_kg
+        assert (m.centres @ eq[:, :3].T + eq[:, 3] <= 1e-12).all()  # inside the solid
+        assert np.linalg.norm(m.centres[1] - m.centres[0]) > 0.25 * np.ptp(c.solid_vertices, axis=0).max()

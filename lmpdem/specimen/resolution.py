@@ -61,7 +61,9 @@ def remesh(clump: Clump, r: float, inset_r: float = 0.75) -> Clump:
     """The clump's solid re-meshed with spheres of radius ``r`` on a cubic lattice of spacing
     ``r`` centred on the solid's box, centres at least ``inset_r * r`` inside every face (the
     generator's convention); a solid too thin for that gets the inset halved until one point
-    fits (at last its centre of mass). Mass properties, solid and drawn values are kept.
+    fits. A solid that still holds fewer than two points gets two, on its longest principal
+    axis through its vertices' mean, as far apart as the solid allows (LAMMPS refuses a rigid
+    body of one particle). Mass properties, solid and drawn values are kept.
 
     >>> from lmpdem.clumps import CuboidCutGenerator
     >>> c = CuboidCutGenerator(9.5, seed=1).clump(0)
@@ -90,8 +92,20 @@ def remesh(clump: Clump, r: float, inset_r: float = 0.75) -> Clump:
         if len(pts):
             break
         inset *= 0.5
-    if not len(pts):
-        pts = np.zeros((1, 3))
+    if len(pts) < 2:
+        pts = _two_points(v, eq)
     out = replace(clump, centres=pts, radii=np.full(len(pts), r),
                   drawn={**clump.drawn, "dem_r_m": r, "shape_r_e_m": float(clump.radii.max())})
     return out
+
+
+def _two_points(v: np.ndarray, eq: np.ndarray) -> np.ndarray:
+    """Two points inside the convex solid (vertices ``v``, facet equations ``eq``): on the
+    longest principal axis through the vertices' mean, each as far out as the solid allows."""
+    c0 = v.mean(0)
+    u = np.linalg.svd(v - c0, full_matrices=False)[2][0]
+    # the largest t with c0 +- t u inside: each facet n.x + d <= 0 bounds t by -(n.c0 + d)/|n.u|
+    slack = -(eq[:, :3] @ c0 + eq[:, 3])
+    t = float(np.min(slack / np.maximum(np.abs(eq[:, :3] @ u), 1e-300)))
+    return np.array([c0 - 0.5 * t * u, c0 + 0.5 * t * u])
+
