@@ -167,4 +167,5 @@ def test_remesh_gives_a_thin_solid_two_spheres_inside_it():
         m = remesh(c, r)
         assert m.n_spheres == 2 and (m.radii == r).all() and m.mass_kg == c.mass_kg
         assert (m.centres @ eq[:, :3].T + eq[:, 3] <= 1e-12).all()  # inside the solid
-        assert np.linalg.norm(m.centres[1] - m.centres[0]) > 0.25 * np.ptp(c.solid_vertices, axis=0).max()
+        size = np.ptp(c.solid_vertices, axis=0).max()
+        assert np.linalg.norm(m.centres[1] - m.centres[0]) > 0.25 * size
