@@ -50,8 +50,8 @@ def test_bad_input_before_any_folder(tmp_path):
                    out=tmp_path / "c")
     with pytest.raises(InputError, match="fill_diameter_m = 0.005 m is larger"):
         runner.run("specimen", {**SMALL, "fill_diameter_m": 0.005}, out=tmp_path / "d")
-    with pytest.raises(InputError, match=r"end_mortar_layers = 9 leaves .* allowed up to a "
-                                         r"quarter of the height"):
+    with pytest.raises(InputError, match=r"end_mortar_layers = 9 is outside the allowed range "
+                                         r"0-4: .* quarter of the 50 mm height"):
         runner.run("specimen", {**SMALL, "end_mortar_layers": 9}, out=tmp_path / "e")
     assert not any((tmp_path / x).exists() for x in "abcde")
 

@@ -44,7 +44,7 @@ from ..params import param
 from ..plugin import is_built
 from ..runlog import RunOutput
 from ..specimen.datafile import data_text
-from ..specimen.fill import check_fill_size, fill
+from ..specimen.fill import check_end_mortar_layers, check_fill_size, fill
 from ..specimen.folder import DATA, DENSITY_KEY, FILL_DIR, INFILE, META, RESTART, SpecimenFiles
 from ..specimen.gradation import COARSE_LIMIT_MM
 from .base import AnyParams, Deck, Outcome, Prepared, Results, Step, main_output
@@ -90,12 +90,7 @@ class SpecimenScene(CompactionScene):
         if 4 * d > min(2 * rc, h):
             raise InputError(f"fill_diameter_m = {d:g} m is too large for the {2 * rc:g} x "
                              f"{h:g} m specimen; allowed up to a quarter of the smaller size.")
-        if 2 * p.end_mortar_layers * d >= 0.5 * h:
-            raise InputError(f"end_mortar_layers = {p.end_mortar_layers} leaves "
-                             f"{2 * p.end_mortar_layers * d * 1e3:.4g} mm of the {h * 1e3:.4g} mm "
-                             f"height mortar at the faces; allowed up to a quarter of the height "
-                             f"({max(0, math.ceil(0.25 * h / d) - 1)} layers of {d * 1e3:g} mm "
-                             "here).")
+        check_end_mortar_layers(p.end_mortar_layers, d, h)
         prepared = super().prepare(p)
         d_min = min(x["lower_mm"] for x in prepared.targets["groups"]) * 1e-3
         assert prepared.delivery is not None

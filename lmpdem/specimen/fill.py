@@ -52,7 +52,7 @@ from .delivery import PlacedClump
 log = logging.getLogger(__name__)
 
 __all__ = ["LATTICES", "RULES", "lattice_sites", "cell_volume", "FillResult", "fill",
-           "check_fill_size", "smallest_feature_m"]
+           "check_fill_size", "smallest_feature_m", "check_end_mortar_layers"]
 
 LATTICES = ("sc", "bcc", "fcc")
 RULES = ("centre", "overlap")
@@ -172,6 +172,16 @@ def _hull_equations(p: PlacedClump) -> np.ndarray:
     return ConvexHull(w).equations
 
 
+def check_end_mortar_layers(k: object, d: float, height_m: float) -> None:
+    """Refuse an ``end_mortar_layers`` that is not a whole number from 0 or whose layers at
+    each face reach a quarter of the height, naming the allowed count."""
+    most = max(0, math.ceil(0.25 * height_m / d) - 1)
+    if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= most:
+        raise InputError(f"end_mortar_layers = {k!r} is outside the allowed range 0-{most}: a "
+                         f"whole number, the layers of {d * 1e3:g} mm at each face under a "
+                         f"quarter of the {height_m * 1e3:.4g} mm height.")
+
+
 def fill(
     placed: Sequence[PlacedClump],
     *,
@@ -204,12 +214,7 @@ def fill(
     vf = check_number("void_fraction", void_fraction, lo=0.0, hi=0.5, hi_open=True)
     sites = lattice_sites(lattice, d, radius_m, height_m)
     n = len(sites)
-    if isinstance(end_mortar_layers, bool) or not isinstance(end_mortar_layers, int) or not (
-            0 <= end_mortar_layers and 2 * end_mortar_layers * d < 0.5 * height_m):
-        most = max(0, math.ceil(0.25 * height_m / d) - 1)
-        raise InputError(f"end_mortar_layers = {end_mortar_layers!r} is outside the allowed "
-                         f"range: a whole number from 0 while the layers at each face stay "
-                         f"under a quarter of the height (0-{most} here).")
+    check_end_mortar_layers(end_mortar_layers, d, height_m)
     ends = (sites[:, 2] < end_mortar_layers * d) | (sites[:, 2] > height_m - end_mortar_layers * d)
     tree = cKDTree(sites)
     depth = np.full(n, np.inf)  # signed distance of the centre to the claiming solid (< 0 inside)

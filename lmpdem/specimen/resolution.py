@@ -101,7 +101,8 @@ def remesh(clump: Clump, r: float, inset_r: float = 0.75) -> Clump:
 
 def _two_points(v: np.ndarray, eq: np.ndarray) -> np.ndarray:
     """Two points inside the convex solid (vertices ``v``, facet equations ``eq``): on the
-    longest principal axis through the vertices' mean, each as far out as the solid allows."""
+    longest principal axis through the vertices' mean, each half-way from the mean to where the
+    axis leaves the solid (the nearer side's distance)."""
     c0 = v.mean(0)
     u = np.linalg.svd(v - c0, full_matrices=False)[2][0]
     # the largest t with c0 +- t u inside: each facet n.x + d <= 0 bounds t by -(n.c0 + d)/|n.u|
