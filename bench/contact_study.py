@@ -194,7 +194,7 @@ def _claim(pt: dict[str, Any], lane: str) -> Path | None:
     import os
     import socket
 
-    from lmpdem.runfolder import RUNNING, RunFolder
+    from lmpdem.runfolder import RUNNING, RunFolder, _alive
 
     base = WORK / pt["set"] / pt["name"]
     for stage in ("specimen", "uniaxial"):
@@ -224,16 +224,14 @@ def _claim(pt: dict[str, Any], lane: str) -> Path | None:
     return None
 
 
-def _alive(pid: int) -> bool:
-    import os
-
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
+def land(pt: dict[str, Any], rec: dict[str, Any], msg: str, do_commit: bool) -> None:
+    """Write a point's record, log it, and commit it alone with ``do_commit``."""
+    path = record_path(pt)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(rec, indent=1, sort_keys=True) + "\n")
+    logging.info(msg)
+    if do_commit:
+        commit(path, msg)
 
 
 def run_lane(lane: str, np_ranks: int, do_commit: bool, limit: int | None,
@@ -256,14 +254,8 @@ def run_lane(lane: str, np_ranks: int, do_commit: bool, limit: int | None,
             rec.update({k: pt[k] for k in ("set", "key", "value", "seed", "specimen", "test",
                                             "name")})
             rec["same_run_as"] = f"{twin['set']}/{twin['name']}"
-            path = record_path(pt)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(rec, indent=1, sort_keys=True) + "\n")
-            msg = (f"bench/contact_study: {pt['set']} {pt['name']}: the same run as "
-                   f"{rec['same_run_as']} (settings identical), its record reused")
-            logging.info(msg)
-            if do_commit:
-                commit(path, msg)
+            land(pt, rec, f"bench/contact_study: {pt['set']} {pt['name']}: the same run as "
+                 f"{rec['same_run_as']} (settings identical), its record reused", do_commit)
             continue
         claim = _claim(pt, lane)
         if claim is None:
@@ -278,17 +270,11 @@ def run_lane(lane: str, np_ranks: int, do_commit: bool, limit: int | None,
                 logging.info("lane %s: %s %s; no record, it resumes next time", lane,
                              pt["name"], rec["status"])
                 return
-            path = record_path(pt)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(rec, indent=1, sort_keys=True) + "\n")
             v = rec.get("values", {})
-            msg = (f"bench/contact_study: {pt['set']} {pt['name']}: {rec['status']}" +
-                   (f", peak {v['peak_stress_Pa'] / 1e6:.3f} MPa at "
-                    f"{100 * v['strain_at_peak']:.3f} %, {rec['cost']['steps']} steps, "
-                    f"{rec['cost']['test_wall_s']:.0f} s" if v else ""))
-            logging.info(msg)
-            if do_commit:
-                commit(path, msg)
+            land(pt, rec, f"bench/contact_study: {pt['set']} {pt['name']}: {rec['status']}" +
+                 (f", peak {v['peak_stress_Pa'] / 1e6:.3f} MPa at "
+                  f"{100 * v['strain_at_peak']:.3f} %, {rec['cost']['steps']} steps, "
+                  f"{rec['cost']['test_wall_s']:.0f} s" if v else ""), do_commit)
         finally:
             claim.unlink(missing_ok=True)
 
