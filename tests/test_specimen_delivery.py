@@ -91,6 +91,17 @@ def test_end_mortar_layers_keep_the_faces_mortar_and_change_nothing_else(small):
     assert ends.stats["end_layer_sites"] >= in_ends(ends).sum() > 0  # voids are removed too
     assert set(np.unique(ends.body[ends.body >= 0])) == set(range(len(d.placed)))
     assert ends.stats["aggregate_spheres"] < base.stats["aggregate_spheres"]
+    # the stones at the faces: counted again from the written spheres of the face layers
+    for fr in (base, ends):
+        z, top, bottom = fr.xyz[:, 2], fr.stats["end_faces"]["top"], fr.stats["end_faces"]["bottom"]
+        for face, layer in ((top, z > z.max() - dia / 2), (bottom, z < z.min() + dia / 2)):
+            own = fr.body[layer]
+            assert face["clumps"] == len(set(own[own >= 0].tolist()))
+            assert 0.0 <= face["aggregate_share"] < 1.0
+    assert base.stats["end_faces"]["bottom"]["clumps"] > 0  # the stones settle on the floor
+    assert base.stats["end_faces"]["bottom"]["aggregate_share"] > 0.0
+    assert ends.stats["end_faces"] == {f: {"clumps": 0, "aggregate_share": 0.0}
+                                       for f in ("bottom", "top")}
     for bad in (-1, 1.5, True, 100):
         with pytest.raises(InputError, match=r"end_mortar_layers = .* outside the allowed"):
             fill(d.placed, radius_m=D / 2, height_m=H, fill_diameter_m=dia,

@@ -45,6 +45,11 @@ def test_runs_builds_tests_and_summarises(tmp_path):
         man = json.loads((tmp_path / "s" / p.name / "uniaxial" / "manifest.json").read_text())
         assert man["parameters"]["rate_speedup"] == 10000
         assert man["parameters"]["specimen"].endswith(f"{p.name}/specimen")
+        # the test carries the specimen's stones at the faces, and names them in its warning
+        faces = spec["values"]["fill"]["end_faces"]
+        assert p.values["specimen_end_faces"] == faces
+        assert (f"{faces['top']['clumps']} stones flush with the top face and "
+                f"{faces['bottom']['clumps']} with the bottom one") in p.values["warning"]
     peaks = [p.values["peak_stress_Pa"] for p in st.points]
     assert peaks[0] != peaks[1] and min(peaks) > 0  # two seeds, two different specimens
     g = st.groups[0]["stats"]["peak_stress_Pa"]

@@ -373,14 +373,20 @@ class UniaxialScene(Scene):
             "contact_model": p.contact_model,
             "steps": int(curve[-1, 0]) if len(curve) else 0,
             "n_atoms": int(meta["n_atoms"]), "n_bonds": int(meta["n_bonds"]),
+            # specimens written before 2026-12-16 (fifth session) do not have it
+            "specimen_end_faces": meta.get("fill", {}).get("end_faces"),
         })
         warnings = []
         if not res["post_peak_reached"]:
+            faces = res["specimen_end_faces"]
+            flush = (f" ({faces['top']['clumps']} stones flush with the top face and "
+                     f"{faces['bottom']['clumps']} with the bottom one: docs/specimen.md "
+                     "\"Stones at the faces\")" if faces else "")
             warnings.append(
                 f"the test ended at strain {res['final_strain']:.4g} (strain_max = "
                 f"{p.strain_max:g}) before the stress fell to {p.post_peak_fraction:g} of its "
-                "peak: the 'peak' may be the stress at the cap (a jammed specimen?); studies "
-                "leave it out of their statistics unless asked")
+                f"peak: the 'peak' may be the stress at the cap (a jammed specimen?{flush}); "
+                "studies leave it out of their statistics unless asked")
         if not res["quasi_static"]:
             warnings.append(f"inertial number {inertial:.3g} exceeds {p.inertial_number_max:g}: "
                             "the test is not quasi-static; lower rate_speedup or mass_scale")

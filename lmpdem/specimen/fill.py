@@ -277,6 +277,7 @@ def fill(
     pairs = pairs[bonded]
     btype = np.where((ba[bonded] < 0) & (bb[bonded] < 0), 1, 2)
     n_agg = int((body >= 0).sum())
+    faces = end_faces(sites, owner, d)
     solids = sum(p.volume_m3 for p in placed)
     vol = math.pi * radius_m**2 * height_m
     stats = {
@@ -298,10 +299,26 @@ def fill(
         "bond_factor": bond_factor,
         "interior": interior, "interior_spheres_dropped": int(inner.sum()),
         "end_mortar_layers": end_mortar_layers, "end_layer_sites": int(ends.sum()),
+        "end_faces": faces,
     }
     log.info("fill: %d sites, %d aggregate, %d mortar, %d removed, %d bonds", n, n_agg,
              stats["mortar_spheres"], n_remove, len(pairs))
     return FillResult(xyz, body, pairs, btype, stats, interior_xyz, interior_body)
+
+
+def end_faces(sites: np.ndarray, owner: np.ndarray, d: float) -> dict[str, dict[str, float]]:
+    """The stones at the bottom and top faces: in the lattice layer at each face, how many
+    aggregates own a site (``clumps``) and the share of the layer's sites they own
+    (``aggregate_share``; removed sites count as mortar). The fill cuts a stone that reaches a
+    face flush with it, and a platen pressing on stones flush with both faces loads the stone
+    skeleton directly (docs/specimen.md "Stones at the faces")."""
+    z = sites[:, 2]
+    out = {}
+    for name, layer in (("bottom", z < z.min() + d / 2), ("top", z > z.max() - d / 2)):
+        own = owner[layer]
+        out[name] = {"clumps": int(len(np.unique(own[own >= 0]))),
+                     "aggregate_share": float((own >= 0).mean()) if len(own) else 0.0}
+    return out
 
 
 def _interior_sites(sites: np.ndarray, owner: np.ndarray, d: float, radius_m: float,
