@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -106,6 +107,29 @@ def test_end_mortar_layers_keep_the_faces_mortar_and_change_nothing_else(small):
         with pytest.raises(InputError, match=r"end_mortar_layers = .* outside the allowed"):
             fill(d.placed, radius_m=D / 2, height_m=H, fill_diameter_m=dia,
                  end_mortar_layers=bad)
+
+
+def test_a_stone_inside_the_end_layers_takes_no_site_of_them(small):
+    """A stone lying wholly within the end layers kept mortar owns no site there: the site
+    that stands for it, and the one that tops it up to two spheres, lie above the layers (two
+    specimens of the contact study had such a stone's site in the bottom layer)."""
+    _, d = small
+    dia, k = 0.0025, 3
+
+    def z_extent(p):
+        return np.ptp((p.clump.solid_vertices @ p.rotation.T)[:, 2])
+
+    flat = min(d.placed, key=z_extent)
+    assert z_extent(flat) < 0.9 * k * dia  # fits inside the bottom layers kept mortar
+    low = dataclasses.replace(flat, com_m=np.array([0.0, 0.0, 0.5 * k * dia]))
+    rest = [p for p in d.placed if p.com_m[2] > 8 * dia]
+    fr = fill([low, *rest], radius_m=D / 2, height_m=2.5 * D, fill_diameter_m=dia, seed=2,
+              end_mortar_layers=k)
+    z = fr.xyz[:, 2]
+    mine = fr.body == 0
+    assert mine.sum() == 2 and (z[mine] > k * dia).all()
+    assert (fr.body[(z < k * dia) | (z > 2.5 * D - k * dia)] < 0).all()
+    assert fr.stats["aggregates_given_nearest_site"] >= 1
 
 
 def test_fill_sphere_larger_than_the_smallest_feature_is_refused(small):

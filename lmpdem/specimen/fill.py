@@ -217,6 +217,14 @@ def fill(
     check_end_mortar_layers(end_mortar_layers, d, height_m)
     ends = (sites[:, 2] < end_mortar_layers * d) | (sites[:, 2] > height_m - end_mortar_layers * d)
     tree = cKDTree(sites)
+    # the sites a stone may take: all but the end layers kept mortar
+    open_idx = np.nonzero(~ends)[0]
+    open_tree = cKDTree(sites[open_idx]) if ends.any() else tree
+
+    def open_sites(x: np.ndarray, k: int) -> list[int]:
+        _, i = open_tree.query(x, k=min(k, len(open_idx)))
+        return [int(open_idx[j]) for j in np.atleast_1d(i)]
+
     depth = np.full(n, np.inf)  # signed distance of the centre to the claiming solid (< 0 inside)
     owner = np.full(n, -1)
     reach = 0.0 if rule == "centre" else d / 2.0
@@ -233,10 +241,11 @@ def fill(
             better = s < depth[c]
             owner[c[better]], depth[c[better]] = k, s[better]
         if not len(cand) or not (owner[cand] == k).any():
-            # no site inside: the nearest free site stands for the whole aggregate
-            _, near = tree.query(p.com_m, k=8)
-            free = [j for j in np.atleast_1d(near) if owner[j] == -1 and not ends[j]]
-            j = free[0] if free else int(np.atleast_1d(near)[0])
+            # no site inside: the nearest free site stands for the whole aggregate, else the
+            # nearest site; never one of the end layers kept mortar
+            near = open_sites(p.com_m, 8)
+            free = [j for j in near if owner[j] == -1]
+            j = free[0] if free else near[0]
             owner[j], depth[j] = k, -np.inf
             lost += 1
     counts = np.bincount(owner[owner >= 0], minlength=len(placed))
@@ -245,8 +254,7 @@ def fill(
     # sites nearest its centre of mass (thin 4.75 mm aggregates at the shape resolution)
     topped = 0
     for k in np.nonzero(counts < MIN_BODY_SPHERES)[0].tolist():
-        _, near = tree.query(placed[k].com_m, k=32)
-        free = [int(j) for j in near if owner[j] == -1 and not ends[j]][
+        free = [j for j in open_sites(placed[k].com_m, 32) if owner[j] == -1][
             : MIN_BODY_SPHERES - int(counts[k])]
         owner[free], depth[free] = k, -np.inf
         topped += 1
