@@ -10,9 +10,9 @@ an interrupted study carries on where it stopped, in this session or the next. R
 one per core: each takes the next point in study order that no other lane holds (a claim file
 beside the point's folder; a dead lane's claim is taken over). Each test stops at 1.5 %
 strain at the latest (``TEST``). ``--summarize`` reads the records only and writes
-``bench/contact_study.json`` and ``bench/contact_study.png`` (mean, std, 95 % CI per setting,
+``bench/contact_study.json``, ``bench/contact_study.png`` (mean, std, 95 % CI per setting,
 one curve per setting, and each of the method's findings: reproduced, reversed or not
-resolved).
+resolved) and ``bench/contact_study.md`` (every record as a table row, and the means).
 
     .venv/bin/python bench/contact_study.py --lane 1 --commit &
     .venv/bin/python bench/contact_study.py --lane 2 --commit &
@@ -334,9 +334,66 @@ def summarize() -> Path:
                          "peak_MPa_ci95": [x["ci95"] / 1e6 for x in st],
                          "n": [x["n"] for x in st]})
     fig_path = figure(recs)
+    (HERE / "contact_study.md").write_text(markdown(recs, sets, findings))
     return write_record("contact_study", {"sets": sets, "findings": findings,
                                           "figure": str(fig_path.relative_to(ROOT)),
+                                          "tables": "bench/contact_study.md",
                                           "records": len(recs)})
+
+
+def _mean_ci(x: dict[str, Any], scale: float, nd: int) -> str:
+    if not x["n"]:
+        return "-"
+    ci = "" if x["ci95"] is None else f" +/- {x['ci95'] * scale:.{nd}f}"
+    return f"{x['mean'] * scale:.{nd}f}{ci}"
+
+
+def markdown(recs: list[dict[str, Any]], sets: dict[str, Any], findings: list[dict]) -> str:
+    """The records as tables, written from them alone (``bench/contact_study.md``): per set,
+    one row per test, then mean +/- 95 % CI per setting over the tests with a post-peak; then
+    each finding's verdict."""
+    order = {pt["set"] + pt["name"]: i for i, pt in enumerate(points())}
+    out = ["# Contact study records (written by `bench/contact_study.py --summarize`)", "",
+           f"{len(recs)} records. Peak in MPa; a test that reached its strain cap before 80 % "
+           "post-peak is marked and left out of the means. 'top / bottom' are the stones flush "
+           "with the specimen's faces (docs/specimen.md; recorded from 2026-12-16's fifth "
+           "session on).", ""]
+    for set_name in dict.fromkeys(pt["set"] for pt in points()):
+        rows = sorted((r for r in recs if r["set"] == set_name),
+                      key=lambda r: order.get(r["set"] + r["name"], 0))
+        if not rows:
+            continue
+        out += [f"## {set_name}", "",
+                "| setting | seed | peak (MPa) | strain at peak | E0 (MPa) | broken bonds at "
+                "peak (of) | top / bottom | steps | test wall s |",
+                "|---|---|---|---|---|---|---|---|---|"]
+        for r in rows:
+            if r["status"] != "complete":
+                out.append(f"| {r['key']} {r['value']} | {r['seed']} | failed: "
+                           f"{r.get('error', '')[:80]} | | | | | | |")
+                continue
+            v, c = r["values"], r["cost"]
+            faces = v.get("specimen_end_faces")
+            fc = f"{faces['top']['clumps']} / {faces['bottom']['clumps']}" if faces else "-"
+            pk = f"{v['peak_stress_Pa'] / 1e6:.3f}" + (
+                "" if v["post_peak_reached"] else ", strain cap")
+            out.append(f"| {r['key']} {r['value']} | {r['seed']} | {pk} | "
+                       f"{100 * v['strain_at_peak']:.3f} % | {v['initial_modulus_Pa'] / 1e6:,.0f} "
+                       f"| {v['broken_bonds_at_peak']:,} ({v['n_bonds']:,}) | {fc} | "
+                       f"{c['steps']:,} | {c['test_wall_s']:,.0f} |")
+        out += ["", "| setting | n | peak (MPa) | strain at peak (%) | E0 (MPa) | left out |",
+                "|---|---|---|---|---|---|"]
+        for val, g in sets[set_name]["settings"].items():
+            left = ", ".join(f"seed {k}" for k in g["left_out_no_post_peak"]) or "-"
+            out.append(f"| {val} | {g['peak_stress_Pa']['n']} | "
+                       f"{_mean_ci(g['peak_stress_Pa'], 1e-6, 2)} | "
+                       f"{_mean_ci(g['strain_at_peak'], 100, 3)} | "
+                       f"{_mean_ci(g['initial_modulus_Pa'], 1e-6, 0)} | {left} |")
+        out.append("")
+    out += ["## The method's findings", ""]
+    for f in findings:
+        out.append(f"- {f['finding']}: **{f['verdict']}** (n = {f.get('n', '-')})")
+    return "\n".join(out) + "\n"
 
 
 def figure(recs: list[dict[str, Any]]) -> Path:
