@@ -82,6 +82,8 @@ def points() -> list[dict[str, Any]]:
     """Every test of the study, in run order: set, specimen settings, test settings, name."""
     out = []
     for set_name, key, values, test in SETS:
+        if set_name == "gradation_hertz":  # the one-seed sensitivity first: one test
+            out += pb_points()
         for seed in SEEDS:  # seed-major: a killed study has every setting at some seeds
             for v in values:
                 spec = {**SIZE, key: v}
@@ -96,12 +98,15 @@ def points() -> list[dict[str, Any]]:
                         "specimen": {**SIZE, "gradation": g, "end_mortar_layers": 1},
                         "test": {**TEST, "contact_model": "method"},
                         "name": f"gradation-{g}_seed-{seed}"})
-    for f in PB_SCALES:
-        out.append({"set": "pb_stiffness_method", "key": "pb_stiffness_scale", "value": f,
-                    "seed": 1, "specimen": {**SIZE, "gradation": "AC-20"},
-                    "test": {**TEST, "contact_model": "method", "pb_stiffness_scale": f},
-                    "name": f"pb_stiffness_scale-{f}_seed-1"})
     return out
+
+
+def pb_points() -> list[dict[str, Any]]:
+    """The parallel bond's stiffness sensitivity: AC-20, seed 1, one test per factor."""
+    return [{"set": "pb_stiffness_method", "key": "pb_stiffness_scale", "value": f, "seed": 1,
+             "specimen": {**SIZE, "gradation": "AC-20"},
+             "test": {**TEST, "contact_model": "method", "pb_stiffness_scale": f},
+             "name": f"pb_stiffness_scale-{f}_seed-1"} for f in PB_SCALES]
 
 
 def record_path(pt: dict[str, Any]) -> Path:
