@@ -126,11 +126,16 @@ def curve_points(tdir: Path, n: int = 200) -> list[list[float]]:
 
 def run_point(pt: dict[str, Any], np_ranks: int) -> dict[str, Any]:
     """Build and test one point (finished folders are reused) and return its record."""
-    spec = {k: v for k, v in pt["specimen"].items() if k != pt["key"]}
+    out = WORK / pt["set"]
+    if pt["key"] in pt["specimen"]:  # a specimen setting: the study varies it
+        vary = study.Ladder(pt["key"], (pt["value"],))
+    else:  # a test setting (in pt["test"]): one specimen per point, in the point's own folder
+        vary = study.Ladder("gradation", (pt["specimen"]["gradation"],))
+        out = out / f"{pt['key']}-{pt['value']}"
+    spec = {k: v for k, v in pt["specimen"].items() if k != vary.key}
     t0 = time.time()
-    st = study.run_specimens([study.Ladder(pt["key"], (pt["value"],))], [pt["seed"]], spec,
-                             "uniaxial", pt["test"], out=WORK / pt["set"], np=np_ranks,
-                             progress=False, include_unfinished=True)
+    st = study.run_specimens([vary], [pt["seed"]], spec, "uniaxial", pt["test"], out=out,
+                             np=np_ranks, progress=False, include_unfinished=True)
     p = st.points[0]
     rec: dict[str, Any] = {k: pt[k] for k in ("set", "key", "value", "seed", "specimen",
                                                "test", "name")}
@@ -139,10 +144,10 @@ def run_point(pt: dict[str, Any], np_ranks: int) -> dict[str, Any]:
     if p.status != "complete":
         rec["error"] = p.error
         return rec
-    tdir = WORK / pt["set"] / p.name / "uniaxial"
+    tdir = out / p.name / "uniaxial"
     res = json.loads((tdir / "result.json").read_text())
     man = json.loads((tdir / "manifest.json").read_text())
-    sman = json.loads((WORK / pt["set"] / p.name / "specimen" / "manifest.json").read_text())
+    sman = json.loads((out / p.name / "specimen" / "manifest.json").read_text())
     rec["values"] = res["values"]
     rec["cost"] = {"test_wall_s": man["timings_s"].get("lammps"),
                    "specimen_lammps_s": sman["timings_s"].get("lammps"),
