@@ -124,14 +124,24 @@ def curve_points(tdir: Path, n: int = 200) -> list[list[float]]:
     return [[float(c[i, 1]), float(c[i, 2]) / 1e6] for i in idx]
 
 
+def _vary(pt: dict[str, Any]) -> tuple[Any, Path]:
+    """The study ladder of a point and the folder its study writes into."""
+    if pt["key"] in pt["specimen"]:  # a specimen setting: the study varies it
+        return study.Ladder(pt["key"], (pt["value"],)), WORK / pt["set"]
+    # a test setting (in pt["test"]): one specimen per point, in the point's own folder
+    return (study.Ladder("gradation", (pt["specimen"]["gradation"],)),
+            WORK / pt["set"] / study.folder_name({pt["key"]: pt["value"]}))
+
+
+def point_dir(pt: dict[str, Any]) -> Path:
+    """The folder of a point's specimen and test (the study's name: floats as ``%g``)."""
+    vary, out = _vary(pt)
+    return out / study.folder_name({vary.key: vary.values[0], "seed": pt["seed"]})
+
+
 def run_point(pt: dict[str, Any], np_ranks: int) -> dict[str, Any]:
     """Build and test one point (finished folders are reused) and return its record."""
-    out = WORK / pt["set"]
-    if pt["key"] in pt["specimen"]:  # a specimen setting: the study varies it
-        vary = study.Ladder(pt["key"], (pt["value"],))
-    else:  # a test setting (in pt["test"]): one specimen per point, in the point's own folder
-        vary = study.Ladder("gradation", (pt["specimen"]["gradation"],))
-        out = out / f"{pt['key']}-{pt['value']}"
+    vary, out = _vary(pt)
     spec = {k: v for k, v in pt["specimen"].items() if k != vary.key}
     t0 = time.time()
     st = study.run_specimens([vary], [pt["seed"]], spec, "uniaxial", pt["test"], out=out,
@@ -206,7 +216,7 @@ def _claim(pt: dict[str, Any], lane: str) -> Path | None:
 
     from lmpdem.runfolder import RUNNING, RunFolder, _alive
 
-    base = WORK / pt["set"] / pt["name"]
+    base = point_dir(pt)
     for stage in ("specimen", "uniaxial"):
         if (base / stage / "manifest.json").is_file() and \
                 RunFolder.open(base / stage).live_status() == RUNNING:
