@@ -376,8 +376,8 @@ def markdown(recs: list[dict[str, Any]], sets: dict[str, Any], findings: list[di
     out = ["# Contact study records (written by `bench/contact_study.py --summarize`)", "",
            f"{len(recs)} records. Peak in MPa; a test that reached its strain cap before 80 % "
            "post-peak is marked and left out of the means. 'top / bottom' are the stones flush "
-           "with the specimen's faces (docs/specimen.md; recorded from 2026-12-16's fifth "
-           "session on).", ""]
+           "with the specimen's faces (docs/specimen.md; in the records made before 2026-12-16's "
+           "fifth session, counted afterwards from specimen.data by the fill's rule).", ""]
     for set_name in dict.fromkeys(pt["set"] for pt in points()):
         rows = sorted((r for r in recs if r["set"] == set_name),
                       key=lambda r: order.get(r["set"] + r["name"], 0))
