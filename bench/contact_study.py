@@ -25,7 +25,6 @@ import argparse
 import json
 import logging
 import math
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -37,7 +36,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
-from common import machine, write_record  # noqa: E402
+from common import claim, git_commit, machine, write_record  # noqa: E402
 
 from lmpdem import study  # noqa: E402
 
@@ -170,18 +169,7 @@ def run_point(pt: dict[str, Any], np_ranks: int) -> dict[str, Any]:
 
 
 def commit(path: Path, message: str) -> None:
-    """Commit one record file alone; retried while another git command holds the lock."""
-    rel = str(path.relative_to(ROOT))
-    for attempt in range(20):
-        a = subprocess.run(["git", "add", rel], cwd=ROOT, capture_output=True, text=True)
-        c = subprocess.run(["git", "commit", "-q", "-m", message, "--", rel], cwd=ROOT,
-                           capture_output=True, text=True) if a.returncode == 0 else a
-        if c.returncode == 0:
-            return
-        if "index.lock" not in (a.stderr + c.stderr):
-            logging.warning("could not commit %s: %s", rel, (a.stderr + c.stderr).strip())
-            return
-        time.sleep(3 + attempt)
+    git_commit(ROOT, path, message)
 
 
 def _effective(pt: dict[str, Any]) -> str:
@@ -211,37 +199,15 @@ def _claim(pt: dict[str, Any], lane: str) -> Path | None:
     host and pid. A point is another lane's while its claim names a live process on this host,
     or while one of its run folders is running (a lane that claims nothing, or another host);
     a dead lane's claim is taken over. Returns the claim file, or None if the point is taken."""
-    import os
-    import socket
-
-    from lmpdem.runfolder import RUNNING, RunFolder, _alive
+    from lmpdem.runfolder import RUNNING, RunFolder
 
     base = point_dir(pt)
     for stage in ("specimen", "uniaxial"):
         if (base / stage / "manifest.json").is_file() and \
                 RunFolder.open(base / stage).live_status() == RUNNING:
             return None
-    claim = base.with_name(base.name + ".lane")
-    claim.parent.mkdir(parents=True, exist_ok=True)
-    me = {"host": socket.gethostname(), "pid": os.getpid(), "lane": lane}
-    for _ in range(2):
-        try:
-            fd = os.open(claim, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-        except FileExistsError:
-            try:
-                other = json.loads(claim.read_text())
-                pid = int(other["pid"])
-                alive = other.get("host") != me["host"] or pid == os.getpid() or _alive(pid)
-            except (OSError, ValueError, KeyError, TypeError):
-                alive = False  # half-written or unreadable: its writer died on it
-            if alive:
-                return None
-            claim.unlink(missing_ok=True)  # a dead lane's claim
-            continue
-        with os.fdopen(fd, "w") as f:
-            f.write(json.dumps(me))
-        return claim
-    return None
+    path = base.with_name(base.name + ".lane")
+    return path if claim(path, lane) else None
 
 
 def land(pt: dict[str, Any], rec: dict[str, Any], msg: str, do_commit: bool) -> None:
@@ -277,8 +243,8 @@ def run_lane(lane: str, np_ranks: int, do_commit: bool, limit: int | None,
             land(pt, rec, f"bench/contact_study: {pt['set']} {pt['name']}: the same run as "
                  f"{rec['same_run_as']} (settings identical), its record reused", do_commit)
             continue
-        claim = _claim(pt, lane)
-        if claim is None:
+        held = _claim(pt, lane)
+        if held is None:
             continue
         try:
             if record_path(pt).is_file():  # it landed between the check and the claim
@@ -296,7 +262,7 @@ def run_lane(lane: str, np_ranks: int, do_commit: bool, limit: int | None,
                   f"{100 * v['strain_at_peak']:.3f} %, {rec['cost']['steps']} steps, "
                   f"{rec['cost']['test_wall_s']:.0f} s" if v else ""), do_commit)
         finally:
-            claim.unlink(missing_ok=True)
+            held.unlink(missing_ok=True)
 
 
 def t95(n: int) -> float:

@@ -3,46 +3,53 @@ the method's size"): triaxial (3D: spheres, SAR 1.5-3.5 ellipsoid clumps) and bi
 disks, PGF 4-8 polygon clumps) at 10 MPa, initial specimen 100 x 200 mm, AC-16/20/25, five
 seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on one point.
 
-Not part of the test suite. One lane, resumable:
+Not part of the test suite. Resumable, in one lane or two (one per core):
 
-    nice -n 10 .venv/bin/python bench/packing_method.py run --commit   # runs what is missing
+    nice -n 10 .venv/bin/python bench/packing_method.py run --lane 1 --commit &  # what is missing
+    nice -n 10 .venv/bin/python bench/packing_method.py run --lane 2 --commit &
     .venv/bin/python bench/packing_method.py plan                      # jobs, cost, core-hours
     .venv/bin/python bench/packing_method.py summarize                 # statistics, figure
                                           # -> bench/packing_method_summary.json, .png
 
 ``run`` goes through the jobs in priority order (one run of each kind first, to measure the
-cost; the rate ladder; then spheres, 2D, ellipsoids) and, after each finished run, writes its
-record into ``bench/packing_method.json`` (atomically) and, with ``--commit``, commits that
-file alone. A rerun skips every recorded job (``--retry-failed`` reruns the failed ones), so
-an interrupted study carries on where it stopped. ``--deadline HH:MM`` (local time) starts no
-job whose measured cost (same case, else same kind) would end after it. Run folders go under
-``runs/packing_method/`` (not committed); ``touch runs/packing_method/STOP`` ends the lane after
-its current job.
+cost; the rate ladder; then spheres, 2D, ellipsoids). Each lane takes the next job that has no
+record and no other lane's claim (``runs/packing_method/claims/<job>.lane``, made exclusively;
+a dead lane's claim is taken over). After each finished run it writes the run's record into
+``bench/packing_method.json`` (under a lock, atomically, keeping the other lane's records) and,
+with ``--commit``, commits that file alone. A rerun skips every recorded job
+(``--retry-failed`` reruns the failed ones), so an interrupted study carries on where it
+stopped. ``--deadline HH:MM`` (local time) starts no job whose measured wall time (same case,
+else same kind) would end after it. Run folders go under ``runs/packing_method/`` (not
+committed); ``touch runs/packing_method/STOP`` ends every lane after its current job (a STOP
+older than a lane's start is ignored, so it needs no cleaning up).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import fcntl
 import json
 import logging
 import math
 import os
 import resource
-import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from common import machine  # noqa: E402
+from common import claim, git_commit, machine  # noqa: E402
 
 RECORD = HERE / "packing_method.json"
 SUMMARY = HERE / "packing_method_summary.json"
 RUNS = Path("runs/packing_method")
-STOP = RUNS / "STOP"  # `touch` it: the lane ends after its current job (and removes it)
+CLAIMS = RUNS / "claims"    # one file per job a lane is running (bench/common.claim)
+STOP = RUNS / "STOP"  # `touch` it: every lane ends after its current job
 GRADATIONS = ("AC-16", "AC-20", "AC-25")
 SARS = (1.5, 2.0, 2.5, 3.0, 3.5)
 PGFS = (4, 5, 6, 7, 8)
@@ -117,12 +124,6 @@ def save(data: dict) -> None:
     tmp = RECORD.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
     os.replace(tmp, RECORD)
-
-
-def commit(message: str) -> None:
-    subprocess.run(["git", "add", str(RECORD)], cwd=HERE, check=True)
-    subprocess.run(["git", "commit", "-q", "-m", message, "--", str(RECORD)], cwd=HERE,
-                   check=True)
 
 
 def job_params(case: str, gradation: str, seed: int, rate: float) -> dict:
@@ -209,8 +210,29 @@ def cost_from_wall(data: dict, job: tuple) -> bool:
     return any("cpu_s" not in r for r in same)
 
 
+def _recorded(data: dict, job: tuple, steps: dict, retry_failed: bool) -> bool:
+    """Whether a job's record stands: made with today's parameters and step, and finished
+    (or failed, unless failed runs are retried)."""
+    rec = data["records"].get(key(*job))
+    if rec is None or rec["params"] != job_params(*job[1:]) or stale_step(rec, job, steps):
+        return False
+    return rec["status"] == "ok" or not retry_failed
+
+
+@contextlib.contextmanager
+def _record_lock() -> Iterator[None]:
+    """Hold the record file for one read-modify-write-commit: the lanes share one file."""
+    RUNS.mkdir(parents=True, exist_ok=True)
+    with open(RUNS / "record.lock", "w") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
 def cmd_run(args: argparse.Namespace) -> None:
-    data = load()
+    started = time.time()
     deadline = None
     if args.deadline:
         hh, mm = (int(x) for x in args.deadline.split(":"))
@@ -218,40 +240,47 @@ def cmd_run(args: argparse.Namespace) -> None:
         deadline = time.mktime((now.tm_year, now.tm_mon, now.tm_mday, hh, mm, 0, 0, 0, -1))
     steps: dict[tuple[str, str], float] = {}  # the step the scene proposes now, per shape
     for job in jobs():
-        if STOP.exists():
-            logging.warning("%s exists: stopping before the next job", STOP)
-            STOP.unlink()
+        if STOP.exists() and STOP.stat().st_mtime >= started:  # one made before it started
+            logging.warning("%s made: stopping before the next job", STOP)  # is an old one's
             return
         k = key(*job)
-        rec = data["records"].get(k)
-        same = rec is not None and rec["params"] == job_params(*job[1:]) and \
-            not stale_step(rec, job, steps)
-        if same and (rec["status"] == "ok" or not args.retry_failed):
-            continue
         if args.only and not any(s in k for s in args.only):
             continue
-        est = cost_s(data, job)
-        est_wall = cost_s(data, job, wall=True)
-        if deadline is not None and est_wall is not None and (time.time() + 1.1 * est_wall
-                                                              > deadline):
-            logging.warning("skip %s: its measured wall time %.0f s would end after the "
-                            "deadline", k, est_wall)
+        data = load()  # another lane may have recorded it since this lane started
+        if _recorded(data, job, steps, args.retry_failed):
             continue
-        logging.warning("run %s (measured cost of its kind: %s s)", k,
-                        "unknown" if est is None else f"{est:.0f}")
-        rec = run_one(*job)
-        data = load()  # records written by another process meanwhile are kept
-        data["records"][k] = rec
-        save(data)
-        logging.warning("done %s: %s", k, rec["status"] if rec["status"] != "ok" else
-                        f"porosity {rec['porosity']:.4f}, {rec['n_bodies']} bodies, "
-                        f"{rec['steps']} steps, {rec['wall_s']:.0f} s")
-        if args.commit:
-            what = (f"porosity {rec['porosity']:.4f}, Z {rec['coordination_number']:.2f}, "
-                    f"I {rec['inertial_number_loaded_max']:.2g}, {rec['n_bodies']} bodies, "
-                    f"{rec['steps']} steps, {rec['wall_s']:.0f} s" if rec["status"] == "ok"
-                    else f"failed: {rec['error'][:200]}")
-            commit(f"packing study record {k}: {what}")
+        held = CLAIMS / (k.replace("|", "_").replace(" ", "") + ".lane")
+        if not claim(held, args.lane):
+            continue  # another lane is running it
+        try:
+            data = load()  # it may have landed between the check and the claim
+            if _recorded(data, job, steps, args.retry_failed):
+                continue
+            est = cost_s(data, job)
+            est_wall = cost_s(data, job, wall=True)
+            if deadline is not None and est_wall is not None and (time.time() + 1.1 * est_wall
+                                                                  > deadline):
+                logging.warning("skip %s: its measured wall time %.0f s would end after the "
+                                "deadline", k, est_wall)
+                continue
+            logging.warning("lane %s: run %s (measured cost of its kind: %s s)", args.lane, k,
+                            "unknown" if est is None else f"{est:.0f}")
+            rec = run_one(*job)
+            with _record_lock():
+                data = load()  # records written by another lane meanwhile are kept
+                data["records"][k] = rec
+                save(data)
+                logging.warning("done %s: %s", k, rec["status"] if rec["status"] != "ok" else
+                                f"porosity {rec['porosity']:.4f}, {rec['n_bodies']} bodies, "
+                                f"{rec['steps']} steps, {rec['wall_s']:.0f} s")
+                if args.commit:
+                    what = (f"porosity {rec['porosity']:.4f}, Z {rec['coordination_number']:.2f}"
+                            f", I {rec['inertial_number_loaded_max']:.2g}, {rec['n_bodies']} "
+                            f"bodies, {rec['steps']} steps, {rec['wall_s']:.0f} s"
+                            if rec["status"] == "ok" else f"failed: {rec['error'][:200]}")
+                    git_commit(HERE.parent, RECORD, f"packing study record {k}: {what}")
+        finally:
+            held.unlink(missing_ok=True)
 
 
 def _stats(xs: list[float]) -> dict:
@@ -435,7 +464,7 @@ def markdown(summary: dict, data: dict) -> str:
 
 
 def cmd_summarize(args: argparse.Namespace) -> None:
-    """Statistics into ``packing_method_summary.json`` (the lane alone writes the records)."""
+    """Statistics into ``packing_method_summary.json`` (the lanes alone write the records)."""
     data = load()
     summary = summarize(data)
     SUMMARY.write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")
@@ -452,6 +481,7 @@ def main() -> None:
     r.add_argument("--retry-failed", action="store_true")
     r.add_argument("--deadline", help="HH:MM local time: start no job that would end after it")
     r.add_argument("--only", nargs="*", help="run only jobs whose key holds one of these")
+    r.add_argument("--lane", default="1", help="the lane's name in the log and its claims")
     sub.add_parser("plan")
     sub.add_parser("summarize")
     args = ap.parse_args()
