@@ -1,7 +1,8 @@
 """The method's packing study at the method's size (issue 20, docs/packing.md "The study at
 the method's size"): triaxial (3D: spheres, SAR 1.5-3.5 ellipsoid clumps) and biaxial (2D:
 disks, PGF 4-8 polygon clumps) at 10 MPa, initial specimen 100 x 200 mm, AC-16/20/25, five
-seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on one point.
+seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on two points: 3D spheres
+and 2D PGF 6 polygon clumps (AC-20, seed 1).
 
 Not part of the test suite. Resumable, in one lane or two (one per core):
 
@@ -64,8 +65,10 @@ WALL_MARGIN = 0.5
 #: narrower than its largest body (28.9 mm)
 WALL_MARGIN_2D = 0.25
 MAX_TIME_S = 0.3                # the scenes' default cap on the simulated time, at RATE
-LADDER = (3.0, 1.0)             # the rate ladder's other rungs, on LADDER_POINT
-LADDER_POINT = ("triaxial", "sphere", "AC-20", 1)
+LADDER = (3.0, 1.0)             # the rate ladder's other rungs, on each of LADDER_POINTS
+#: the ladder's points: lone spheres, and clumps (2D: an ellipsoid ladder is about 1 core-hour,
+#: a polygon one about 10 CPU minutes)
+LADDER_POINTS = (("triaxial", "sphere", "AC-20", 1), ("biaxial", "PGF 6", "AC-20", 1))
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
 VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fraction",
           "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
@@ -97,7 +100,7 @@ def jobs() -> list[tuple[str, str, str, int, float]]:
     """Every job, in the order ``run`` takes them."""
     out = [("triaxial", "sphere", "AC-20", 1, RATE), ("biaxial", "disk", "AC-20", 1, RATE),
            ("biaxial", "PGF 6", "AC-20", 1, RATE), ("triaxial", "SAR 2.5", "AC-20", 1, RATE)]
-    out += [(*LADDER_POINT, r) for r in LADDER]
+    out += [(*LADDER_POINTS[0], r) for r in LADDER]
     # cheapest first (bodies are lone spheres and disks), then every shape of one gradation
     # (AC-20, the method's specimen's) before the others: a whole curve over shape comes first
     out += [("triaxial", "sphere", g, s, RATE) for g in GRADATIONS for s in SEEDS]
@@ -105,6 +108,8 @@ def jobs() -> list[tuple[str, str, str, int, float]]:
     by_grad = ("AC-20", "AC-16", "AC-25")
     for g in by_grad:
         out += [("biaxial", f"PGF {k}", g, s, RATE) for s in SEEDS for k in PGFS]
+        if g == "AC-20":  # the clumps' ladder once their curve is in
+            out += [(*LADDER_POINTS[1], r) for r in LADDER]
     for g in by_grad:
         out += [("triaxial", f"SAR {x:g}", g, s, RATE) for s in SEEDS for x in SARS]
     unique: dict[str, tuple[str, str, str, int, float]] = {}
@@ -314,12 +319,22 @@ def summarize(data: dict) -> dict:
                     "inertial_number_loaded_max", "wall_s", "n_bodies")},
                 "all_equilibrated": all(r["equilibrated"] for r in sel),
                 "seeds": sorted(r["seed"] for r in sel)}
-    ladder = {f"{r['servo_strain_rate_per_s']:g}": {
-        "porosity": r["porosity"], "coordination_number": r["coordination_number"],
-        "inertial_number_loaded_max": r["inertial_number_loaded_max"], "wall_s": r["wall_s"],
-        "steps": r["steps"]}
-        for r in current(data)
-        if (r["scene"], r["case"], r["gradation"], r["seed"]) == LADDER_POINT}
+    ladder = {}
+    for point in LADDER_POINTS:
+        rungs = {f"{r['servo_strain_rate_per_s']:g}": {
+            q: r[q] for q in ("porosity", "coordination_number", "inertial_number_loaded_max",
+                              "wall_s", "steps", "equilibrated")}
+            for r in current(data) if (r["scene"], r["case"], r["gradation"], r["seed"]) == point}
+        if not rungs:
+            continue
+        por = [v["porosity"] for v in rungs.values()]
+        ci = out.get(point[2], {}).get(point[1], {}).get("porosity", {}).get("ci95", math.nan)
+        # converged at the rate used: the rungs' spread within the 95 % CI of the seeds there
+        ladder[" ".join(map(str, point))] = {
+            "rungs": rungs, "spread": max(por) - min(por), "seeds_ci95_at_rate": ci,
+            "complete": len(rungs) == 1 + len(LADDER),
+            "converged_within_ci": bool(len(rungs) == 1 + len(LADDER) and ci == ci
+                                        and max(por) - min(por) <= ci)}
     failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
     return {"by_gradation": out, "rate_ladder": ladder, "failed": failed,
             "trends": trends(out)}
