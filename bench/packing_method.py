@@ -74,6 +74,7 @@ VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fractio
           "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
           "steps", "n_bodies", "n_spheres", "max_overlap_over_d", "mean_overlap_over_d",
           "inertial_number_loaded_max", "inertial_number_final", "inertial_number_servo_limit",
+          "kinetic_over_work_max", "kinetic_energy_max_J", "wall_work_J",
           "inertial_number_d_m")
 
 

@@ -124,10 +124,11 @@ def _hint(msg: str) -> str:
         return ("particles moved too far in one step: lower the time step (see the manifest's "
                 "time-step record) or soften the loading.")
     if "fix-id blowup" in low or "fix blowup" in low:
-        return ("the kinetic energy exceeded the work the platen has done (an energy balance a "
-                "stable run keeps): the integration blew up. Lower the time step "
-                "(timestep_factor, or a smaller timestep_s), or lower rate_speedup / mass_scale, "
-                "and rerun.")
+        return ("the kinetic energy exceeded the work the platens or walls have done (an energy "
+                "balance a stable run keeps): the integration blew up. Lower the time step "
+                "(timestep_factor, or a timestep_s below the manifest's proposal) or the loading "
+                "rate (rate_speedup / mass_scale of the tests, servo_strain_rate_per_s of the "
+                "packing scenes), and rerun.")
     if "unrecognized bond style" in low and "burgers" in low:
         why = (f" (building it failed: {PLUGIN_PROBLEM[0].splitlines()[0]})"
                if PLUGIN_PROBLEM else "")

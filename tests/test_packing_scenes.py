@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lmpdem import measure, runner
-from lmpdem.errors import InputError
+from lmpdem.errors import EngineError, InputError
 from lmpdem.scenes import get_scene
 from lmpdem.scenes import packing as pk
 from lmpdem.scenes.biaxial import BiaxialParams
@@ -157,6 +157,38 @@ def test_stiff_limestone_runs_stably_at_the_proposed_step(spheres_3d):
 
 
 @pytest.mark.engine
+def test_energy_balance_of_the_walls_work_holds(spheres_3d):
+    """The blow-up guard's two sides: the walls' work, integrated in the deck every step, agrees
+    with the work of the logged wall stresses over the walls' travel, and the bodies' kinetic
+    energy stays below it (a physical run cannot gain more than the walls put in)."""
+    res = spheres_3d
+    t = res.thermo()[0]
+    r, h = t["v_radius"], t["v_ztop"]
+    sr, sz = t["v_sigma_r"], t["v_sigma_z"]
+    mid = lambda a: 0.5 * (a[1:] + a[:-1])  # noqa: E731
+    logged = float(np.sum(mid(sr) * 2 * math.pi * mid(r) * mid(h) * -np.diff(r)
+                          + mid(sz) * math.pi * mid(r) ** 2 * -np.diff(h)))
+    assert res["wall_work_J"] == pytest.approx(float(t["v_work"][-1]))
+    assert res["wall_work_J"] == pytest.approx(logged, rel=0.1), (res["wall_work_J"], logged)
+    assert 0.0 < res["kinetic_over_work_max"] < 1.0, res["kinetic_over_work_max"]
+    assert 0.0 < res["kinetic_energy_max_J"] < res["wall_work_J"]
+
+
+@pytest.mark.engine
+def test_blowup_guard_stops_an_unstable_step_early(tmp_path):
+    """Ten times the proposed step (twice the Rayleigh bound) creates energy: the guard stops
+    the run within a few thousand steps, with an error that says what to do."""
+    scene = get_scene("biaxial")
+    dt = scene.prepare(scene.Params(**SMALL_2D)).timestep.dt_s
+    with pytest.raises(EngineError) as err:
+        runner.run("biaxial", {**SMALL_2D, "timestep_s": 10 * dt}, out=tmp_path / "b")
+    msg = str(err.value)
+    assert "fix-id blowup" in msg and "kinetic energy exceeded the work" in msg, msg
+    step = int(msg.split("met on step ")[1].split()[0])
+    assert step < 20_000, msg
+
+
+@pytest.mark.engine
 def test_biaxial_disks_reach_equilibrium_in_2d(tmp_path):
     res = runner.run("biaxial", SMALL_2D, out=tmp_path / "bi")
     assert res["equilibrated"], res.values
@@ -165,6 +197,7 @@ def test_biaxial_disks_reach_equilibrium_in_2d(tmp_path):
     # all the disks over the walls' rectangle: loosened by the walls
     assert 0.6 < res["global_area_fraction"] < res["area_fraction"]
     assert 2.5 < res["coordination_number"] < 4.5
+    assert 0.0 < res["kinetic_over_work_max"] < 1.0  # the energy balance (blow-up guard)
 
 
 @pytest.mark.engine

@@ -110,6 +110,10 @@ class BiaxialScene(Scene):
             "box_zlo_m": -extent, "box_zhi_m": extent,
             "comm_cutoff_m": extent + 0.4 * r_max_sphere,
             "skin_m": 0.2 * r_max_sphere,
+            # the walls' power on the bodies: each wall's normal force times its speed (the
+            # right and top walls move at vel_x, vel_y, the left and bottom ones opposite)
+            "wall_power": "v_vel_x*(c_f_right-c_f_left)+v_vel_y*(c_f_top-c_f_bottom)",
+            "work_floor_J": 1e-6 * p.confining_pressure_Pa * 4.0 * xw * yw * thickness,
             "wall_modulus_Pa": wall_gran_modulus(p.youngs_modulus_Pa, p.poisson),
             # a multiple of check_every: the run's last thermo line must fall on a window output
             "max_steps": p.check_every * int(math.ceil(p.max_time_s / ts.dt_s / p.check_every)),
@@ -195,6 +199,7 @@ class BiaxialScene(Scene):
             "max_overlap_over_d": float(ov.max() / d_max) if ov.size else 0.0,
             "mean_overlap_over_d": float(ov.mean() / d_max) if ov.size else 0.0,
             "pressure_over_modulus": p.confining_pressure_Pa / p.youngs_modulus_Pa,
+            **pk.energy_balance(last),
             **pk.servo_inertial_numbers(last, ["xw", "yw"], p, prepared.timestep.dt_s,
                                         list(zip(prepared.derived["size_classes_m"],
                                                  prepared.derived["volume_shares"],

@@ -92,8 +92,6 @@ class PackingParams(Params):
                              lo=1, hi=1_000_000)
     wall_margin: float = param(2.0, doc="measurement region inset from the walls, in largest "
                                "body diameters", lo=0.0, hi=10.0)
-    blowup_speed_m_s: float = param(20.0, unit="m/s", doc="stop the run when a particle is "
-                                    "faster (blow-up guard)", lo=0.0, lo_open=True)
     seed: int = param(12345, doc="seed of the initial assembly", lo=1, hi=900_000_000)
     timestep_s: float | None = param(None, unit="s", doc="time step (default: proposed from "
                                      "the Rayleigh and Hertz limits)", lo=0.0, lo_open=True)
@@ -237,6 +235,27 @@ def servo_inertial_numbers(thermo: dict[str, np.ndarray], walls: list[str], p: P
                                           * math.sqrt(p.density_kg_m3 / p.confining_pressure_Pa))
     out["inertial_number_d_m"] = d
     return out
+
+
+def energy_balance(thermo: dict[str, np.ndarray]) -> dict[str, float]:
+    """The energy balance the blow-up guard checks, from the thermo lines (``v_kinetic``, the
+    bodies' kinetic energy, and ``v_work``, the work the walls have done on them): the largest
+    kinetic energy, the walls' total work, and the largest ratio of the two once the work is
+    1 % of its total (before, both are near zero). A physical run stays below 1; the guard
+    stops a run above 2.
+
+    >>> t = {"v_kinetic": np.array([0.0, 0.5, 0.2]), "v_work": np.array([0.0, 1.0, 10.0])}
+    >>> energy_balance(t)["kinetic_over_work_max"]
+    0.5
+    """
+    ke = np.asarray(thermo["v_kinetic"], float)
+    work = np.asarray(thermo["v_work"], float)
+    total = float(work[-1]) if len(work) else float("nan")
+    sel = work >= 0.01 * total if total > 0 else np.zeros(len(work), bool)
+    return {"kinetic_energy_max_J": float(ke.max()) if len(ke) else float("nan"),
+            "wall_work_J": total,
+            "kinetic_over_work_max": float((ke[sel] / work[sel]).max()) if sel.any()
+            else float("nan")}
 
 
 def mean_body_size(classes: list[tuple[float, float]]) -> float:

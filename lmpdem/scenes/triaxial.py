@@ -116,6 +116,10 @@ class TriaxialScene(Scene):
             # the side wall's radial force sums the spheres this close to it (a contact needs
             # the centre within one radius; twice the largest is the margin)
             "near_wall_m": 2.0 * r_max_sphere,
+            # the walls' power on the bodies: the side wall's inward force times its inward
+            # speed, the top platen's z force times its z speed (the floor is fixed)
+            "wall_power": "-c_f_side*v_vel_r+c_f_top*v_vel_z",
+            "work_floor_J": 1e-6 * p.confining_pressure_Pa * math.pi * r0**2 * h0,
             "wall_modulus_Pa": wall_gran_modulus(p.youngs_modulus_Pa, p.poisson),
             # a multiple of check_every: the run's last thermo line must fall on a window output
             "max_steps": p.check_every * int(math.ceil(p.max_time_s / ts.dt_s / p.check_every)),
@@ -202,6 +206,7 @@ class TriaxialScene(Scene):
             "max_overlap_over_d": float(ov.max() / d_max) if ov.size else 0.0,
             "mean_overlap_over_d": float(ov.mean() / d_max) if ov.size else 0.0,
             "pressure_over_modulus": p.confining_pressure_Pa / p.youngs_modulus_Pa,
+            **pk.energy_balance(last),
             **pk.servo_inertial_numbers(last, ["radius", "ztop"], p, prepared.timestep.dt_s,
                                         list(zip(prepared.derived["size_classes_m"],
                                                  prepared.derived["volume_shares"],
