@@ -338,47 +338,100 @@ def summarize(data: dict) -> dict:
                                         and max(por) - min(por) <= ci)}
     failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
     return {"by_gradation": out, "rate_ladder": ladder, "failed": failed,
-            "trends": trends(out)}
+            "trends": trends(out, recs)}
 
 
-def trends(by_g: dict) -> dict:
-    """The method's three statements per gradation, each with the numbers it rests on (only
-    where every point of the statement has at least two seeds)."""
+REPRODUCED, NOT_RESOLVED, CONTRADICTED = "reproduced", "not resolved", "contradicted"
+
+
+def _slope(x: list[float], y: list[float]) -> dict:
+    """Least-squares slope of ``y`` on ``x`` over the single runs, with its 95 % CI (t, n - 2)
+    and two-sided p value."""
+    from scipy import stats
+
+    fit = stats.linregress(x, y)
+    tq = float(stats.t.ppf(0.975, len(x) - 2))
+    return {"slope": float(fit.slope), "ci95": tq * float(fit.stderr), "p": float(fit.pvalue),
+            "runs": len(x)}
+
+
+def trends(by_g: dict, recs: list[dict]) -> dict:
+    """The method's three statements per gradation, each with a verdict (reproduced, not
+    resolved, contradicted) and the numbers it rests on, from the single runs at the study's
+    rate (points with at least two seeds; at least three SAR points, all five PGF points):
+
+    * porosity rises with SAR: the slope of porosity on SAR over the runs, reproduced if it is
+      positive beyond its 95 % CI, contradicted if negative beyond it;
+    * porosity depends on PGF non-monotonically: a one-way ANOVA over PGF 4-8 first (no
+      dependence found at p < 0.05: not resolved); then reproduced if an interior PGF lies
+      above (or below) both ends by more than its CI and theirs, contradicted if the means
+      are monotonic and the slope on PGF is beyond its CI, else not resolved;
+    * spheres compact differently from ellipsoids: Welch's t test of each SAR against the
+      spheres; reproduced if one differs at p < 0.05 after Holm's correction over the SARs,
+      else not resolved (the statement names no direction, so nothing contradicts it).
+    """
+    from scipy import stats
+
     res: dict = {}
     for g, cases in by_g.items():
         t: dict = {}
-        ell = [cases.get(f"SAR {x:g}", {}).get("porosity") for x in SARS]
-        if all(e is not None and e["n"] >= 2 for e in ell):
-            means = np.array([e["mean"] for e in ell])
-            slope = float(np.polyfit(SARS, means, 1)[0])
+        runs = {c: [r["porosity"] for r in recs if r["gradation"] == g and r["case"] == c]
+                for c in cases}
+        sars = [x for x in SARS if len(runs.get(f"SAR {x:g}", [])) >= 2]
+        if len(sars) >= 3:
+            xs = [x for x in sars for _ in runs[f"SAR {x:g}"]]
+            ys = [v for x in sars for v in runs[f"SAR {x:g}"]]
+            fit = _slope(xs, ys)
+            verdict = (REPRODUCED if fit["slope"] - fit["ci95"] > 0 else CONTRADICTED
+                       if fit["slope"] + fit["ci95"] < 0 else NOT_RESOLVED)
             t["porosity_rises_with_SAR"] = {
-                "slope_per_unit_SAR": slope, "means": means.tolist(),
-                "ci95": [e["ci95"] for e in ell],
-                "rise_beyond_ci": bool(means[-1] - means[0] > ell[0]["ci95"] + ell[-1]["ci95"])}
-        sph = cases.get("sphere", {}).get("porosity")
-        if sph is not None and sph["n"] >= 2 and any(e is not None and e["n"] >= 2 for e in ell):
+                "verdict": verdict, "fit_over_runs": fit, "sars": sars,
+                "means": [cases[f"SAR {x:g}"]["porosity"]["mean"] for x in sars],
+                "ci95": [cases[f"SAR {x:g}"]["porosity"]["ci95"] for x in sars],
+                "seeds": [cases[f"SAR {x:g}"]["porosity"]["n"] for x in sars]}
+        sph = runs.get("sphere", [])
+        if len(sph) >= 2 and sars:
+            tests = {f"{x:g}": stats.ttest_ind(runs[f"SAR {x:g}"], sph, equal_var=False)
+                     for x in sars}
+            order = sorted(tests, key=lambda k: float(tests[k].pvalue))
+            holm = {k: min(1.0, float(tests[k].pvalue) * (len(order) - i))
+                    for i, k in enumerate(order)}
+            for i in range(1, len(order)):  # Holm's adjusted p values do not decrease
+                holm[order[i]] = max(holm[order[i]], holm[order[i - 1]])
             t["spheres_vs_ellipsoids"] = {
-                "sphere": [sph["mean"], sph["ci95"]],
-                "ellipsoid_minus_sphere": {f"{x:g}": [e["mean"] - sph["mean"],
-                                                      e["ci95"] + sph["ci95"]]
-                                           for x, e in zip(SARS, ell, strict=True)
-                                           if e is not None and e["n"] >= 2}}
+                "verdict": REPRODUCED if min(holm.values()) < 0.05 else NOT_RESOLVED,
+                "sphere": [cases["sphere"]["porosity"]["mean"],
+                           cases["sphere"]["porosity"]["ci95"]],
+                "ellipsoid_minus_sphere": {
+                    k: {"difference": float(np.mean(runs[f"SAR {k}"]) - np.mean(sph)),
+                        "p_welch": float(tests[k].pvalue), "p_holm": holm[k]} for k in tests}}
         pg = [cases.get(f"PGF {k}", {}).get("porosity") for k in PGFS]
         if all(e is not None and e["n"] >= 2 for e in pg):
             pm = np.array([e["mean"] for e in pg])
-            d = np.diff(pm)
-            i_ext = int(np.argmax(np.abs(pm - 0.5 * (pm[0] + pm[-1]))))
             ci = [e["ci95"] for e in pg]
+            anova = stats.f_oneway(*[runs[f"PGF {k}"] for k in PGFS])
             # non-monotonic beyond noise: an interior point above (or below) both ends by more
             # than its CI plus theirs
-            above = [bool(pm[i] - max(pm[0], pm[-1]) > ci[i] + max(ci[0], ci[-1]))
-                     for i in range(1, 4)]
-            below = [bool(min(pm[0], pm[-1]) - pm[i] > ci[i] + max(ci[0], ci[-1]))
-                     for i in range(1, 4)]
+            beyond = [bool(pm[i] - max(pm[0], pm[-1]) > ci[i] + max(ci[0], ci[-1])
+                           or min(pm[0], pm[-1]) - pm[i] > ci[i] + max(ci[0], ci[-1]))
+                      for i in range(1, 4)]
+            d = np.diff(pm)
+            monotonic = bool((d > 0).all() or (d < 0).all())
+            fit = _slope([k for k in PGFS for _ in runs[f"PGF {k}"]],
+                         [v for k in PGFS for v in runs[f"PGF {k}"]])
+            if float(anova.pvalue) >= 0.05:
+                verdict = NOT_RESOLVED
+            elif any(beyond):
+                verdict = REPRODUCED
+            elif monotonic and abs(fit["slope"]) > fit["ci95"]:
+                verdict = CONTRADICTED
+            else:
+                verdict = NOT_RESOLVED
             t["porosity_vs_PGF"] = {
-                "means": pm.tolist(), "ci95": ci,
-                "sign_changes": int((np.sign(d[1:]) != np.sign(d[:-1])).sum()),
-                "extreme_at_PGF": PGFS[i_ext], "non_monotonic_beyond_ci": any(above + below),
+                "verdict": verdict, "means": pm.tolist(), "ci95": ci,
+                "seeds": [e["n"] for e in pg], "anova_p": float(anova.pvalue),
+                "interior_beyond_ends": dict(zip(("5", "6", "7"), beyond, strict=True)),
+                "monotonic_means": monotonic, "fit_over_runs": fit,
                 "disk": cases.get("disk", {}).get("porosity")}
         res[g] = t
     return res
