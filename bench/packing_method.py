@@ -69,6 +69,10 @@ LADDER = (3.0, 1.0)             # the rate ladder's other rungs, on each of LADD
 #: the ladder's points: lone spheres, and clumps (2D: an ellipsoid ladder is about 1 core-hour,
 #: a polygon one about 10 CPU minutes)
 LADDER_POINTS = (("triaxial", "sphere", "AC-20", 1), ("biaxial", "PGF 6", "AC-20", 1))
+#: the clumps' ladder's further seeds: at seed 1 the 3 /s rung came out 0.035 below 10 /s and
+#: 1 /s 0.004 below it, 2.5 and 0.3 times the spread between seeds; more seeds per rung tell
+#: the rate from the scatter of single runs
+LADDER_SEEDS_2D = (2, 3)
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
 VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fraction",
           "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
@@ -111,6 +115,7 @@ def jobs() -> list[tuple[str, str, str, int, float]]:
         out += [("biaxial", f"PGF {k}", g, s, RATE) for s in SEEDS for k in PGFS]
         if g == "AC-20":  # the clumps' ladder once their curve is in
             out += [(*LADDER_POINTS[1], r) for r in LADDER]
+            out += [(*LADDER_POINTS[1][:3], sd, r) for sd in LADDER_SEEDS_2D for r in LADDER]
     for g in by_grad:
         out += [("triaxial", f"SAR {x:g}", g, s, RATE) for s in SEEDS for x in SARS]
     unique: dict[str, tuple[str, str, str, int, float]] = {}
@@ -322,20 +327,38 @@ def summarize(data: dict) -> dict:
                 "seeds": sorted(r["seed"] for r in sel)}
     ladder = {}
     for point in LADDER_POINTS:
-        rungs = {f"{r['servo_strain_rate_per_s']:g}": {
-            q: r[q] for q in ("porosity", "coordination_number", "inertial_number_loaded_max",
-                              "wall_s", "steps", "equilibrated")}
-            for r in current(data) if (r["scene"], r["case"], r["gradation"], r["seed"]) == point}
-        if not rungs:
+        sel = [r for r in current(data) if (r["scene"], r["case"], r["gradation"]) == point[:3]]
+        seeds = sorted({r["seed"] for r in sel if r["servo_strain_rate_per_s"] != RATE})
+        if not seeds:
             continue
-        por = [v["porosity"] for v in rungs.values()]
+        # every seed run at a slower rung, at every rate (the rate used: all five seeds)
+        rungs: dict = {}
+        for r in sorted(sel, key=lambda q: (-q["servo_strain_rate_per_s"], q["seed"])):
+            if r["seed"] in seeds:
+                rungs.setdefault(f"{r['servo_strain_rate_per_s']:g}", {})[str(r["seed"])] = {
+                    q: r[q] for q in ("porosity", "coordination_number",
+                                      "inertial_number_loaded_max", "wall_s", "steps",
+                                      "equilibrated")}
+        means = {rate: float(np.mean([v["porosity"] for v in rs.values()]))
+                 for rate, rs in rungs.items()}
         ci = out.get(point[2], {}).get(point[1], {}).get("porosity", {}).get("ci95", math.nan)
-        # converged at the rate used: the rungs' spread within the 95 % CI of the seeds there
-        ladder[" ".join(map(str, point))] = {
-            "rungs": rungs, "spread": max(por) - min(por), "seeds_ci95_at_rate": ci,
-            "complete": len(rungs) == 1 + len(LADDER),
-            "converged_within_ci": bool(len(rungs) == 1 + len(LADDER) and ci == ci
-                                        and max(por) - min(por) <= ci)}
+        sd = out.get(point[2], {}).get(point[1], {}).get("porosity", {}).get("std", math.nan)
+        complete = all(len(rungs.get(f"{x:g}", {})) == len(seeds) for x in (RATE, *LADDER))
+        paired = {}  # per slower rate: the mean change from the rate used, paired by seed
+        for x in LADDER:
+            d = [rungs[f"{x:g}"][k]["porosity"] - rungs[f"{RATE:g}"][k]["porosity"]
+                 for k in rungs.get(f"{x:g}", {}) if k in rungs.get(f"{RATE:g}", {})]
+            if d:
+                paired[f"{x:g}"] = {"mean_change": float(np.mean(d)), "changes": d,
+                                    "ci95": _stats(d)["ci95"]}
+        spread = max(means.values()) - min(means.values())
+        ladder[" ".join(map(str, point[:3]))] = {
+            "seeds": seeds, "rungs": rungs, "mean_porosity": means, "spread_of_means": spread,
+            "change_from_rate_used": paired, "seeds_ci95_at_rate": ci, "seeds_sd_at_rate": sd,
+            "complete": complete,
+            # converged at the rate used: the rung means' spread within the 95 % CI of the
+            # five seeds' mean there
+            "converged_within_ci": bool(complete and ci == ci and spread <= ci)}
     failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
     return {"by_gradation": out, "rate_ladder": ladder, "failed": failed,
             "trends": trends(out, recs)}
