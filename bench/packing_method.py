@@ -552,7 +552,32 @@ def markdown(summary: dict, data: dict) -> str:
         cost.append(f"| {r['kind']} ({r['case']}, {r['gradation']}) | {r['n_bodies']} | "
                     f"{r['n_spheres']} | {r['steps']} | {r['simulated_time_s']:.4f} | "
                     f"{'-' if cpu is None else f'{cpu:.0f}'} | {r['wall_s']:.0f} |")
-    return "\n".join(rows) + "\n\n" + "\n".join(cost) + "\n"
+    lad = ["| point | seeds | rate (1/s) | porosity (mean) | change from 10 /s (paired) | "
+           "I (loaded max) | steps |", "|---|---|---|---|---|---|---|"]
+    for name, v in summary["rate_ladder"].items():
+        for rate, rs in v["rungs"].items():
+            ch = v["change_from_rate_used"].get(rate)
+            chs = "" if ch is None else f"{ch['mean_change']:+.4f}" + (
+                "" if len(ch["changes"]) < 2 else f" +- {ch['ci95']:.4f}")
+            inertial = np.mean([q["inertial_number_loaded_max"] for q in rs.values()])
+            lad.append(f"| {name} | {len(rs)} | {rate} | {v['mean_porosity'][rate]:.4f} | "
+                       f"{chs} | {inertial:.2g} | "
+                       f"{np.mean([q['steps'] for q in rs.values()]):.0f} |")
+    verdicts = ["| gradation | statement | verdict | numbers |", "|---|---|---|---|"]
+    for g, t in summary["trends"].items():
+        for what, v in t.items():
+            if what == "porosity_rises_with_SAR":
+                f = v["fit_over_runs"]
+                nums = (f"slope {f['slope']:+.4f} +- {f['ci95']:.4f} per unit SAR over "
+                        f"{f['runs']} runs (p {f['p']:.2g})")
+            elif what == "porosity_vs_PGF":
+                nums = (f"ANOVA p {v['anova_p']:.2g}; means " +
+                        ", ".join(f"{m:.4f}" for m in v["means"]) + " (PGF 4-8)")
+            else:
+                nums = "; ".join(f"SAR {k}: {q['difference']:+.4f} (Holm p {q['p_holm']:.2g})"
+                                 for k, q in v["ellipsoid_minus_sphere"].items())
+            verdicts.append(f"| {g} | {what} | {v['verdict']} | {nums} |")
+    return "\n\n".join("\n".join(t) for t in (rows, cost, lad, verdicts)) + "\n"
 
 
 def cmd_summarize(args: argparse.Namespace) -> None:
