@@ -1,8 +1,8 @@
 """The method's packing study at the method's size (issue 20, docs/packing.md "The study at
 the method's size"): triaxial (3D: spheres, SAR 1.5-3.5 ellipsoid clumps) and biaxial (2D:
 disks, PGF 4-8 polygon clumps) at 10 MPa, initial specimen 100 x 200 mm, AC-16/20/25, five
-seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on two points: 3D spheres
-and 2D PGF 6 polygon clumps (AC-20, seed 1).
+seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on two points, both AC-20:
+3D spheres (seed 1) and 2D PGF 6 polygon clumps (seeds 1-3).
 
 Not part of the test suite. Resumable, in one lane or two (one per core):
 
