@@ -168,10 +168,6 @@ def run_point(pt: dict[str, Any], np_ranks: int) -> dict[str, Any]:
     return rec
 
 
-def commit(path: Path, message: str) -> None:
-    git_commit(ROOT, path, message)
-
-
 def _effective(pt: dict[str, Any]) -> str:
     """What a point's run is: specimen, seed and the test settings that differ from the
     uniaxial scene's defaults (two points with the same text are the same run)."""
@@ -217,7 +213,7 @@ def land(pt: dict[str, Any], rec: dict[str, Any], msg: str, do_commit: bool) -> 
     path.write_text(json.dumps(rec, indent=1, sort_keys=True) + "\n")
     logging.info(msg)
     if do_commit:
-        commit(path, msg)
+        git_commit(ROOT, path, msg)
 
 
 def run_lane(lane: str, np_ranks: int, do_commit: bool, limit: int | None,

@@ -312,7 +312,8 @@ def current(data: dict) -> list[dict]:
 
 
 def summarize(data: dict) -> dict:
-    recs = [r for r in current(data) if r["servo_strain_rate_per_s"] == RATE]
+    cur = current(data)  # each call prepares the polygon scenes again (stale_step)
+    recs = [r for r in cur if r["servo_strain_rate_per_s"] == RATE]
     out: dict = {}
     for g in GRADATIONS:
         for case in ("sphere", *(f"SAR {x:g}" for x in SARS), "disk", *(f"PGF {k}" for k in PGFS)):
@@ -327,7 +328,7 @@ def summarize(data: dict) -> dict:
                 "seeds": sorted(r["seed"] for r in sel)}
     ladder = {}
     for point in LADDER_POINTS:
-        sel = [r for r in current(data) if (r["scene"], r["case"], r["gradation"]) == point[:3]]
+        sel = [r for r in cur if (r["scene"], r["case"], r["gradation"]) == point[:3]]
         seeds = sorted({r["seed"] for r in sel if r["servo_strain_rate_per_s"] != RATE})
         if not seeds:
             continue
