@@ -1,8 +1,9 @@
 """The method's packing study at the method's size (issue 20, docs/packing.md "The study at
 the method's size"): triaxial (3D: spheres, SAR 1.5-3.5 ellipsoid clumps) and biaxial (2D:
 disks, PGF 4-8 polygon clumps) at 10 MPa, initial specimen 100 x 200 mm, AC-16/20/25, five
-seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on two points, both AC-20:
-3D spheres (seed 1) and 2D PGF 6 polygon clumps (seeds 1-3).
+seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on three points, all AC-20:
+3D spheres (seed 1), 2D PGF 6 polygon clumps (seeds 1-3) and 3D SAR 1.5 ellipsoid clumps
+(seed 1).
 
 Not part of the test suite. Resumable, in one lane or two (one per core):
 
@@ -66,9 +67,12 @@ WALL_MARGIN = 0.5
 WALL_MARGIN_2D = 0.25
 MAX_TIME_S = 0.3                # the scenes' default cap on the simulated time, at RATE
 LADDER = (3.0, 1.0)             # the rate ladder's other rungs, on each of LADDER_POINTS
-#: the ladder's points: lone spheres, and clumps (2D: an ellipsoid ladder is about 1 core-hour,
-#: a polygon one about 10 CPU minutes)
-LADDER_POINTS = (("triaxial", "sphere", "AC-20", 1), ("biaxial", "PGF 6", "AC-20", 1))
+#: the ladder's points: lone spheres, 2D polygon clumps (about 10 CPU minutes a seed) and 3D
+#: ellipsoid clumps at SAR 1.5: the cheapest ellipsoid (112 CPU s at 10 /s, so about 25 CPU
+#: minutes for its 3 and 1 /s rungs) and the one whose seeds scatter least (sd 0.0043), so the
+#: strictest CI to converge within
+LADDER_POINTS = (("triaxial", "sphere", "AC-20", 1), ("biaxial", "PGF 6", "AC-20", 1),
+                 ("triaxial", "SAR 1.5", "AC-20", 1))
 #: the clumps' ladder's further seeds: at seed 1 the 3 /s rung came out 0.035 below 10 /s and
 #: 1 /s 0.004 below it, 2.5 and 0.3 times the spread between seeds; more seeds per rung tell
 #: the rate from the scatter of single runs
@@ -118,6 +122,8 @@ def jobs() -> list[tuple[str, str, str, int, float]]:
             out += [(*LADDER_POINTS[1][:3], sd, r) for sd in LADDER_SEEDS_2D for r in LADDER]
     for g in by_grad:
         out += [("triaxial", f"SAR {x:g}", g, s, RATE) for s in SEEDS for x in SARS]
+        if g == "AC-20":  # the ellipsoids' ladder once their curve is in
+            out += [(*LADDER_POINTS[2], r) for r in LADDER]
     unique: dict[str, tuple[str, str, str, int, float]] = {}
     for j in out:  # the probes come again in their sets: keep the first place
         unique.setdefault(key(*j), j)
@@ -194,17 +200,20 @@ def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> di
     return rec
 
 
-def cost_s(data: dict, job: tuple, *, wall: bool = False) -> float | None:
-    """Measured cost (s) of a job: the mean CPU time (wall time for records without it) of the
-    recorded runs of its case at its rate, else of its kind; with ``wall``, the mean wall time
-    (what a deadline needs on a shared machine)."""
-    recs = [r for r in data["records"].values() if r.get("status") == "ok"]
-    scene, case = job[0], job[1]
-    same = [r for r in recs if r["scene"] == scene and r["case"] == case
+def _cost_basis(data: dict, job: tuple) -> list[dict]:
+    """The finished records a job's cost is measured on: its case's at its rate, else its
+    kind's at its rate (none: the cost is unknown)."""
+    recs = [r for r in data["records"].values() if r.get("status") == "ok"
             and r["servo_strain_rate_per_s"] == job[4]]
-    if not same:
-        same = [r for r in recs if r["kind"] == kind(scene, case)
-                and r["servo_strain_rate_per_s"] == job[4]]
+    return ([r for r in recs if r["scene"] == job[0] and r["case"] == job[1]]
+            or [r for r in recs if r["kind"] == kind(job[0], job[1])])
+
+
+def cost_s(data: dict, job: tuple, *, wall: bool = False) -> float | None:
+    """Measured cost (s) of a job: the mean CPU time (wall time for records without it) of
+    :func:`_cost_basis`; with ``wall``, the mean wall time (what a deadline needs on a shared
+    machine)."""
+    same = _cost_basis(data, job)
     if not same:
         return None
     return float(np.mean([r["wall_s"] if wall else r.get("cpu_s", r["wall_s"]) for r in same]))
@@ -213,12 +222,7 @@ def cost_s(data: dict, job: tuple, *, wall: bool = False) -> float | None:
 def cost_from_wall(data: dict, job: tuple) -> bool:
     """Whether :func:`cost_s` of a job rests on a wall time (runs that recorded no CPU time:
     on a shared machine an upper bound, up to 10x the CPU time)."""
-    recs = [r for r in data["records"].values() if r.get("status") == "ok"]
-    same = [r for r in recs if r["scene"] == job[0] and r["case"] == job[1]
-            and r["servo_strain_rate_per_s"] == job[4]] or \
-        [r for r in recs if r["kind"] == kind(job[0], job[1])
-         and r["servo_strain_rate_per_s"] == job[4]]
-    return any("cpu_s" not in r for r in same)
+    return any("cpu_s" not in r for r in _cost_basis(data, job))
 
 
 def _recorded(data: dict, job: tuple, steps: dict, retry_failed: bool) -> bool:
