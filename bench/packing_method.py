@@ -315,8 +315,9 @@ def current(data: dict) -> list[dict]:
                                    r["servo_strain_rate_per_s"]), cache)]
 
 
-def summarize(data: dict) -> dict:
-    cur = current(data)  # each call prepares the polygon scenes again (stale_step)
+def summarize(data: dict, cur: list[dict]) -> dict:
+    """Statistics of the current records ``cur`` (:func:`current`, which prepares the polygon
+    scenes again: one call serves the summary and its tables)."""
     recs = [r for r in cur if r["servo_strain_rate_per_s"] == RATE]
     out: dict = {}
     for g in GRADATIONS:
@@ -535,7 +536,7 @@ def cmd_plan(args: argparse.Namespace) -> None:
                "shared machine; docs/packing.md)" if kd in from_wall else ""))
 
 
-def markdown(summary: dict, data: dict) -> str:
+def markdown(summary: dict, cur: list[dict]) -> str:
     """The tables of docs/packing.md: porosity per case and gradation, cost per kind."""
     rows = ["| gradation | case | n | porosity (region) | global | Z | I (loaded max) |",
             "|---|---|---|---|---|---|---|"]
@@ -549,7 +550,7 @@ def markdown(summary: dict, data: dict) -> str:
     cost = ["| kind (first record) | bodies | atoms | steps | simulated s | CPU s | wall s |",
             "|---|---|---|---|---|---|---|"]
     seen = set()
-    for r in current(data):
+    for r in cur:
         if r["kind"] in seen or r["servo_strain_rate_per_s"] != RATE:
             continue
         seen.add(r["kind"])
@@ -588,10 +589,11 @@ def markdown(summary: dict, data: dict) -> str:
 def cmd_summarize(args: argparse.Namespace) -> None:
     """Statistics into ``packing_method_summary.json`` (the lanes alone write the records)."""
     data = load()
-    summary = summarize(data)
+    cur = current(data)
+    summary = summarize(data, cur)
     SUMMARY.write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")
     plot(summary, RECORD.with_suffix(".png"))
-    print(markdown(summary, data))
+    print(markdown(summary, cur))
     print(json.dumps(summary["trends"], indent=1))
 
 
