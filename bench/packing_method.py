@@ -1,9 +1,9 @@
 """The method's packing study at the method's size (issue 20, docs/packing.md "The study at
 the method's size"): triaxial (3D: spheres, SAR 1.5-3.5 ellipsoid clumps) and biaxial (2D:
 disks, PGF 4-8 polygon clumps) at 10 MPa, initial specimen 100 x 200 mm, AC-16/20/25, five
-seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on three points, all AC-20:
-3D spheres (seed 1), 2D PGF 6 polygon clumps (seeds 1-3) and 3D SAR 1.5 ellipsoid clumps
-(seed 1).
+seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on four points, all AC-20:
+3D spheres (seed 1), 2D PGF 6 polygon clumps (seeds 1-3), 3D SAR 1.5 and SAR 3.5 ellipsoid
+clumps (seeds 1-3 at 3 /s, seed 1 at 1 /s).
 
 Not part of the test suite. Resumable, in one lane or two (one per core):
 
@@ -14,7 +14,8 @@ Not part of the test suite. Resumable, in one lane or two (one per core):
                                           # -> bench/packing_method_summary.json, .png
 
 ``run`` goes through the jobs in priority order (one run of each kind first, to measure the
-cost; the rate ladder; then spheres, 2D, ellipsoids). Each lane takes the next job that has no
+cost; the spheres' rate ladder; spheres and disks; the AC-20 curve of each clump shape and its
+ladder; then the other gradations). Each lane takes the next job that has no
 record and no other lane's claim (``runs/packing_method/claims/<job>.lane``, made exclusively;
 a dead lane's claim is taken over). After each finished run it writes the run's record into
 ``bench/packing_method.json`` (under a lock, atomically, keeping the other lane's records) and,
@@ -66,17 +67,21 @@ WALL_MARGIN = 0.5
 #: narrower than its largest body (28.9 mm)
 WALL_MARGIN_2D = 0.25
 MAX_TIME_S = 0.3                # the scenes' default cap on the simulated time, at RATE
-LADDER = (3.0, 1.0)             # the rate ladder's other rungs, on each of LADDER_POINTS
-#: the ladder's points: lone spheres, 2D polygon clumps (about 10 CPU minutes a seed) and 3D
-#: ellipsoid clumps at SAR 1.5: the cheapest ellipsoid (112 CPU s at 10 /s, so about 25 CPU
-#: minutes for its 3 and 1 /s rungs) and the one whose seeds scatter least (sd 0.0043), so the
-#: strictest CI to converge within
-LADDER_POINTS = (("triaxial", "sphere", "AC-20", 1), ("biaxial", "PGF 6", "AC-20", 1),
-                 ("triaxial", "SAR 1.5", "AC-20", 1))
-#: the clumps' ladder's further seeds: at seed 1 the 3 /s rung came out 0.035 below 10 /s and
-#: 1 /s 0.004 below it, 2.5 and 0.3 times the spread between seeds; more seeds per rung tell
-#: the rate from the scatter of single runs
-LADDER_SEEDS_2D = (2, 3)
+LADDER = (3.0, 1.0)             # the rate ladder's slower rungs
+#: the ladder's runs: (scene, case, gradation, seeds, rates), each seed at each rate, all
+#: paired with the same seed at RATE. Lone spheres (seed 1); 2D PGF 6 polygon clumps (about 10
+#: CPU minutes a seed: seed 1 alone gave 3 /s 0.035 below 10 /s, 2.5 times the spread between
+#: seeds, so seeds 2 and 3 were added); 3D ellipsoid clumps: SAR 1.5, the cheapest (112 CPU s
+#: at 10 /s) and the tightest CI, came out 0.018 and 0.034 below 10 /s at 3 and 1 /s (seed 1),
+#: so SAR 1.5 and 3.5 run seeds 1-3 at 3 /s (does the rate's bias depend on SAR, which the
+#: SAR statement rests on?) and SAR 3.5 seed 1 at 1 /s (about 1 CPU hour)
+LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...]], ...] = (
+    ("triaxial", "sphere", "AC-20", (1,), LADDER),
+    ("biaxial", "PGF 6", "AC-20", (1, 2, 3), LADDER),
+    ("triaxial", "SAR 1.5", "AC-20", (1,), LADDER),
+    ("triaxial", "SAR 1.5", "AC-20", (2, 3), (3.0,)),
+    ("triaxial", "SAR 3.5", "AC-20", (1, 2, 3), (3.0,)),
+    ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,)))
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
 VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fraction",
           "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
@@ -105,25 +110,30 @@ def key(scene: str, case: str, gradation: str, seed: int, rate: float) -> str:
     return f"{scene}|{case}|{gradation}|seed {seed}|rate {rate:g}"
 
 
+def _ladder_jobs(scene: str, case: str) -> list[tuple[str, str, str, int, float]]:
+    """The ladder's jobs of one scene whose case starts with ``case``, in LADDER_RUNS' order."""
+    return [(sc, c, g, sd, r) for sc, c, g, seeds, rates in LADDER_RUNS
+            if sc == scene and c.startswith(case) for sd in seeds for r in rates]
+
+
 def jobs() -> list[tuple[str, str, str, int, float]]:
     """Every job, in the order ``run`` takes them."""
     out = [("triaxial", "sphere", "AC-20", 1, RATE), ("biaxial", "disk", "AC-20", 1, RATE),
            ("biaxial", "PGF 6", "AC-20", 1, RATE), ("triaxial", "SAR 2.5", "AC-20", 1, RATE)]
-    out += [(*LADDER_POINTS[0], r) for r in LADDER]
+    out += _ladder_jobs("triaxial", "sphere")
     # cheapest first (bodies are lone spheres and disks), then every shape of one gradation
     # (AC-20, the method's specimen's) before the others: a whole curve over shape comes first
     out += [("triaxial", "sphere", g, s, RATE) for g in GRADATIONS for s in SEEDS]
     out += [("biaxial", "disk", g, s, RATE) for g in GRADATIONS for s in SEEDS]
-    by_grad = ("AC-20", "AC-16", "AC-25")
-    for g in by_grad:
+    # each clump shape's AC-20 curve and its ladder, then the other gradations
+    out += [("biaxial", f"PGF {k}", "AC-20", s, RATE) for s in SEEDS for k in PGFS]
+    out += _ladder_jobs("biaxial", "PGF")
+    out += [("triaxial", f"SAR {x:g}", "AC-20", s, RATE) for s in SEEDS for x in SARS]
+    out += _ladder_jobs("triaxial", "SAR")
+    for g in ("AC-16", "AC-25"):
         out += [("biaxial", f"PGF {k}", g, s, RATE) for s in SEEDS for k in PGFS]
-        if g == "AC-20":  # the clumps' ladder once their curve is in
-            out += [(*LADDER_POINTS[1], r) for r in LADDER]
-            out += [(*LADDER_POINTS[1][:3], sd, r) for sd in LADDER_SEEDS_2D for r in LADDER]
-    for g in by_grad:
+    for g in ("AC-16", "AC-25"):
         out += [("triaxial", f"SAR {x:g}", g, s, RATE) for s in SEEDS for x in SARS]
-        if g == "AC-20":  # the ellipsoids' ladder once their curve is in
-            out += [(*LADDER_POINTS[2], r) for r in LADDER]
     unique: dict[str, tuple[str, str, str, int, float]] = {}
     for j in out:  # the probes come again in their sets: keep the first place
         unique.setdefault(key(*j), j)
@@ -332,8 +342,11 @@ def summarize(data: dict, cur: list[dict]) -> dict:
                 "all_equilibrated": all(r["equilibrated"] for r in sel),
                 "seeds": sorted(r["seed"] for r in sel)}
     ladder = {}
-    for point in LADDER_POINTS:
-        sel = [r for r in cur if (r["scene"], r["case"], r["gradation"]) == point[:3]]
+    planned: dict[tuple[str, str, str], set[tuple[int, float]]] = {}
+    for sc, c, g, sds, rates in LADDER_RUNS:
+        planned.setdefault((sc, c, g), set()).update((sd, x) for sd in sds for x in (RATE, *rates))
+    for point, plan in planned.items():
+        sel = [r for r in cur if (r["scene"], r["case"], r["gradation"]) == point]
         seeds = sorted({r["seed"] for r in sel if r["servo_strain_rate_per_s"] != RATE})
         if not seeds:
             continue
@@ -345,11 +358,12 @@ def summarize(data: dict, cur: list[dict]) -> dict:
                     q: r[q] for q in ("porosity", "coordination_number",
                                       "inertial_number_loaded_max", "wall_s", "steps",
                                       "equilibrated")}
-        means = {rate: float(np.mean([v["porosity"] for v in rs.values()]))
-                 for rate, rs in rungs.items()}
+        # the rungs may hold different seeds (3D ellipsoids: three at 3 /s, one at 1 /s): their
+        # means are over their own seeds, the changes below are paired by seed
+        means = {rate: _stats([v["porosity"] for v in rs.values()]) for rate, rs in rungs.items()}
         ci = out.get(point[2], {}).get(point[1], {}).get("porosity", {}).get("ci95", math.nan)
         sd = out.get(point[2], {}).get(point[1], {}).get("porosity", {}).get("std", math.nan)
-        complete = all(len(rungs.get(f"{x:g}", {})) == len(seeds) for x in (RATE, *LADDER))
+        complete = all(str(k) in rungs.get(f"{x:g}", {}) for k, x in plan)
         paired = {}  # per slower rate: the mean change from the rate used, paired by seed
         for x in LADDER:
             d = [rungs[f"{x:g}"][k]["porosity"] - rungs[f"{RATE:g}"][k]["porosity"]
@@ -357,14 +371,14 @@ def summarize(data: dict, cur: list[dict]) -> dict:
             if d:
                 paired[f"{x:g}"] = {"mean_change": float(np.mean(d)), "changes": d,
                                     "ci95": _stats(d)["ci95"]}
-        spread = max(means.values()) - min(means.values())
-        ladder[" ".join(map(str, point[:3]))] = {
-            "seeds": seeds, "rungs": rungs, "mean_porosity": means, "spread_of_means": spread,
-            "change_from_rate_used": paired, "seeds_ci95_at_rate": ci, "seeds_sd_at_rate": sd,
-            "complete": complete,
-            # converged at the rate used: the rung means' spread within the 95 % CI of the
-            # five seeds' mean there
-            "converged_within_ci": bool(complete and ci == ci and spread <= ci)}
+        largest = max((abs(v["mean_change"]) for v in paired.values()), default=math.nan)
+        ladder[" ".join(point)] = {
+            "seeds": seeds, "rungs": rungs, "porosity_by_rate": means,
+            "change_from_rate_used": paired, "largest_mean_change": largest,
+            "seeds_ci95_at_rate": ci, "seeds_sd_at_rate": sd, "complete": complete,
+            # converged at the rate used: every slower rung's mean change from it (paired by
+            # seed) within the 95 % CI of the five seeds' mean there
+            "converged_within_ci": bool(complete and ci == ci and largest <= ci)}
     failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
     return {"by_gradation": out, "rate_ladder": ladder, "failed": failed,
             "trends": trends(out, recs)}
@@ -558,7 +572,7 @@ def markdown(summary: dict, cur: list[dict]) -> str:
         cost.append(f"| {r['kind']} ({r['case']}, {r['gradation']}) | {r['n_bodies']} | "
                     f"{r['n_spheres']} | {r['steps']} | {r['simulated_time_s']:.4f} | "
                     f"{'-' if cpu is None else f'{cpu:.0f}'} | {r['wall_s']:.0f} |")
-    lad = ["| point | seeds | rate (1/s) | porosity (mean) | change from 10 /s (paired) | "
+    lad = ["| point | seeds | rate (1/s) | porosity (mean +- CI) | change from 10 /s (paired) | "
            "I (loaded max) | steps |", "|---|---|---|---|---|---|---|"]
     for name, v in summary["rate_ladder"].items():
         for rate, rs in v["rungs"].items():
@@ -566,8 +580,9 @@ def markdown(summary: dict, cur: list[dict]) -> str:
             chs = "" if ch is None else f"{ch['mean_change']:+.4f}" + (
                 "" if len(ch["changes"]) < 2 else f" +- {ch['ci95']:.4f}")
             inertial = np.mean([q["inertial_number_loaded_max"] for q in rs.values()])
-            lad.append(f"| {name} | {len(rs)} | {rate} | {v['mean_porosity'][rate]:.4f} | "
-                       f"{chs} | {inertial:.2g} | "
+            m = v["porosity_by_rate"][rate]
+            mean = f"{m['mean']:.4f}" + ("" if m["n"] < 2 else f" +- {m['ci95']:.4f}")
+            lad.append(f"| {name} | {len(rs)} | {rate} | {mean} | {chs} | {inertial:.2g} | "
                        f"{np.mean([q['steps'] for q in rs.values()]):.0f} |")
     verdicts = ["| gradation | statement | verdict | numbers |", "|---|---|---|---|"]
     for g, t in summary["trends"].items():
