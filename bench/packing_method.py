@@ -210,29 +210,45 @@ def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> di
     return rec
 
 
-def _cost_basis(data: dict, job: tuple) -> list[dict]:
-    """The finished records a job's cost is measured on: its case's at its rate, else its
-    kind's at its rate (none: the cost is unknown)."""
-    recs = [r for r in data["records"].values() if r.get("status") == "ok"
-            and r["servo_strain_rate_per_s"] == job[4]]
-    return ([r for r in recs if r["scene"] == job[0] and r["case"] == job[1]]
-            or [r for r in recs if r["kind"] == kind(job[0], job[1])])
+def _cost_basis(data: dict, job: tuple) -> tuple[list[dict], float]:
+    """The finished records a job's cost is measured on, and the factor on their mean: its
+    case's at its rate (factor 1), else its kind's at its rate scaled by the case's cost over
+    the kind's at the study's rate (a SAR 3.5 run at 1 /s from SAR 1.5's: about 3 times its
+    cost), else its kind's at its rate; none: the cost is unknown."""
+    recs = [r for r in data["records"].values() if r.get("status") == "ok"]
+
+    def mean(sel: list[dict]) -> float:
+        return float(np.mean([r.get("cpu_s", r["wall_s"]) for r in sel]))
+
+    at_rate = [r for r in recs if r["servo_strain_rate_per_s"] == job[4]]
+    same = [r for r in at_rate if r["scene"] == job[0] and r["case"] == job[1]]
+    if same:
+        return same, 1.0
+    kinds = [r for r in at_rate if r["kind"] == kind(job[0], job[1])]
+    at_used = [r for r in recs if r["servo_strain_rate_per_s"] == RATE]
+    case_used = [r for r in at_used if r["scene"] == job[0] and r["case"] == job[1]]
+    kind_used = [r for r in at_used if r["kind"] == kind(job[0], job[1])
+                 and r["case"] in {q["case"] for q in kinds}]
+    if kinds and case_used and kind_used:
+        return kinds, mean(case_used) / mean(kind_used)
+    return kinds, 1.0
 
 
 def cost_s(data: dict, job: tuple, *, wall: bool = False) -> float | None:
     """Measured cost (s) of a job: the mean CPU time (wall time for records without it) of
-    :func:`_cost_basis`; with ``wall``, the mean wall time (what a deadline needs on a shared
-    machine)."""
-    same = _cost_basis(data, job)
+    :func:`_cost_basis`, times its factor; with ``wall``, the mean wall time (what a deadline
+    needs on a shared machine)."""
+    same, factor = _cost_basis(data, job)
     if not same:
         return None
-    return float(np.mean([r["wall_s"] if wall else r.get("cpu_s", r["wall_s"]) for r in same]))
+    return factor * float(np.mean([r["wall_s"] if wall else r.get("cpu_s", r["wall_s"])
+                                   for r in same]))
 
 
 def cost_from_wall(data: dict, job: tuple) -> bool:
     """Whether :func:`cost_s` of a job rests on a wall time (runs that recorded no CPU time:
     on a shared machine an upper bound, up to 10x the CPU time)."""
-    return any("cpu_s" not in r for r in _cost_basis(data, job))
+    return any("cpu_s" not in r for r in _cost_basis(data, job)[0])
 
 
 def _recorded(data: dict, job: tuple, steps: dict, retry_failed: bool) -> bool:
