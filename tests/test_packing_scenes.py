@@ -248,3 +248,39 @@ def test_biaxial_pgf4_squares_reach_equilibrium(tmp_path):
     assert res["unbalanced_force_ratio"] < BiaxialParams().unbalanced_force_ratio
     assert res.manifest["timestep"]["binding"] == "clump-dashpot"
     assert res["pressure_error"] < BiaxialParams().pressure_tolerance
+
+
+def test_approach_stage_is_refused_when_it_cannot_hand_over(tmp_path):
+    """The approach runs from the initial solid fraction up to its hand-over fraction, faster
+    than the servo: anything else is refused before the assembly is built."""
+    with pytest.raises(InputError, match="approach_solid_fraction = 0.2 must be above"):
+        runner.run("triaxial", {**SMALL_3D, "approach_strain_rate_per_s": 20.0,
+                                "approach_solid_fraction": 0.2}, out=tmp_path / "a")
+    with pytest.raises(InputError, match="approach_strain_rate_per_s = 5.0 /s must be above"):
+        runner.run("biaxial", {**SMALL_2D, "approach_strain_rate_per_s": 5.0},
+                   out=tmp_path / "b")
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    # unset, the deck is the servo's alone (the golden decks above)
+    assert "v_rate" not in get_scene("triaxial").prepare(TriaxialParams(**SMALL_3D)).deck
+
+
+@pytest.mark.engine
+def test_approach_stage_closes_fast_then_hands_over_to_the_servo(tmp_path):
+    """With an approach at 20 /s and the servo at 5 /s, the walls close at 20 /s (the radius
+    and height shrink as exp(-20 t)) while the enclosed volume is above the hand-over ratio,
+    at 5 /s below it, and the run still settles at the target."""
+    p = {**SMALL_3D, "servo_strain_rate_per_s": 5.0, "approach_strain_rate_per_s": 20.0,
+         "approach_solid_fraction": 0.35}
+    res = runner.run("triaxial", p, out=tmp_path / "t")
+    assert res["equilibrated"], res.values
+    t = res.thermo()[0]
+    r, h, step = t["v_radius"], t["v_ztop"], t["Step"]
+    dt = res.manifest["timestep"]["dt_s"]
+    ratio = r * r * h / (r[0] ** 2 * h[0])
+    switch = 0.2 / 0.35
+    rate = -np.diff(np.log(h)) / (np.diff(step) * dt)  # the top platen's strain rate
+    fast = (ratio[1:] > switch + 0.05) & (t["v_sigma_z"][1:] < 0.5e7)
+    slow = (ratio[1:] < switch - 0.02) & (t["v_sigma_z"][1:] < 0.5e7)  # both saturated
+    assert fast.sum() > 5 and slow.sum() > 5, (fast.sum(), slow.sum())
+    assert np.allclose(rate[fast], 20.0, rtol=0.02), rate[fast]
+    assert np.allclose(rate[slow], 5.0, rtol=0.02), rate[slow]

@@ -64,12 +64,13 @@ class BiaxialScene(Scene):
 
     def prepare(self, params: AnyParams) -> Prepared:
         p = self.params(params)
+        xw, yw = p.width_m / 2.0, p.height_m / 2.0
+        approach = pk.approach_stage(p, f"v_xw*v_yw/{xw * yw!r}")
         classes = pk.size_classes(p.gradation, p.diameter_m)
         tpl = pk.templates_2d(p.particle, p.pgf, classes, p.density_kg_m3)
         d_max = max(t.d_eq_m for t in tpl)
         extent = max(2.0 * t.clump.bounding_radius for t in tpl)
         pk.check_sizes(p, d_max, extent, min(p.width_m, p.height_m), "specimen width")
-        xw, yw = p.width_m / 2.0, p.height_m / 2.0
         counts = pk.body_counts(tpl, p.width_m * p.height_m, p.initial_solid_fraction)
         if sum(counts) > 200_000:
             raise InputError(f"{sum(counts)} bodies is above the 200000 this scene allows; use "
@@ -90,14 +91,14 @@ class BiaxialScene(Scene):
             files["bodies_rigid.txt"] = rigid
         thickness = sum(d * s for d, s in classes)
         dashpot = pk.face_dashpot_limit(tpl, p, thickness)
-        ts = pk.packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(xw, yw),
+        ts = pk.packing_timestep(tpl, p, pk.largest_strain_rate(p) * max(xw, yw),
                                  extra=[dashpot] if dashpot is not None else None)
         r_max_sphere = max(float(t.clump.radii.max()) for t in tpl)
         margin = 2.0 * extent
         context: dict[str, Any] = {
             **p.to_dict(),
             "scene": self.name, "title": self.summary, "lmpdem_version": __version__,
-            "timestep_s": ts.dt_s, "rigid": rigid is not None,
+            "timestep_s": ts.dt_s, "rigid": rigid is not None, "approach": approach,
             "molecules": [t.clump.name for t in tpl], "n_bodies": len(placed),
             "dimension": 2, "boundary": "f f p", "components": ["x", "y"],
             "half_width0_m": xw, "half_height0_m": yw, "thickness_m": thickness,

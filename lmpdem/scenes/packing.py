@@ -25,6 +25,7 @@ import math
 from collections import defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -79,6 +80,14 @@ class PackingParams(Params):
     servo_strain_rate_per_s: float = param(10.0, unit="1/s", doc="largest strain rate of the "
                                            "servo (wall speed over wall distance)", lo=0.0,
                                            lo_open=True, hi=1000.0)
+    approach_strain_rate_per_s: float | None = param(
+        None, unit="1/s", doc="a faster strain rate of the walls for the loose approach, until "
+        "the nominal solid fraction reaches approach_solid_fraction (default: none, the servo's "
+        "rate from the start)", lo=0.0, lo_open=True, hi=1000.0)
+    approach_solid_fraction: float = param(
+        0.4, doc="nominal solid fraction (initial_solid_fraction times the initial over the "
+        "enclosed volume) at which the approach hands over to the servo's rate", lo=0.05,
+        hi=0.74)
     servo_band: float = param(0.5, doc="relative stress error at which the wall speed saturates",
                               lo=0.0, lo_open=True, hi=10.0)
     pressure_tolerance: float = param(0.02, doc="equilibrium: |stress/target - 1| below this",
@@ -300,6 +309,39 @@ def inertial_numbers(thermo: dict[str, np.ndarray], walls: list[str], dt_s: floa
     return {"inertial_number_loaded_max": float(inertial[loaded].max()) if loaded.any()
             else float("nan"),
             "inertial_number_final": float(inertial[-1])}
+
+
+def approach_stage(p: PackingParams, volume_ratio: str) -> dict[str, Any] | None:
+    """The deck's approach stage (``approach_strain_rate_per_s`` set), else None: the walls
+    close at that rate while ``volume_ratio`` (a LAMMPS expression of the enclosed volume over
+    the initial one) is above ``initial_solid_fraction / approach_solid_fraction``, then at the
+    servo's. The structure forms once the bodies touch, so the rate that decides the packing
+    is the one after the hand-over, and the loose approach (most of the walls' travel) is cut
+    short.
+
+    Raises:
+        InputError: a hand-over fraction not above the initial one, or an approach rate not
+            above the servo's.
+    """
+    if p.approach_strain_rate_per_s is None:
+        return None
+    if p.approach_solid_fraction <= p.initial_solid_fraction:
+        raise InputError(
+            f"approach_solid_fraction = {p.approach_solid_fraction} must be above "
+            f"initial_solid_fraction = {p.initial_solid_fraction} (the approach runs from that "
+            "fraction up to this one); allowed up to 0.74.")
+    if p.approach_strain_rate_per_s <= p.servo_strain_rate_per_s:
+        raise InputError(
+            f"approach_strain_rate_per_s = {p.approach_strain_rate_per_s} /s must be above "
+            f"servo_strain_rate_per_s = {p.servo_strain_rate_per_s} /s (allowed up to 1000), or "
+            "left unset to run at the servo's rate from the start.")
+    return {"rate_per_s": p.approach_strain_rate_per_s, "volume_ratio": volume_ratio,
+            "switch": p.initial_solid_fraction / p.approach_solid_fraction}
+
+
+def largest_strain_rate(p: PackingParams) -> float:
+    """The walls' largest strain rate: the approach's, else the servo's (for the step)."""
+    return max(p.servo_strain_rate_per_s, p.approach_strain_rate_per_s or 0.0)
 
 
 def packing_timestep(templates: list[BodyTemplate], p: PackingParams,

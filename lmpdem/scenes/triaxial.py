@@ -70,11 +70,12 @@ class TriaxialScene(Scene):
 
     def prepare(self, params: AnyParams) -> Prepared:
         p = self.params(params)
+        r0, h0 = p.cylinder_diameter_m / 2.0, p.height_m
+        approach = pk.approach_stage(p, f"v_radius*v_radius*v_ztop/{r0 * r0 * h0!r}")
         classes = pk.size_classes(p.gradation, p.diameter_m)
         tpl = pk.templates_3d(p.particle, p.sar, classes, p.density_kg_m3)
         d_max = max(t.d_eq_m for t in tpl)
         extent = max(2.0 * t.clump.bounding_radius for t in tpl)
-        r0, h0 = p.cylinder_diameter_m / 2.0, p.height_m
         pk.check_sizes(p, d_max, extent, p.cylinder_diameter_m, "cylinder diameter")
         counts = pk.body_counts(tpl, math.pi * r0 * r0 * h0, p.initial_solid_fraction)
         if sum(counts) > 200_000:
@@ -95,13 +96,13 @@ class TriaxialScene(Scene):
         files: dict[str, str | bytes] = {**molecules, "bodies.lmp": include}
         if rigid is not None:
             files["bodies_rigid.txt"] = rigid
-        ts = pk.packing_timestep(tpl, p, p.servo_strain_rate_per_s * max(r0, h0))
+        ts = pk.packing_timestep(tpl, p, pk.largest_strain_rate(p) * max(r0, h0))
         r_max_sphere = max(float(t.clump.radii.max()) for t in tpl)
         margin = 2.0 * extent
         context: dict[str, Any] = {
             **p.to_dict(),
             "scene": self.name, "title": self.summary, "lmpdem_version": __version__,
-            "timestep_s": ts.dt_s, "rigid": rigid is not None,
+            "timestep_s": ts.dt_s, "rigid": rigid is not None, "approach": approach,
             "molecules": [t.clump.name for t in tpl], "n_bodies": len(placed),
             "dimension": 3, "boundary": "f f f", "components": ["x", "y", "z"],
             "radius0_m": r0, "height0_m": h0,
