@@ -41,6 +41,7 @@ import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -68,6 +69,9 @@ WALL_MARGIN = 0.5
 WALL_MARGIN_2D = 0.25
 MAX_TIME_S = 0.3                # the scenes' default cap on the simulated time, at RATE
 LADDER = (3.0, 1.0)             # the rate ladder's slower rungs
+APPROACH = 0.4                  # hand-over solid fraction of the ladder's approach-stage runs
+#: a job: scene, case, gradation, seed, servo rate, approach stage's hand-over fraction or None
+Job = tuple[str, str, str, int, float, float | None]
 #: the ladder's runs: (scene, case, gradation, seeds, rates), each seed at each rate, all
 #: paired with the same seed at RATE. Lone spheres (seed 1); 2D PGF 6 polygon clumps (about 10
 #: CPU minutes a seed: seed 1 alone gave 3 /s 0.035 below 10 /s, 2.5 times the spread between
@@ -75,13 +79,22 @@ LADDER = (3.0, 1.0)             # the rate ladder's slower rungs
 #: at 10 /s) and the tightest CI, came out 0.018 and 0.034 below 10 /s at 3 and 1 /s (seed 1),
 #: so SAR 1.5 and 3.5 run seeds 1-3 at 3 /s (does the rate's bias depend on SAR, which the
 #: SAR statement rests on?) and SAR 3.5 seed 1 at 1 /s (about 1 CPU hour)
-LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...]], ...] = (
-    ("triaxial", "sphere", "AC-20", (1,), LADDER),
-    ("biaxial", "PGF 6", "AC-20", (1, 2, 3), LADDER),
-    ("triaxial", "SAR 1.5", "AC-20", (1,), LADDER),
-    ("triaxial", "SAR 1.5", "AC-20", (2, 3), (3.0,)),
-    ("triaxial", "SAR 3.5", "AC-20", (1, 2, 3), (3.0,)),
-    ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,)))
+#: A sixth entry, when not None, is the hand-over solid fraction of an approach stage at RATE
+#: (the scenes' ``approach_strain_rate_per_s``): the servo's slow rate starts only there, which
+#: halves a 1 /s run (SAR 1.5 seed 1: 583,600 steps against 1,104,600); such a ladder is paired
+#: with the same seed's plain run at RATE, and its rungs with the plain runs at their rate
+#: (does the cheaper protocol give the slow rate's porosity?).
+LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], float | None],
+                   ...] = (
+    ("triaxial", "sphere", "AC-20", (1,), LADDER, None),
+    ("biaxial", "PGF 6", "AC-20", (1, 2, 3), LADDER, None),
+    ("triaxial", "SAR 1.5", "AC-20", (1,), LADDER, None),
+    ("triaxial", "SAR 1.5", "AC-20", (2, 3), (3.0,), None),
+    ("triaxial", "SAR 3.5", "AC-20", (1, 2), (3.0,), None),
+    ("triaxial", "SAR 1.5", "AC-20", (1, 2, 3), (1.0,), APPROACH),
+    ("triaxial", "SAR 1.5", "AC-20", (2, 3), (1.0,), None),
+    ("triaxial", "SAR 3.5", "AC-20", (3,), (3.0,), None),
+    ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,), APPROACH))
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
 VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fraction",
           "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
@@ -106,35 +119,44 @@ def kind(scene: str, case: str) -> str:
         case, "3D ellipsoid clumps" if scene == "triaxial" else "2D polygon clumps")
 
 
-def key(scene: str, case: str, gradation: str, seed: int, rate: float) -> str:
-    return f"{scene}|{case}|{gradation}|seed {seed}|rate {rate:g}"
+def key(scene: str, case: str, gradation: str, seed: int, rate: float,
+        approach: float | None = None) -> str:
+    return (f"{scene}|{case}|{gradation}|seed {seed}|rate {rate:g}"
+            + ("" if approach is None else f"|approach {RATE:g} to {approach:g}"))
 
 
-def _ladder_jobs(scene: str, case: str) -> list[tuple[str, str, str, int, float]]:
+def job_of(rec: dict) -> Job:
+    return (rec["scene"], rec["case"], rec["gradation"], rec["seed"],
+            rec["servo_strain_rate_per_s"], rec.get("approach_solid_fraction"))
+
+
+def _ladder_jobs(scene: str, case: str) -> list[Job]:
     """The ladder's jobs of one scene whose case starts with ``case``, in LADDER_RUNS' order."""
-    return [(sc, c, g, sd, r) for sc, c, g, seeds, rates in LADDER_RUNS
+    return [(sc, c, g, sd, r, ap) for sc, c, g, seeds, rates, ap in LADDER_RUNS
             if sc == scene and c.startswith(case) for sd in seeds for r in rates]
 
 
-def jobs() -> list[tuple[str, str, str, int, float]]:
+def jobs() -> list[Job]:
     """Every job, in the order ``run`` takes them."""
-    out = [("triaxial", "sphere", "AC-20", 1, RATE), ("biaxial", "disk", "AC-20", 1, RATE),
-           ("biaxial", "PGF 6", "AC-20", 1, RATE), ("triaxial", "SAR 2.5", "AC-20", 1, RATE)]
+    out: list[Job] = [("triaxial", "sphere", "AC-20", 1, RATE, None),
+                      ("biaxial", "disk", "AC-20", 1, RATE, None),
+                      ("biaxial", "PGF 6", "AC-20", 1, RATE, None),
+                      ("triaxial", "SAR 2.5", "AC-20", 1, RATE, None)]
     out += _ladder_jobs("triaxial", "sphere")
     # cheapest first (bodies are lone spheres and disks), then every shape of one gradation
     # (AC-20, the method's specimen's) before the others: a whole curve over shape comes first
-    out += [("triaxial", "sphere", g, s, RATE) for g in GRADATIONS for s in SEEDS]
-    out += [("biaxial", "disk", g, s, RATE) for g in GRADATIONS for s in SEEDS]
+    out += [("triaxial", "sphere", g, s, RATE, None) for g in GRADATIONS for s in SEEDS]
+    out += [("biaxial", "disk", g, s, RATE, None) for g in GRADATIONS for s in SEEDS]
     # each clump shape's AC-20 curve and its ladder, then the other gradations
-    out += [("biaxial", f"PGF {k}", "AC-20", s, RATE) for s in SEEDS for k in PGFS]
+    out += [("biaxial", f"PGF {k}", "AC-20", s, RATE, None) for s in SEEDS for k in PGFS]
     out += _ladder_jobs("biaxial", "PGF")
-    out += [("triaxial", f"SAR {x:g}", "AC-20", s, RATE) for s in SEEDS for x in SARS]
+    out += [("triaxial", f"SAR {x:g}", "AC-20", s, RATE, None) for s in SEEDS for x in SARS]
     out += _ladder_jobs("triaxial", "SAR")
     for g in ("AC-16", "AC-25"):
-        out += [("biaxial", f"PGF {k}", g, s, RATE) for s in SEEDS for k in PGFS]
+        out += [("biaxial", f"PGF {k}", g, s, RATE, None) for s in SEEDS for k in PGFS]
     for g in ("AC-16", "AC-25"):
-        out += [("triaxial", f"SAR {x:g}", g, s, RATE) for s in SEEDS for x in SARS]
-    unique: dict[str, tuple[str, str, str, int, float]] = {}
+        out += [("triaxial", f"SAR {x:g}", g, s, RATE, None) for s in SEEDS for x in SARS]
+    unique: dict[str, Job] = {}
     for j in out:  # the probes come again in their sets: keep the first place
         unique.setdefault(key(*j), j)
     return list(unique.values())
@@ -153,12 +175,15 @@ def save(data: dict) -> None:
     os.replace(tmp, RECORD)
 
 
-def job_params(case: str, gradation: str, seed: int, rate: float) -> dict:
+def job_params(case: str, gradation: str, seed: int, rate: float,
+               approach: float | None = None) -> dict:
     p = {**shape(case), "gradation": gradation, "seed": seed, "servo_strain_rate_per_s": rate,
          "wall_margin": WALL_MARGIN_2D if case == "disk" or case.startswith("PGF") else
          WALL_MARGIN}
     if rate < RATE:  # the loose approach alone takes 0.04 s at 10 /s: the cap grows with 1/rate
         p["max_time_s"] = MAX_TIME_S * RATE / rate
+    if approach is not None:  # the loose approach at the study's rate up to this fraction
+        p.update(approach_strain_rate_per_s=RATE, approach_solid_fraction=approach)
     return p
 
 
@@ -178,28 +203,22 @@ def stale_step(rec: dict, job: tuple, cache: dict[tuple[str, str], float]) -> bo
     return abs(rec["timestep_s"] / cache[(case, gradation)] - 1.0) > 1e-6
 
 
-def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> dict:
-    from lmpdem import runner
-
-    params = job_params(case, gradation, seed, rate)
-    out = RUNS / key(scene, case, gradation, seed, rate).replace("|", "_").replace(" ", "")
+def new_record(job: Job, out: Path) -> dict:
+    scene, case, gradation, seed, rate, approach = job
     rec = {"scene": scene, "case": case, "gradation": gradation, "seed": seed,
-           "servo_strain_rate_per_s": rate, "kind": kind(scene, case), "params": params,
-           "run_dir": str(out)}
-    t0 = time.perf_counter()
-    # the run is in-process (one rank): this process's CPU time is the run's, whatever else the
-    # shared machine is doing (its wall time is not)
-    c0 = resource.getrusage(resource.RUSAGE_SELF)
-    try:
-        res = runner.run(scene, params, out=out, overwrite=True)
-    except Exception as exc:  # noqa: BLE001 - a failed replicate is recorded with its message
-        rec.update(status="failed", error=str(exc), wall_s=time.perf_counter() - t0)
-        return rec
-    c1 = resource.getrusage(resource.RUSAGE_SELF)
-    rec["cpu_s"] = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
+           "servo_strain_rate_per_s": rate, "kind": kind(scene, case),
+           "params": job_params(case, gradation, seed, rate, approach), "run_dir": str(out)}
+    if approach is not None:
+        rec["approach_solid_fraction"] = approach
+    return rec
+
+
+def finished_record(rec: dict, res: Any, cpu_s: float, wall_s: float) -> dict:
+    """``rec`` with the measurements of a finished run ``res`` (a :class:`lmpdem.runner.Result`)
+    and its CPU and wall time."""
     v = res.values
     man = res.manifest
-    rec.update(status="ok", wall_s=time.perf_counter() - t0,
+    rec.update(status="ok", cpu_s=cpu_s, wall_s=wall_s,
                lammps_s=float(man.get("timings_s", {}).get("lammps", float("nan"))),
                timestep_s=float(man["timestep"]["dt_s"]),
                global_porosity=1.0 - v.get("global_packing_fraction",
@@ -208,6 +227,25 @@ def run_one(scene: str, case: str, gradation: str, seed: int, rate: float) -> di
     rec["simulated_time_s"] = rec["steps"] * rec["timestep_s"]
     rec["atom_steps_per_s"] = rec["n_spheres"] * rec["steps"] / rec["lammps_s"]
     return rec
+
+
+def run_one(*job: Any) -> dict:
+    from lmpdem import runner
+
+    out = RUNS / key(*job).replace("|", "_").replace(" ", "")
+    rec = new_record(job, out)
+    t0 = time.perf_counter()
+    # the run is in-process (one rank): this process's CPU time is the run's, whatever else the
+    # shared machine is doing (its wall time is not)
+    c0 = resource.getrusage(resource.RUSAGE_SELF)
+    try:
+        res = runner.run(job[0], rec["params"], out=out, overwrite=True)
+    except Exception as exc:  # noqa: BLE001 - a failed replicate is recorded with its message
+        rec.update(status="failed", error=str(exc), wall_s=time.perf_counter() - t0)
+        return rec
+    c1 = resource.getrusage(resource.RUSAGE_SELF)
+    return finished_record(rec, res, (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime),
+                           time.perf_counter() - t0)
 
 
 def _cost_basis(data: dict, job: tuple) -> tuple[list[dict], float]:
@@ -221,7 +259,8 @@ def _cost_basis(data: dict, job: tuple) -> tuple[list[dict], float]:
         return float(np.mean([r.get("cpu_s", r["wall_s"]) for r in sel]))
 
     at_rate = [r for r in recs if r["servo_strain_rate_per_s"] == job[4]]
-    same = [r for r in at_rate if r["scene"] == job[0] and r["case"] == job[1]]
+    same = [r for r in at_rate if r["scene"] == job[0] and r["case"] == job[1]
+            and r.get("approach_solid_fraction") == job[5]]
     if same:
         return same, 1.0
     kinds = [r for r in at_rate if r["kind"] == kind(job[0], job[1])]
@@ -335,16 +374,15 @@ def _stats(xs: list[float]) -> dict:
 def current(data: dict) -> list[dict]:
     """The finished records made with today's parameters of their job and today's step."""
     cache: dict[tuple[str, str], float] = {}
-    return [r for r in data["records"].values() if r.get("status") == "ok" and r["params"]
-            == job_params(r["case"], r["gradation"], r["seed"], r["servo_strain_rate_per_s"])
-            and not stale_step(r, (r["scene"], r["case"], r["gradation"], r["seed"],
-                                   r["servo_strain_rate_per_s"]), cache)]
+    return [r for r in data["records"].values() if r.get("status") == "ok"
+            and r["params"] == job_params(*job_of(r)[1:]) and not stale_step(r, job_of(r), cache)]
 
 
 def summarize(data: dict, cur: list[dict]) -> dict:
     """Statistics of the current records ``cur`` (:func:`current`, which prepares the polygon
     scenes again: one call serves the summary and its tables)."""
-    recs = [r for r in cur if r["servo_strain_rate_per_s"] == RATE]
+    recs = [r for r in cur if r["servo_strain_rate_per_s"] == RATE
+            and r.get("approach_solid_fraction") is None]
     out: dict = {}
     for g in GRADATIONS:
         for case in ("sphere", *(f"SAR {x:g}" for x in SARS), "disk", *(f"PGF {k}" for k in PGFS)):
@@ -358,43 +396,68 @@ def summarize(data: dict, cur: list[dict]) -> dict:
                 "all_equilibrated": all(r["equilibrated"] for r in sel),
                 "seeds": sorted(r["seed"] for r in sel)}
     ladder = {}
-    planned: dict[tuple[str, str, str], set[tuple[int, float]]] = {}
-    for sc, c, g, sds, rates in LADDER_RUNS:
-        planned.setdefault((sc, c, g), set()).update((sd, x) for sd in sds for x in (RATE, *rates))
-    for point, plan in planned.items():
-        sel = [r for r in cur if (r["scene"], r["case"], r["gradation"]) == point]
-        seeds = sorted({r["seed"] for r in sel if r["servo_strain_rate_per_s"] != RATE})
+    planned: dict[tuple[str, str, str, float | None], set[tuple[int, float]]] = {}
+    for sc, c, g, sds, rates, ap in LADDER_RUNS:
+        planned.setdefault((sc, c, g, ap), set()).update(
+            (sd, x) for sd in sds for x in (RATE, *rates))
+    fields = ("porosity", "global_porosity", "coordination_number", "inertial_number_loaded_max",
+              "wall_s", "steps", "equilibrated")
+    for (sc, c, g, ap), plan in planned.items():
+        same = [r for r in cur if (r["scene"], r["case"], r["gradation"]) == (sc, c, g)]
+        plain = [r for r in same if r.get("approach_solid_fraction") is None]
+        # the slower rungs run this point's protocol; the rate used is the plain run there
+        sel = [r for r in same if r["servo_strain_rate_per_s"] != RATE
+               and r.get("approach_solid_fraction") == ap]
+        seeds = sorted({r["seed"] for r in sel})
         if not seeds:
             continue
-        # every seed run at a slower rung, at every rate (the rate used: all five seeds)
         rungs: dict = {}
-        for r in sorted(sel, key=lambda q: (-q["servo_strain_rate_per_s"], q["seed"])):
+        for r in sorted([q for q in plain if q["servo_strain_rate_per_s"] == RATE] + sel,
+                        key=lambda q: (-q["servo_strain_rate_per_s"], q["seed"])):
             if r["seed"] in seeds:
                 rungs.setdefault(f"{r['servo_strain_rate_per_s']:g}", {})[str(r["seed"])] = {
-                    q: r[q] for q in ("porosity", "coordination_number",
-                                      "inertial_number_loaded_max", "wall_s", "steps",
-                                      "equilibrated")}
+                    q: r[q] for q in fields}
         # the rungs may hold different seeds (3D ellipsoids: three at 3 /s, one at 1 /s): their
         # means are over their own seeds, the changes below are paired by seed
         means = {rate: _stats([v["porosity"] for v in rs.values()]) for rate, rs in rungs.items()}
-        ci = out.get(point[2], {}).get(point[1], {}).get("porosity", {}).get("ci95", math.nan)
-        sd = out.get(point[2], {}).get(point[1], {}).get("porosity", {}).get("std", math.nan)
+        ci = out.get(g, {}).get(c, {}).get("porosity", {}).get("ci95", math.nan)
+        sd = out.get(g, {}).get(c, {}).get("porosity", {}).get("std", math.nan)
         complete = all(str(k) in rungs.get(f"{x:g}", {}) for k, x in plan)
+
+        def changes(a: dict, b: dict, q: str) -> dict | None:
+            d = [a[k][q] - b[k][q] for k in a if k in b]
+            return None if not d else {"mean_change": float(np.mean(d)), "changes": d,
+                                       "ci95": _stats(d)["ci95"]}
+
         paired = {}  # per slower rate: the mean change from the rate used, paired by seed
+        paired_global = {}
         for x in LADDER:
-            d = [rungs[f"{x:g}"][k]["porosity"] - rungs[f"{RATE:g}"][k]["porosity"]
-                 for k in rungs.get(f"{x:g}", {}) if k in rungs.get(f"{RATE:g}", {})]
-            if d:
-                paired[f"{x:g}"] = {"mean_change": float(np.mean(d)), "changes": d,
-                                    "ci95": _stats(d)["ci95"]}
+            if f"{x:g}" in rungs and f"{RATE:g}" in rungs:
+                paired[f"{x:g}"] = changes(rungs[f"{x:g}"], rungs[f"{RATE:g}"], "porosity")
+                paired_global[f"{x:g}"] = changes(rungs[f"{x:g}"], rungs[f"{RATE:g}"],
+                                                  "global_porosity")
+        paired = {k: v for k, v in paired.items() if v is not None}
         largest = max((abs(v["mean_change"]) for v in paired.values()), default=math.nan)
-        ladder[" ".join(point)] = {
+        name = " ".join((sc, c, g)) + ("" if ap is None else f" (approach {RATE:g} /s to {ap:g})")
+        entry = {
             "seeds": seeds, "rungs": rungs, "porosity_by_rate": means,
-            "change_from_rate_used": paired, "largest_mean_change": largest,
-            "seeds_ci95_at_rate": ci, "seeds_sd_at_rate": sd, "complete": complete,
+            "change_from_rate_used": paired, "global_change_from_rate_used": paired_global,
+            "largest_mean_change": largest, "seeds_ci95_at_rate": ci, "seeds_sd_at_rate": sd,
+            "complete": complete,
             # converged at the rate used: every slower rung's mean change from it (paired by
             # seed) within the 95 % CI of the five seeds' mean there
             "converged_within_ci": bool(complete and ci == ci and largest <= ci)}
+        if ap is not None:  # the protocol against the plain runs at the same rate and seed
+            entry["approach_minus_plain"] = {}
+            for x in LADDER:
+                mine = rungs.get(f"{x:g}", {})
+                theirs = {str(r["seed"]): {q: r[q] for q in fields} for r in plain
+                          if r["servo_strain_rate_per_s"] == x}
+                for q in ("porosity", "global_porosity"):
+                    ch = changes(mine, theirs, q)
+                    if ch is not None:
+                        entry["approach_minus_plain"][f"{x:g} {q}"] = ch
+        ladder[name] = entry
     failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
     return {"by_gradation": out, "rate_ladder": ladder, "failed": failed,
             "trends": trends(out, recs)}
