@@ -651,18 +651,26 @@ def markdown(summary: dict, cur: list[dict]) -> str:
         cost.append(f"| {r['kind']} ({r['case']}, {r['gradation']}) | {r['n_bodies']} | "
                     f"{r['n_spheres']} | {r['steps']} | {r['simulated_time_s']:.4f} | "
                     f"{'-' if cpu is None else f'{cpu:.0f}'} | {r['wall_s']:.0f} |")
+    def change(ch: dict | None) -> str:
+        return "" if ch is None else f"{ch['mean_change']:+.4f}" + (
+            "" if len(ch["changes"]) < 2 else f" +- {ch['ci95']:.4f}")
+
     lad = ["| point | seeds | rate (1/s) | porosity (mean +- CI) | change from 10 /s (paired) | "
-           "I (loaded max) | steps |", "|---|---|---|---|---|---|---|"]
+           "global change (paired) | I (loaded max) | steps |",
+           "|---|---|---|---|---|---|---|---|"]
     for name, v in summary["rate_ladder"].items():
         for rate, rs in v["rungs"].items():
-            ch = v["change_from_rate_used"].get(rate)
-            chs = "" if ch is None else f"{ch['mean_change']:+.4f}" + (
-                "" if len(ch["changes"]) < 2 else f" +- {ch['ci95']:.4f}")
             inertial = np.mean([q["inertial_number_loaded_max"] for q in rs.values()])
             m = v["porosity_by_rate"][rate]
             mean = f"{m['mean']:.4f}" + ("" if m["n"] < 2 else f" +- {m['ci95']:.4f}")
-            lad.append(f"| {name} | {len(rs)} | {rate} | {mean} | {chs} | {inertial:.2g} | "
-                       f"{np.mean([q['steps'] for q in rs.values()]):.0f} |")
+            lad.append(f"| {name} | {len(rs)} | {rate} | {mean} | "
+                       f"{change(v['change_from_rate_used'].get(rate))} | "
+                       f"{change(v['global_change_from_rate_used'].get(rate))} | "
+                       f"{inertial:.2g} | {np.mean([q['steps'] for q in rs.values()]):.0f} |")
+        for what, ch in v.get("approach_minus_plain", {}).items():
+            rate, q = what.split()
+            lad.append(f"| {name}, minus plain | {len(ch['changes'])} | {rate} | {q}: "
+                       f"{change(ch)} | | | | |")
     verdicts = ["| gradation | statement | verdict | numbers |", "|---|---|---|---|"]
     for g, t in summary["trends"].items():
         for what, v in t.items():
