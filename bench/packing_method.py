@@ -69,7 +69,11 @@ WALL_MARGIN = 0.5
 WALL_MARGIN_2D = 0.25
 MAX_TIME_S = 0.3                # the scenes' default cap on the simulated time, at RATE
 LADDER = (3.0, 1.0)             # the rate ladder's slower rungs
-APPROACH = 0.4                  # hand-over solid fraction of the ladder's approach-stage runs
+#: hand-over solid fraction of the ladder's approach-stage runs, per SAR: before the bodies
+#: meet, where the mean wall stress first reaches 10 kPa: SAR 1.5 at 0.43-0.49 of the initial
+#: volume at 3 /s (seeds 1-3), 0.40 at 1 /s (seed 1); SAR 3.5 at 0.52 at 3 /s (seed 1; its
+#: elongated bodies jam looser). So 0.4 (the hand-over at volume 0.5) and 0.3 (volume 0.67)
+APPROACH = {"SAR 1.5": 0.4, "SAR 3.5": 0.3}
 #: a job: scene, case, gradation, seed, servo rate, approach stage's hand-over fraction or None
 Job = tuple[str, str, str, int, float, float | None]
 #: the ladder's runs: (scene, case, gradation, seeds, rates), each seed at each rate, all
@@ -91,10 +95,10 @@ LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], floa
     ("triaxial", "SAR 1.5", "AC-20", (1,), LADDER, None),
     ("triaxial", "SAR 1.5", "AC-20", (2, 3), (3.0,), None),
     ("triaxial", "SAR 3.5", "AC-20", (1, 2), (3.0,), None),
-    ("triaxial", "SAR 1.5", "AC-20", (1, 2, 3), (1.0,), APPROACH),
+    ("triaxial", "SAR 1.5", "AC-20", (1, 2, 3), (1.0,), APPROACH["SAR 1.5"]),
     ("triaxial", "SAR 1.5", "AC-20", (2, 3), (1.0,), None),
     ("triaxial", "SAR 3.5", "AC-20", (3,), (3.0,), None),
-    ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,), APPROACH))
+    ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,), APPROACH["SAR 3.5"]))
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
 VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fraction",
           "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
