@@ -85,7 +85,7 @@ class PackingParams(Params):
         "the nominal solid fraction reaches approach_solid_fraction (default: none, the servo's "
         "rate from the start)", lo=0.0, lo_open=True, hi=1000.0)
     approach_solid_fraction: float = param(
-        0.4, doc="nominal solid fraction (initial_solid_fraction times the initial over the "
+        0.3, doc="nominal solid fraction (initial_solid_fraction times the initial over the "
         "enclosed volume) at which the approach hands over to the servo's rate", lo=0.05,
         hi=0.74)
     servo_band: float = param(0.5, doc="relative stress error at which the wall speed saturates",
