@@ -97,8 +97,8 @@ LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], floa
     ("triaxial", "SAR 3.5", "AC-20", (1, 2), (3.0,), None),
     ("triaxial", "SAR 1.5", "AC-20", (1, 2, 3), (1.0,), APPROACH["SAR 1.5"]),
     ("triaxial", "SAR 1.5", "AC-20", (2, 3), (1.0,), None),
-    ("triaxial", "SAR 3.5", "AC-20", (3,), (3.0,), None),
-    ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,), APPROACH["SAR 3.5"]))
+    ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,), APPROACH["SAR 3.5"]),
+    ("triaxial", "SAR 3.5", "AC-20", (3,), (3.0,), None))
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
 VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fraction",
           "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
