@@ -463,8 +463,18 @@ def summarize(data: dict, cur: list[dict]) -> dict:
                         entry["approach_minus_plain"][f"{x:g} {q}"] = ch
         ladder[name] = entry
     failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
-    return {"by_gradation": out, "rate_ladder": ladder, "failed": failed,
-            "trends": trends(out, recs)}
+    res = trends(out, recs)
+    # each statement rests on runs at RATE: whether the ladder's points of its shapes show the
+    # porosity converged there (None: no ladder on them)
+    shapes = {"porosity_rises_with_SAR": ("SAR",), "porosity_vs_PGF": ("PGF",),
+              "spheres_vs_ellipsoids": ("sphere", "SAR")}
+    for t in res.values():
+        for what, v in t.items():
+            on = {n: e["converged_within_ci"] for n, e in ladder.items()
+                  if n.split()[1].startswith(shapes[what])}
+            v["ladder_converged_at_rate"] = all(on.values()) if on else None
+            v["ladder_points"] = on
+    return {"by_gradation": out, "rate_ladder": ladder, "failed": failed, "trends": res}
 
 
 REPRODUCED, NOT_RESOLVED, CONTRADICTED = "reproduced", "not resolved", "contradicted"
@@ -675,7 +685,8 @@ def markdown(summary: dict, cur: list[dict]) -> str:
             rate, q = what.split()
             lad.append(f"| {name}, minus plain | {len(ch['changes'])} | {rate} | {q}: "
                        f"{change(ch)} | | | | |")
-    verdicts = ["| gradation | statement | verdict | numbers |", "|---|---|---|---|"]
+    verdicts = ["| gradation | statement | verdict at 10 /s | numbers | converged at 10 /s "
+                "(ladder) |", "|---|---|---|---|---|"]
     for g, t in summary["trends"].items():
         for what, v in t.items():
             if what == "porosity_rises_with_SAR":
@@ -688,7 +699,8 @@ def markdown(summary: dict, cur: list[dict]) -> str:
             else:
                 nums = "; ".join(f"SAR {k}: {q['difference']:+.4f} (Holm p {q['p_holm']:.2g})"
                                  for k, q in v["ellipsoid_minus_sphere"].items())
-            verdicts.append(f"| {g} | {what} | {v['verdict']} | {nums} |")
+            conv = {True: "yes", False: "no", None: "no ladder"}[v["ladder_converged_at_rate"]]
+            verdicts.append(f"| {g} | {what} | {v['verdict']} | {nums} | {conv} |")
     return "\n\n".join("\n".join(t) for t in (rows, cost, lad, verdicts)) + "\n"
 
 
