@@ -579,7 +579,7 @@ def plot(summary: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(16, 4.2))
     for i, (g, cases) in enumerate(summary["by_gradation"].items()):
         off = (i - 1) * 0.05
         xs = [x for x in SARS if f"SAR {x:g}" in cases]
@@ -610,7 +610,19 @@ def plot(summary: dict, path: Path) -> None:
     a2.set_xlabel("PGF")
     a2.set_ylabel("porosity (area, measurement region)")
     a2.set_title("biaxial, 2D, 10 MPa, 100 x 200 mm")
-    for a in (a1, a2):
+    # the ladder: each point's change from its seeds at the study's rate (paired), per rate
+    for i, (name, v) in enumerate(summary["rate_ladder"].items()):
+        rates = [RATE] + [x for x in LADDER if f"{x:g}" in v["change_from_rate_used"]]
+        ch = [0.0] + [v["change_from_rate_used"][f"{x:g}"]["mean_change"] for x in rates[1:]]
+        ci = [0.0] + [v["change_from_rate_used"][f"{x:g}"]["ci95"] for x in rates[1:]]
+        a3.errorbar(np.array(rates) * (1 + 0.03 * i), ch, yerr=np.nan_to_num(ci), fmt="o-",
+                    capsize=3, label=f"{name}, n = {len(v['seeds'])}", color=f"C{i}")
+    a3.axhline(0.0, color="k", lw=0.5)
+    a3.set_xscale("log")
+    a3.set_xlabel("servo strain rate (1/s)")
+    a3.set_ylabel("porosity change from 10 /s (paired by seed)")
+    a3.set_title("rate ladder, AC-20 (mean +- 95 % CI)")
+    for a in (a1, a2, a3):
         a.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
