@@ -77,14 +77,14 @@ LADDER = (3.0, 1.0)             # the rate ladder's slower rungs
 APPROACH = {"SAR 1.5": 0.4, "SAR 3.5": 0.3}
 #: a job: scene, case, gradation, seed, servo rate, approach stage's hand-over fraction or None
 Job = tuple[str, str, str, int, float, float | None]
-#: the ladder's runs: (scene, case, gradation, seeds, rates), each seed at each rate, all
-#: paired with the same seed at RATE. Lone spheres (seed 1); 2D PGF 6 polygon clumps (about 10
-#: CPU minutes a seed: seed 1 alone gave 3 /s 0.035 below 10 /s, 2.5 times the spread between
-#: seeds, so seeds 2 and 3 were added); 3D ellipsoid clumps: SAR 1.5, the cheapest (112 CPU s
-#: at 10 /s) and the tightest CI, came out 0.018 and 0.034 below 10 /s at 3 and 1 /s (seed 1),
-#: so SAR 1.5 and 3.5 run seeds 1-3 at 3 /s (does the rate's bias depend on SAR, which the
-#: SAR statement rests on?) and SAR 3.5 seed 1 at 1 /s (about 1 CPU hour)
-#: A sixth entry, when not None, is the hand-over solid fraction of an approach stage at RATE
+#: the ladder's runs: (scene, case, gradation, seeds, rates, approach), each seed at each rate,
+#: all paired with the same seed at RATE. Lone spheres (seed 1); 2D PGF 6 polygon clumps (about
+#: 10 CPU minutes a seed: seed 1 alone gave 3 /s 0.035 below 10 /s, 2.5 times the spread
+#: between seeds, so seeds 2 and 3 were added); 3D ellipsoid clumps: SAR 1.5, the cheapest (112
+#: CPU s at 10 /s) and the tightest CI, came out 0.018 and 0.034 below 10 /s at 3 and 1 /s
+#: (seed 1), so SAR 1.5 runs seeds 1-3 at 3 and 1 /s and SAR 3.5 seeds 1-3 at 3 /s (does the
+#: rate's bias depend on SAR, which the SAR statement rests on?) and seed 1 at 1 /s.
+#: ``approach``, when not None, is the hand-over solid fraction of an approach stage at RATE
 #: (the scenes' ``approach_strain_rate_per_s``): the servo's slow rate starts only there, which
 #: halves a 1 /s run (SAR 1.5 seed 1: 583,600 steps against 1,104,600); such a ladder is paired
 #: with the same seed's plain run at RATE, and its rungs with the plain runs at their rate
