@@ -434,14 +434,11 @@ def summarize(data: dict, cur: list[dict]) -> dict:
             return None if not d else {"mean_change": float(np.mean(d)), "changes": d,
                                        "ci95": _stats(d)["ci95"]}
 
-        paired = {}  # per slower rate: the mean change from the rate used, paired by seed
-        paired_global = {}
-        for x in LADDER:
-            if f"{x:g}" in rungs and f"{RATE:g}" in rungs:
-                paired[f"{x:g}"] = changes(rungs[f"{x:g}"], rungs[f"{RATE:g}"], "porosity")
-                paired_global[f"{x:g}"] = changes(rungs[f"{x:g}"], rungs[f"{RATE:g}"],
-                                                  "global_porosity")
-        paired = {k: v for k, v in paired.items() if v is not None}
+        # per slower rate: the mean change from the rate used, paired by seed
+        paired, paired_global = (
+            {f"{x:g}": ch for x in LADDER if (ch := changes(
+                rungs.get(f"{x:g}", {}), rungs.get(f"{RATE:g}", {}), q)) is not None}
+            for q in ("porosity", "global_porosity"))
         largest = max((abs(v["mean_change"]) for v in paired.values()), default=math.nan)
         name = " ".join((sc, c, g)) + ("" if ap is None else f" (approach {RATE:g} /s to {ap:g})")
         entry = {
@@ -453,7 +450,7 @@ def summarize(data: dict, cur: list[dict]) -> dict:
             # seed) within the 95 % CI of the five seeds' mean there
             "converged_within_ci": bool(complete and ci == ci and largest <= ci)}
         if ap is not None:  # the protocol against the plain runs at the same rate and seed
-            entry["approach_minus_plain"] = {}
+            entry["approach_minus_plain"] = {}  # per slower rate, per quantity
             for x in LADDER:
                 mine = rungs.get(f"{x:g}", {})
                 theirs = {str(r["seed"]): {q: r[q] for q in fields} for r in plain
@@ -461,7 +458,7 @@ def summarize(data: dict, cur: list[dict]) -> dict:
                 for q in ("porosity", "global_porosity"):
                     ch = changes(mine, theirs, q)
                     if ch is not None:
-                        entry["approach_minus_plain"][f"{x:g} {q}"] = ch
+                        entry["approach_minus_plain"].setdefault(f"{x:g}", {})[q] = ch
         ladder[name] = entry
     failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
     res = trends(out, recs)
@@ -694,10 +691,10 @@ def markdown(summary: dict, cur: list[dict]) -> str:
                        f"{change(v['change_from_rate_used'].get(rate))} | "
                        f"{change(v['global_change_from_rate_used'].get(rate))} | "
                        f"{inertial:.2g} | {np.mean([q['steps'] for q in rs.values()]):.0f} |")
-        for what, ch in v.get("approach_minus_plain", {}).items():
-            rate, q = what.split()
-            lad.append(f"| {name}, minus plain | {len(ch['changes'])} | {rate} | {q}: "
-                       f"{change(ch)} | | | | |")
+        for rate, by_q in v.get("approach_minus_plain", {}).items():
+            for q, ch in by_q.items():
+                lad.append(f"| {name}, minus plain | {len(ch['changes'])} | {rate} | {q}: "
+                           f"{change(ch)} | | | | |")
     verdicts = ["| gradation | statement | verdict at 10 /s | numbers | converged at 10 /s "
                 "(ladder) |", "|---|---|---|---|---|"]
     for g, t in summary["trends"].items():
