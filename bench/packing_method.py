@@ -69,7 +69,7 @@ WALL_MARGIN = 0.5
 #: narrower than its largest body (28.9 mm)
 WALL_MARGIN_2D = 0.25
 MAX_TIME_S = 0.3                # the scenes' default cap on the simulated time, at RATE
-LADDER = (3.0, 1.0)             # the rate ladder's slower rungs
+LADDER = (3.0, 1.0, 0.3)        # the rate ladder's slower rungs
 #: hand-over solid fraction of the ladder's approach-stage runs, per SAR: before the bodies
 #: meet, where the mean wall stress first reaches 10 kPa: SAR 1.5 at 0.43-0.49 of the initial
 #: volume at 3 /s (seeds 1-3), 0.40 at 1 /s (seed 1); SAR 3.5 at 0.52 at 3 /s (seed 1; its
@@ -88,18 +88,21 @@ Job = tuple[str, str, str, int, float, float | None]
 #: (the scenes' ``approach_strain_rate_per_s``): the servo's slow rate starts only there, which
 #: halves a 1 /s run (SAR 1.5 seed 1: 583,600 steps against 1,104,600); such a ladder is paired
 #: with the same seed's plain run at RATE, and its rungs with the plain runs at their rate
-#: (does the cheaper protocol give the slow rate's porosity?).
+#: (does the cheaper protocol give the slow rate's porosity?). SAR 1.5 at 1 /s lay 0.024 below
+#: 10 /s, so it runs 0.3 /s too (approach stage only: about 1.8 M steps a seed): is 1 /s
+#: converged?
 LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], float | None],
                    ...] = (
-    ("triaxial", "sphere", "AC-20", (1,), LADDER, None),
-    ("biaxial", "PGF 6", "AC-20", (1, 2, 3), LADDER, None),
-    ("triaxial", "SAR 1.5", "AC-20", (1,), LADDER, None),
+    ("triaxial", "sphere", "AC-20", (1,), (3.0, 1.0), None),
+    ("biaxial", "PGF 6", "AC-20", (1, 2, 3), (3.0, 1.0), None),
+    ("triaxial", "SAR 1.5", "AC-20", (1,), (3.0, 1.0), None),
     ("triaxial", "SAR 1.5", "AC-20", (2, 3), (3.0,), None),
     ("triaxial", "SAR 3.5", "AC-20", (1, 2), (3.0,), None),
     ("triaxial", "SAR 1.5", "AC-20", (1, 2, 3), (1.0,), APPROACH["SAR 1.5"]),
     ("triaxial", "SAR 1.5", "AC-20", (2, 3), (1.0,), None),
     ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,), APPROACH["SAR 3.5"]),
-    ("triaxial", "SAR 3.5", "AC-20", (3,), (3.0,), None))
+    ("triaxial", "SAR 3.5", "AC-20", (3,), (3.0,), None),
+    ("triaxial", "SAR 1.5", "AC-20", (1, 2, 3), (0.3,), APPROACH["SAR 1.5"]))
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
 VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fraction",
           "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
