@@ -19,7 +19,7 @@ from lmpdem import runner
 from lmpdem.cracks import broken_bonds, joined_frames
 from lmpdem.logparse import parse_log
 from lmpdem.runfolder import RunFolder
-from lmpdem.scenes.uniaxial import segment_starts
+from lmpdem.scenes.uniaxial import rigid_file_step, segment_starts
 
 # rate 150: long enough (about 29,000 steps) to be killed twice between restarts on a quiet machine
 CYLINDER = {"diameter_m": 0.02, "height_m": 0.02, "rate_speedup": 150.0, "restart_every": 2000}
@@ -37,9 +37,21 @@ def _restart_writes(folder: Path) -> set[tuple[str, int]]:
     return {(f.name, f.stat().st_mtime_ns) for f in folder.glob("restart.*.bin")}
 
 
-def _kill_between_restarts(proc: subprocess.Popen, folder: Path, writes: int) -> None:
-    """Let the run write ``writes`` more restart files, then SIGKILL its process group at once
-    (so not at a restart step: the next restart is restart_every steps away)."""
+def _bodies_written(folder: Path) -> bool:
+    """Whether the newest restart file's rigid bodies' file (``<restart>.rigid``, which LAMMPS
+    writes after the restart) is written since it and names its step."""
+    newest = max(folder.glob("restart.*.bin"), key=lambda f: f.stat().st_mtime_ns)
+    rigid = folder / f"{newest.name}.rigid"
+    return (rigid.is_file() and rigid.stat().st_mtime_ns >= newest.stat().st_mtime_ns
+            and rigid_file_step(rigid) is not None)
+
+
+def _kill_between_restarts(proc: subprocess.Popen, folder: Path, writes: int, *,
+                           bodies: bool = False) -> None:
+    """Let the run write ``writes`` more restart files, then SIGKILL its process group, not at
+    a restart step: 0.3 s later, or, for a run with rigid bodies, as soon as the newest
+    restart's bodies' file is written (a specimen's 1000 steps between restarts can take less
+    than 0.3 s, and a kill between the two writes makes the resume pass that restart over)."""
     seen = _restart_writes(folder)
     deadline = time.time() + 300
     new = 0
@@ -48,8 +60,10 @@ def _kill_between_restarts(proc: subprocess.Popen, folder: Path, writes: int) ->
         now = _restart_writes(folder)
         new += len(now - seen)
         seen = now
+    while bodies and not _bodies_written(folder) and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.005)
     assert proc.poll() is None, "the run ended before it could be killed"
-    time.sleep(0.3)
+    time.sleep(0.02 if bodies else 0.3)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
 
@@ -62,16 +76,16 @@ def _thermo_at(log: Path, step: int, col: str) -> float:
     raise AssertionError(f"no thermo line at step {step} in {log}")
 
 
-def _kill_resume_twice(out: Path, scene_args: list[str]) -> dict:
+def _kill_resume_twice(out: Path, scene_args: list[str], *, bodies: bool = False) -> dict:
     proc = _cli("run", "uniaxial", "--out", str(out), *scene_args)
-    _kill_between_restarts(proc, out, 1)
+    _kill_between_restarts(proc, out, 1, bodies=bodies)
     rf = RunFolder.open(out)
     assert rf.manifest["status"] == "running" and rf.live_status() == "interrupted"
     status = subprocess.run([sys.executable, "-m", "lmpdem.cli", "status", str(out)],
                             capture_output=True, text=True).stdout
     assert "interrupted" in status and "last step" in status
     proc = _cli("run", "uniaxial", "--out", str(out), "--resume")
-    _kill_between_restarts(proc, out, 2)
+    _kill_between_restarts(proc, out, 2, bodies=bodies)
     r = subprocess.run([sys.executable, "-m", "lmpdem.cli", "run", "uniaxial", "--out", str(out),
                         "--resume"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-3000:]
@@ -152,8 +166,8 @@ def test_specimen_with_aggregates_resumes_its_rigid_bodies(tmp_path):
     params = {"specimen": str(spec.run_dir), "rate_speedup": 1000.0, "restart_every": 1000}
     ref = runner.run("uniaxial", params, out=tmp_path / "ref", progress=False)
     sets = [x for k, v in params.items() for x in ("--set", f"{k}={v}")]
-    man = _kill_resume_twice(tmp_path / "killed", sets)
-    assert all(e.get("passed_over") == [] for e in man["resumed"])
+    man = _kill_resume_twice(tmp_path / "killed", sets, bodies=True)
+    assert all(e.get("passed_over") == [] for e in man["resumed"]), man["resumed"]
     deck = (tmp_path / "killed" / "in.resume.1.lmp").read_text()
     assert "infile restart." in deck and ".bin.rigid" in deck
     _check_joined(tmp_path / "killed", man, ref, same_builds=False)
