@@ -17,7 +17,7 @@ from lmpdem import cracks, runner
 from lmpdem.errors import InputError, RunFolderError
 from lmpdem.logparse import read_dump_frames
 from lmpdem.scenes import get_scene
-from lmpdem.scenes.uniaxial import UniaxialParams, read_curve, summarize_curve
+from lmpdem.scenes.uniaxial import UniaxialParams, read_curve, rigid_file_step, summarize_curve
 from lmpdem.specimen.datafile import atoms_table, bonds_table
 
 # the mortar-only cylinder is rate-converged at 1000 (bench/errortime.json: -0.03 % against 100)
@@ -87,6 +87,38 @@ def test_resume_deck_sets_up_what_the_first_segment_had(specimen, tmp_path):
                  "timestep", "special_bonds"):
         assert [c for c in fresh if c.startswith(must)] == \
             [c for c in resumed if c.startswith(must)], must
+
+
+def _rigid_state(step: int, bodies: int) -> str:
+    """A ``fix rigid`` state file as LAMMPS writes it beside a restart."""
+    rows = "".join(f"{i} " + " ".join(f"{0.1 * i + k:.16e}" for k in range(16)) + " 0 0 0\n"
+                   for i in range(1, bodies + 1))
+    return (f"# fix rigid mass, COM, inertia tensor info for {bodies} bodies on timestep "
+            f"{step}\n\n{bodies}\n{rows}")
+
+
+def test_a_bodies_file_cut_short_is_not_of_any_step(tmp_path):
+    """A kill while LAMMPS writes ``<restart>.rigid`` leaves its header whole and its bodies
+    short: it names no step, so the resume passes that restart over for an older one."""
+    whole = _rigid_state(8000, 20)
+    f = tmp_path / "restart.a.bin.rigid"
+    f.write_text(whole)
+    assert rigid_file_step(f) == 8000
+    for cut in (len(whole) // 3, whole.rindex("\n", 0, len(whole) - 1) + 1, len(whole) - 5,
+                len(whole) - 1):
+        f.write_text(whole[:cut])
+        assert rigid_file_step(f) is None, cut
+    f.write_bytes(b"\xff\xfe garbage")
+    assert rigid_file_step(f) is None
+    assert rigid_file_step(tmp_path / "missing.rigid") is None
+    # the resume point of a folder with bodies refuses it, naming the file
+    (tmp_path / "bodies.infile").write_text("")
+    f.write_text(whole[: len(whole) // 2])
+    with pytest.raises(RunFolderError, match=r"restart\.a\.bin\.rigid is missing"):
+        get_scene("uniaxial").resume_point(tmp_path, "restart.a.bin", 8000, 1)
+    f.write_text(_rigid_state(7000, 20))
+    with pytest.raises(RunFolderError, match="of step 7000, not of the restart's step 8000"):
+        get_scene("uniaxial").resume_point(tmp_path, "restart.a.bin", 8000, 1)
 
 
 def test_summary_of_a_known_curve():

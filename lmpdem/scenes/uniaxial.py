@@ -483,14 +483,23 @@ def segment_starts(run_dir: Path) -> list[tuple[int, int]]:
 
 
 def rigid_file_step(path: Path) -> int | None:
-    """The time step in the header of a ``fix rigid`` state file (None if unreadable)."""
+    """The time step in the header of a ``fix rigid`` state file, or None if it is unreadable
+    or cut short (a kill while LAMMPS wrote it): the header names the number of bodies, and
+    every body's line must be there, whole."""
     try:
-        with open(path) as fh:
-            head = fh.readline()
-    except OSError:
+        lines = Path(path).read_text().splitlines(keepends=True)
+    except (OSError, UnicodeDecodeError):
         return None
-    m = re.search(r"on timestep (\d+)", head)
-    return int(m.group(1)) if m else None
+    m = re.search(r"for (\d+) bodies on timestep (\d+)", lines[0] if lines else "")
+    if not m:
+        return None
+    rows = [ln for ln in lines[1:] if ln.strip() and not ln.lstrip().startswith("#")]
+    bodies = int(m.group(1))
+    # the count line, then one line per body; the last one ends with its newline
+    if len(rows) != bodies + 1 or not rows[-1].endswith("\n") or len(
+            {len(r.split()) for r in rows[1:]}) > 1:
+        return None
+    return int(m.group(2))
 
 
 def summarize_curve(curve: np.ndarray, post_peak_fraction: float) -> dict[str, Any]:
