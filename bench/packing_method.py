@@ -4,7 +4,10 @@ disks, PGF 4-8 polygon clumps) at 10 MPa, initial specimen 100 x 200 mm, AC-16/2
 seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on four points, all AC-20:
 3D spheres (seed 1), 2D PGF 6 polygon clumps (seeds 1-3), 3D SAR 1.5 ellipsoid clumps (seeds
 1-3; at 1 /s also with the scenes' approach stage) and SAR 3.5 (seeds 1-3 at 3 /s, seed 1 at
-1 /s with the approach stage): ``LADDER_RUNS``.
+1 /s with the approach stage; SAR 1.5 also at 0.3 /s): ``LADDER_RUNS``. The ladder shows the
+clumps not converged at 10 /s, so the 3D points run again under a slow protocol (``SLOW_RATE``
+1 /s after an approach stage at 10 /s to solid fraction ``SLOW_APPROACH``, AC-20 first), and
+``summarize`` gives its porosity and the statements' verdicts beside the 10 /s ones.
 
 Not part of the test suite. Resumable, in one lane or two (one per core):
 
@@ -16,16 +19,17 @@ Not part of the test suite. Resumable, in one lane or two (one per core):
 
 ``run`` goes through the jobs in priority order (one run of each kind first, to measure the
 cost; the spheres' rate ladder; spheres and disks; the AC-20 curve of each clump shape and its
-ladder; then the other gradations). Each lane takes the next job that has no
-record and no other lane's claim (``runs/packing_method/claims/<job>.lane``, made exclusively;
-a dead lane's claim is taken over). After each finished run it writes the run's record into
-``bench/packing_method.json`` (under a lock, atomically, keeping the other lane's records) and,
-with ``--commit``, commits that file alone. A rerun skips every recorded job
-(``--retry-failed`` reruns the failed ones), so an interrupted study carries on where it
-stopped. ``--deadline HH:MM`` (local time) starts no job whose measured wall time (same case,
-else same kind) would end after it. Run folders go under ``runs/packing_method/`` (not
-committed); ``touch runs/packing_method/STOP`` ends every lane after its current job (a STOP
-older than a lane's start is ignored, so it needs no cleaning up).
+ladder; the slow protocol's AC-20 points, seed by seed; then the other gradations). Each lane
+takes the next job that has no record and no other lane's claim
+(``runs/packing_method/claims/<job>.lane``, made exclusively; a dead lane's claim is taken
+over). After each finished run it writes the run's record into ``bench/packing_method.json``
+(under a lock, atomically, keeping the other lane's records) and, with ``--commit``, commits
+that file alone. A rerun skips every recorded job (``--retry-failed`` reruns the failed ones),
+so an interrupted study carries on where it stopped. ``--deadline HH:MM`` (local time) starts
+no job whose measured wall time (same case, else same kind) would end after it. Run folders go
+under ``runs/packing_method/`` (not committed); ``touch runs/packing_method/STOP`` ends every
+lane after its current job (a STOP older than a lane's start is ignored, so it needs no
+cleaning up).
 """
 
 from __future__ import annotations
@@ -103,6 +107,14 @@ LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], floa
     ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,), APPROACH["SAR 3.5"]),
     ("triaxial", "SAR 3.5", "AC-20", (3,), (3.0,), None),
     ("triaxial", "SAR 1.5", "AC-20", (1, 2, 3), (0.3,), APPROACH["SAR 1.5"]))
+#: the 3D points again under a slower protocol (eighth session), since the ladder shows the
+#: ellipsoids' porosity not converged at 10 /s: the servo at SLOW_RATE after an approach stage
+#: at RATE up to solid fraction SLOW_APPROACH, one hand-over for every shape (0.3: volume 0.67,
+#: before the bodies of any SAR meet, SAR 3.5 at 0.52); spheres too, so that the statements
+#: compare runs of one protocol. AC-20 first, five seeds, a whole curve over SAR per seed.
+SLOW_RATE, SLOW_APPROACH = 1.0, 0.3
+SLOW_CASES = ("sphere", *(f"SAR {x:g}" for x in SARS))
+SLOW_GRADATIONS = ("AC-20",)
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
 VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fraction",
           "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
@@ -160,6 +172,8 @@ def jobs() -> list[Job]:
     out += _ladder_jobs("biaxial", "PGF")
     out += [("triaxial", f"SAR {x:g}", "AC-20", s, RATE, None) for s in SEEDS for x in SARS]
     out += _ladder_jobs("triaxial", "SAR")
+    out += [("triaxial", c, g, s, SLOW_RATE, SLOW_APPROACH) for g in SLOW_GRADATIONS
+            for s in SEEDS for c in SLOW_CASES]
     for g in ("AC-16", "AC-25"):
         out += [("biaxial", f"PGF {k}", g, s, RATE, None) for s in SEEDS for k in PGFS]
     for g in ("AC-16", "AC-25"):
@@ -386,11 +400,13 @@ def current(data: dict) -> list[dict]:
             and r["params"] == job_params(*job_of(r)[1:]) and not stale_step(r, job_of(r), cache)]
 
 
-def summarize(data: dict, cur: list[dict]) -> dict:
-    """Statistics of the current records ``cur`` (:func:`current`, which prepares the polygon
-    scenes again: one call serves the summary and its tables)."""
-    recs = [r for r in cur if r["servo_strain_rate_per_s"] == RATE
-            and r.get("approach_solid_fraction") is None]
+def _of_protocol(cur: list[dict], rate: float, approach: float | None) -> list[dict]:
+    return [r for r in cur if r["servo_strain_rate_per_s"] == rate
+            and r.get("approach_solid_fraction") == approach]
+
+
+def _points(recs: list[dict]) -> dict:
+    """Per gradation and case: the statistics of the seeds' runs of one protocol."""
     out: dict = {}
     for g in GRADATIONS:
         for case in ("sphere", *(f"SAR {x:g}" for x in SARS), "disk", *(f"PGF {k}" for k in PGFS)):
@@ -403,6 +419,16 @@ def summarize(data: dict, cur: list[dict]) -> dict:
                     "inertial_number_loaded_max", "wall_s", "n_bodies")},
                 "all_equilibrated": all(r["equilibrated"] for r in sel),
                 "seeds": sorted(r["seed"] for r in sel)}
+    return out
+
+
+def summarize(data: dict, cur: list[dict]) -> dict:
+    """Statistics of the current records ``cur`` (:func:`current`, which prepares the polygon
+    scenes again: one call serves the summary and its tables)."""
+    recs = _of_protocol(cur, RATE, None)
+    out = _points(recs)
+    slow_recs = _of_protocol(cur, SLOW_RATE, SLOW_APPROACH)
+    slow = _points(slow_recs)
     ladder = {}
     planned: dict[tuple[str, str, str, float | None], set[tuple[int, float]]] = {}
     for sc, c, g, sds, rates, ap in LADDER_RUNS:
@@ -462,20 +488,45 @@ def summarize(data: dict, cur: list[dict]) -> dict:
                     ch = changes(mine, theirs, q)
                     if ch is not None:
                         entry["approach_minus_plain"].setdefault(f"{x:g}", {})[q] = ch
+        # the same rule at the slow protocol's rate, for a point with rungs below it: every
+        # slower rung's mean change from SLOW_RATE (paired) within the CI of the slow
+        # protocol's seeds there
+        slower = [x for x in LADDER if x < SLOW_RATE and f"{x:g}" in rungs]
+        if f"{SLOW_RATE:g}" in rungs and slower:
+            base = rungs[f"{SLOW_RATE:g}"]
+            from_slow, global_from_slow = (
+                {f"{x:g}": ch for x in slower if (ch := changes(rungs[f"{x:g}"], base, q))
+                 is not None} for q in ("porosity", "global_porosity"))
+            sci = slow.get(g, {}).get(c, {}).get("porosity", {}).get("ci95", math.nan)
+            big = max((abs(v["mean_change"]) for v in from_slow.values()), default=math.nan)
+            entry.update(change_from_slow_rate=from_slow,
+                         global_change_from_slow_rate=global_from_slow,
+                         seeds_ci95_at_slow_rate=sci,
+                         converged_at_slow_rate=bool(complete and sci == sci and big <= sci))
         ladder[name] = entry
     failed = {k: r["error"] for k, r in data["records"].items() if r.get("status") != "ok"}
-    res = trends(out, recs)
-    # each statement rests on runs at RATE: whether the ladder's points of its shapes show the
-    # porosity converged there (None: no ladder on them)
+    res = _with_ladder(trends(out, recs), ladder, "converged_within_ci")
+    slow_res = _with_ladder(trends(slow, slow_recs), ladder, "converged_at_slow_rate")
+    return {"by_gradation": out, "rate_ladder": ladder, "failed": failed, "trends": res,
+            "slow_protocol": {"servo_strain_rate_per_s": SLOW_RATE,
+                              "approach_strain_rate_per_s": RATE,
+                              "approach_solid_fraction": SLOW_APPROACH,
+                              "by_gradation": slow, "trends": slow_res}}
+
+
+def _with_ladder(res: dict, ladder: dict, converged: str) -> dict:
+    """Each statement with whether the ladder's points of its shapes show the porosity
+    converged at its protocol's rate (``converged``: the ladder entry's flag; None: no ladder
+    point of its shapes has one)."""
     shapes = {"porosity_rises_with_SAR": ("SAR",), "porosity_vs_PGF": ("PGF",),
               "spheres_vs_ellipsoids": ("sphere", "SAR")}
     for t in res.values():
         for what, v in t.items():
-            on = {n: e["converged_within_ci"] for n, e in ladder.items()
-                  if n.split()[1].startswith(shapes[what])}
+            on = {n: e[converged] for n, e in ladder.items()
+                  if n.split()[1].startswith(shapes[what]) and converged in e}
             v["ladder_converged_at_rate"] = all(on.values()) if on else None
             v["ladder_points"] = on
-    return {"by_gradation": out, "rate_ladder": ladder, "failed": failed, "trends": res}
+    return res
 
 
 REPRODUCED, NOT_RESOLVED, CONTRADICTED = "reproduced", "not resolved", "contradicted"
@@ -604,6 +655,17 @@ def plot(summary: dict, path: Path) -> None:
             a2.errorbar([9.0 + off * 2], [q["mean"]], yerr=[0 if q["n"] < 2 else q["ci95"]],
                         fmt="s", capsize=3, color=f"C{i}", mfc="white",
                         label=f"{g} disks (at PGF 9)")
+    for g, cases in summary["slow_protocol"]["by_gradation"].items():  # dashed, open markers
+        i = GRADATIONS.index(g)
+        xs = [x for x in SARS if f"SAR {x:g}" in cases]
+        m = [cases[f"SAR {x:g}"]["porosity"] for x in xs]
+        if "sphere" in cases:
+            xs, m = [1.0, *xs], [cases["sphere"]["porosity"], *m]
+        if xs:
+            a1.errorbar(np.array(xs) + 0.1, [q["mean"] for q in m],
+                        yerr=[0 if q["n"] < 2 else q["ci95"] for q in m], fmt="D--",
+                        mfc="white", capsize=3, color=f"C{i}",
+                        label=f"{g} at {SLOW_RATE:g} /s (approach; sphere at SAR 1)")
     a1.set_xlabel("SAR")
     a1.set_ylabel("porosity (measurement region)")
     a1.set_title("triaxial, 3D, 10 MPa, 100 x 200 mm (mean +- 95 % CI)")
@@ -656,17 +718,43 @@ def cmd_plan(args: argparse.Namespace) -> None:
                "shared machine; docs/packing.md)" if kd in from_wall else ""))
 
 
-def markdown(summary: dict, cur: list[dict]) -> str:
-    """The tables of docs/packing.md: porosity per case and gradation, cost per kind."""
+def _porosity_rows(by_g: dict) -> list[str]:
     rows = ["| gradation | case | n | porosity (region) | global | Z | I (loaded max) |",
             "|---|---|---|---|---|---|---|"]
-    for g, cases in summary["by_gradation"].items():
+    for g, cases in by_g.items():
         for c, v in cases.items():
             p, gl = v["porosity"], v["global_porosity"]
             ci = "" if p["n"] < 2 else f" +- {p['ci95']:.4f}"
             rows.append(f"| {g} | {c} | {p['n']} | {p['mean']:.4f}{ci} | {gl['mean']:.4f} | "
                         f"{v['coordination_number']['mean']:.2f} | "
                         f"{v['inertial_number_loaded_max']['mean']:.2g} |")
+    return rows
+
+
+def _verdict_rows(trends_: dict, rate: str) -> list[str]:
+    verdicts = [f"| gradation | statement | verdict at {rate} | numbers | converged at {rate} "
+                "(ladder) |", "|---|---|---|---|---|"]
+    for g, t in trends_.items():
+        for what, v in t.items():
+            if what == "porosity_rises_with_SAR":
+                f = v["fit_over_runs"]
+                nums = (f"slope {f['slope']:+.4f} +- {f['ci95']:.4f} per unit SAR over "
+                        f"{f['runs']} runs (p {f['p']:.2g})")
+            elif what == "porosity_vs_PGF":
+                nums = (f"ANOVA p {v['anova_p']:.2g}; means " +
+                        ", ".join(f"{m:.4f}" for m in v["means"]) + " (PGF 4-8)")
+            else:
+                nums = "; ".join(f"SAR {k}: {q['difference']:+.4f} (Holm p {q['p_holm']:.2g})"
+                                 for k, q in v["ellipsoid_minus_sphere"].items())
+            conv = {True: "yes", False: "no", None: "no ladder"}[v["ladder_converged_at_rate"]]
+            verdicts.append(f"| {g} | {what} | {v['verdict']} | {nums} | {conv} |")
+    return verdicts
+
+
+def markdown(summary: dict, cur: list[dict]) -> str:
+    """The tables of docs/packing.md: porosity per case and gradation, cost per kind, the
+    ladder, the verdicts; then the slow protocol's porosity and verdicts."""
+    rows = _porosity_rows(summary["by_gradation"])
     cost = ["| kind (first record) | bodies | atoms | steps | simulated s | CPU s | wall s |",
             "|---|---|---|---|---|---|---|"]
     seen = set()
@@ -698,23 +786,19 @@ def markdown(summary: dict, cur: list[dict]) -> str:
             for q, ch in by_q.items():
                 lad.append(f"| {name}, minus plain | {len(ch['changes'])} | {rate} | {q}: "
                            f"{change(ch)} | | | | |")
-    verdicts = ["| gradation | statement | verdict at 10 /s | numbers | converged at 10 /s "
-                "(ladder) |", "|---|---|---|---|---|"]
-    for g, t in summary["trends"].items():
-        for what, v in t.items():
-            if what == "porosity_rises_with_SAR":
-                f = v["fit_over_runs"]
-                nums = (f"slope {f['slope']:+.4f} +- {f['ci95']:.4f} per unit SAR over "
-                        f"{f['runs']} runs (p {f['p']:.2g})")
-            elif what == "porosity_vs_PGF":
-                nums = (f"ANOVA p {v['anova_p']:.2g}; means " +
-                        ", ".join(f"{m:.4f}" for m in v["means"]) + " (PGF 4-8)")
-            else:
-                nums = "; ".join(f"SAR {k}: {q['difference']:+.4f} (Holm p {q['p_holm']:.2g})"
-                                 for k, q in v["ellipsoid_minus_sphere"].items())
-            conv = {True: "yes", False: "no", None: "no ladder"}[v["ladder_converged_at_rate"]]
-            verdicts.append(f"| {g} | {what} | {v['verdict']} | {nums} | {conv} |")
-    return "\n\n".join("\n".join(t) for t in (rows, cost, lad, verdicts)) + "\n"
+        for rate, ch in v.get("change_from_slow_rate", {}).items():
+            gl = v["global_change_from_slow_rate"].get(rate)
+            lad.append(f"| {name}, minus {SLOW_RATE:g} /s | {len(ch['changes'])} | {rate} | "
+                       f"porosity: {change(ch)}; global: {change(gl)} (slow protocol's CI "
+                       f"{v['seeds_ci95_at_slow_rate']:.4f}) | | | | |")
+    verdicts = _verdict_rows(summary["trends"], f"{RATE:g} /s")
+    slow = summary["slow_protocol"]
+    label = (f"{SLOW_RATE:g} /s, approach {RATE:g} /s to {SLOW_APPROACH:g}")
+    tables = [rows, cost, lad, verdicts]
+    if slow["by_gradation"]:
+        tables += [[f"Slow protocol ({label}):"], _porosity_rows(slow["by_gradation"]),
+                   _verdict_rows(slow["trends"], f"{SLOW_RATE:g} /s")]
+    return "\n\n".join("\n".join(t) for t in tables) + "\n"
 
 
 def cmd_summarize(args: argparse.Namespace) -> None:
