@@ -1,0 +1,117 @@
+"""The method-size packing study's bookkeeping and rules (bench/packing_method.py), on made-up
+records: the job list, the rate ladder's paired changes and its convergence rule at 10 /s and
+at the slow protocol's rate, and the statements' verdicts. No engine: the records are built
+here with known porosities, so every number below is computed by hand."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "bench"
+
+
+@pytest.fixture(scope="module")
+def pm():
+    sys.path.insert(0, str(BENCH))
+    spec = importlib.util.spec_from_file_location("packing_method", BENCH / "packing_method.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    yield mod
+    sys.path.remove(str(BENCH))
+
+
+def _rec(pm, case, seed, rate, porosity, approach=None, gradation="AC-20", glob=None):
+    scene = "biaxial" if case == "disk" or case.startswith("PGF") else "triaxial"
+    return {"scene": scene, "case": case, "gradation": gradation, "seed": seed,
+            "servo_strain_rate_per_s": rate, "approach_solid_fraction": approach,
+            "status": "ok", "kind": pm.kind(scene, case), "porosity": porosity,
+            "global_porosity": porosity + 0.05 if glob is None else glob,
+            "coordination_number": 4.0, "inertial_number_loaded_max": 3e-4 * rate,
+            "wall_s": 100.0, "steps": int(1e5 / rate), "n_bodies": 800, "n_spheres": 6400,
+            "simulated_time_s": 0.04 * 10 / rate, "equilibrated": True}
+
+
+def test_jobs_are_unique_and_the_slow_protocol_comes_before_the_other_gradations(pm):
+    jobs = pm.jobs()
+    keys = [pm.key(*j) for j in jobs]
+    assert len(keys) == len(set(keys))
+    slow = [i for i, j in enumerate(jobs) if (j[4], j[5]) == (pm.SLOW_RATE, pm.SLOW_APPROACH)]
+    # five seeds of spheres and every SAR at AC-20; seed by seed (a whole curve per seed)
+    assert len(slow) == len(pm.SEEDS) * len(pm.SLOW_CASES)
+    assert [jobs[i][3] for i in slow] == sorted(jobs[i][3] for i in slow)
+    later = [i for i, j in enumerate(jobs) if j[1].startswith("SAR") and j[2] != "AC-20"
+             and j[4] == pm.RATE]
+    assert max(slow) < min(later)
+    # the SAR 3.5 ladder's 1 /s run (approach to 0.3) is the slow grid's seed 1: one job
+    assert keys.count(pm.key("triaxial", "SAR 3.5", "AC-20", 1, 1.0, 0.3)) == 1
+    # the 0.3 /s rung only on SAR 1.5 with its ladder's approach
+    assert {(j[1], j[5]) for j in jobs if j[4] == 0.3} == {("SAR 1.5", pm.APPROACH["SAR 1.5"])}
+    p = pm.job_params("SAR 1.5", "AC-20", 1, 0.3, 0.4)
+    assert p["max_time_s"] == pytest.approx(pm.MAX_TIME_S * pm.RATE / 0.3)
+    assert p["approach_strain_rate_per_s"] == pm.RATE and p["approach_solid_fraction"] == 0.4
+
+
+def test_ladder_pairs_by_seed_and_judges_convergence_at_each_protocol_rate(pm):
+    ap = pm.APPROACH["SAR 1.5"]
+    recs = []
+    at10 = {1: 0.36, 2: 0.37, 3: 0.35, 4: 0.365, 5: 0.355}
+    for s, v in at10.items():
+        recs.append(_rec(pm, "SAR 1.5", s, 10.0, v))
+    # 1 /s with the ladder's approach: 0.02 below each seed; 0.3 /s: a further 0.001
+    for s in (1, 2, 3):
+        recs.append(_rec(pm, "SAR 1.5", s, 1.0, at10[s] - 0.02, ap))
+        recs.append(_rec(pm, "SAR 1.5", s, 0.3, at10[s] - 0.021, ap))
+    # the slow protocol's five seeds of SAR 1.5, spread 0.30-0.34
+    for s, v in {1: 0.30, 2: 0.31, 3: 0.32, 4: 0.33, 5: 0.34}.items():
+        recs.append(_rec(pm, "SAR 1.5", s, pm.SLOW_RATE, v, pm.SLOW_APPROACH))
+    summary = pm.summarize({"records": {}}, recs)
+    e = summary["rate_ladder"][f"triaxial SAR 1.5 AC-20 (approach 10 /s to {ap:g})"]
+    assert e["seeds"] == [1, 2, 3] and e["complete"]
+    assert e["change_from_rate_used"]["1"]["changes"] == pytest.approx([-0.02] * 3)
+    assert e["change_from_rate_used"]["0.3"]["mean_change"] == pytest.approx(-0.021)
+    # 0.021 is far beyond the five seeds' CI at 10 /s (2.776 x 0.0079 / sqrt 5 = 0.0098)
+    assert e["seeds_ci95_at_rate"] == pytest.approx(2.776 * 0.0079057 / 5**0.5, rel=1e-4)
+    assert not e["converged_within_ci"]
+    # from 1 /s to 0.3 /s: -0.001, within the slow protocol's CI (2.776 x 0.0158 / sqrt 5)
+    assert e["change_from_slow_rate"]["0.3"]["mean_change"] == pytest.approx(-0.001)
+    assert e["seeds_ci95_at_slow_rate"] == pytest.approx(2.776 * 0.0158114 / 5**0.5, rel=1e-4)
+    assert e["converged_at_slow_rate"]
+    slow = summary["slow_protocol"]["by_gradation"]["AC-20"]["SAR 1.5"]["porosity"]
+    assert slow["mean"] == pytest.approx(0.32) and slow["n"] == 5
+    # the 10 /s table keeps the plain runs only
+    assert summary["by_gradation"]["AC-20"]["SAR 1.5"]["porosity"]["n"] == 5
+    # a rung of 0.3 /s that moves by more than the slow CI is not converged
+    for r in recs:
+        if r["servo_strain_rate_per_s"] == 0.3:
+            r["porosity"] -= 0.03
+    e = pm.summarize({"records": {}}, recs)["rate_ladder"][
+        f"triaxial SAR 1.5 AC-20 (approach 10 /s to {ap:g})"]
+    assert e["change_from_slow_rate"]["0.3"]["mean_change"] == pytest.approx(-0.031)
+    assert not e["converged_at_slow_rate"]
+
+
+def test_statements_at_the_slow_protocol_get_their_own_verdicts(pm):
+    recs = []
+    for s in pm.SEEDS:
+        jitter = 0.002 * (s - 3)
+        recs.append(_rec(pm, "sphere", s, pm.SLOW_RATE, 0.33 + jitter, pm.SLOW_APPROACH))
+        for x in pm.SARS:  # rising by 0.03 per unit SAR at the slow protocol
+            recs.append(_rec(pm, f"SAR {x:g}", s, pm.SLOW_RATE, 0.30 + 0.03 * x + jitter,
+                             pm.SLOW_APPROACH))
+            recs.append(_rec(pm, f"SAR {x:g}", s, pm.RATE, 0.40 + jitter))  # flat at 10 /s
+    summary = pm.summarize({"records": {}}, recs)
+    slow = summary["slow_protocol"]["trends"]["AC-20"]
+    assert slow["porosity_rises_with_SAR"]["verdict"] == pm.REPRODUCED
+    assert slow["porosity_rises_with_SAR"]["fit_over_runs"]["slope"] == pytest.approx(0.03)
+    assert slow["spheres_vs_ellipsoids"]["verdict"] == pm.REPRODUCED
+    assert slow["porosity_rises_with_SAR"]["ladder_converged_at_rate"] is None  # no ladder
+    fast = summary["trends"]["AC-20"]["porosity_rises_with_SAR"]
+    assert fast["verdict"] == pm.NOT_RESOLVED and fast["fit_over_runs"]["slope"] == \
+        pytest.approx(0.0, abs=1e-12)
+    table = pm.markdown(summary, recs)
+    assert "Slow protocol (1 /s, approach 10 /s to 0.3):" in table
+    assert "| AC-20 | porosity_rises_with_SAR | reproduced | slope +0.0300" in table
