@@ -788,12 +788,13 @@ def markdown(summary: dict, cur: list[dict]) -> str:
                            f"{change(ch)} | | | | |")
         for rate, ch in v.get("change_from_slow_rate", {}).items():
             gl = v["global_change_from_slow_rate"].get(rate)
+            sci = v["seeds_ci95_at_slow_rate"]
             lad.append(f"| {name}, minus {SLOW_RATE:g} /s | {len(ch['changes'])} | {rate} | "
-                       f"porosity: {change(ch)}; global: {change(gl)} (slow protocol's CI "
-                       f"{v['seeds_ci95_at_slow_rate']:.4f}) | | | | |")
+                       f"porosity: {change(ch)}; global: {change(gl)} (slow protocol's CI: "
+                       f"{'under two seeds' if sci != sci else f'{sci:.4f}'}) | | | | |")
     verdicts = _verdict_rows(summary["trends"], f"{RATE:g} /s")
     slow = summary["slow_protocol"]
-    label = (f"{SLOW_RATE:g} /s, approach {RATE:g} /s to {SLOW_APPROACH:g}")
+    label = f"{SLOW_RATE:g} /s, approach {RATE:g} /s to {SLOW_APPROACH:g}"
     tables = [rows, cost, lad, verdicts]
     if slow["by_gradation"]:
         tables += [[f"Slow protocol ({label}):"], _porosity_rows(slow["by_gradation"]),
