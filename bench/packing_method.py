@@ -1,7 +1,7 @@
 """The method's packing study at the method's size (issue 20, docs/packing.md "The study at
 the method's size"): triaxial (3D: spheres, SAR 1.5-3.5 ellipsoid clumps) and biaxial (2D:
 disks, PGF 4-8 polygon clumps) at 10 MPa, initial specimen 100 x 200 mm, AC-16/20/25, five
-seeds per point, and a rate ladder (servo strain rate 10, 3, 1 /s) on four points, all AC-20:
+seeds per point, and a rate ladder (servo strain rate 10, 3, 1, 0.3 /s) on four points, AC-20:
 3D spheres (seed 1), 2D PGF 6 polygon clumps (seeds 1-3), 3D SAR 1.5 ellipsoid clumps (seeds
 1-3; at 1 /s also with the scenes' approach stage) and SAR 3.5 (seeds 1-3 at 3 /s, seed 1 at
 1 /s with the approach stage; SAR 1.5 also at 0.3 /s): ``LADDER_RUNS``. The ladder shows the
