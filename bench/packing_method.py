@@ -272,20 +272,22 @@ def run_one(*job: Any) -> dict:
 
 def _cost_basis(data: dict, job: tuple) -> tuple[list[dict], float]:
     """The finished records a job's cost is measured on, and the factor on their mean: its
-    case's at its rate (factor 1), else its kind's at its rate scaled by the case's cost over
-    the kind's at the study's rate (a SAR 3.5 run at 1 /s from SAR 1.5's: about 3 times its
-    cost), else its kind's at its rate; none: the cost is unknown."""
+    case's at its rate and approach (factor 1), else its kind's there scaled by the case's
+    cost over the kind's at the study's rate (a SAR 3.5 run at 1 /s from SAR 1.5's: about 3
+    times its cost), else its kind's there; none: the cost is unknown."""
     recs = [r for r in data["records"].values() if r.get("status") == "ok"]
 
-    def mean(sel: list[dict]) -> float:
-        return float(np.mean([r.get("cpu_s", r["wall_s"]) for r in sel]))
+    def mean(sel: list[dict]) -> float:  # CPU times where any were recorded: a wall time
+        timed = [r for r in sel if "cpu_s" in r] or sel  # on the shared machine was up to 10x
+        return float(np.mean([r.get("cpu_s", r["wall_s"]) for r in timed]))
 
     at_rate = [r for r in recs if r["servo_strain_rate_per_s"] == job[4]]
     same = [r for r in at_rate if r["scene"] == job[0] and r["case"] == job[1]
             and r.get("approach_solid_fraction") == job[5]]
     if same:
         return same, 1.0
-    kinds = [r for r in at_rate if r["kind"] == kind(job[0], job[1])]
+    kinds = [r for r in at_rate if r["kind"] == kind(job[0], job[1])
+             and r.get("approach_solid_fraction") == job[5]]  # the same protocol's runs
     at_used = [r for r in recs if r["servo_strain_rate_per_s"] == RATE]
     case_used = [r for r in at_used if r["scene"] == job[0] and r["case"] == job[1]]
     kind_used = [r for r in at_used if r["kind"] == kind(job[0], job[1])

@@ -115,3 +115,27 @@ def test_statements_at_the_slow_protocol_get_their_own_verdicts(pm):
     table = pm.markdown(summary, recs)
     assert "Slow protocol (1 /s, approach 10 /s to 0.3):" in table
     assert "| AC-20 | porosity_rises_with_SAR | reproduced | slope +0.0300" in table
+
+
+def test_cost_of_a_case_not_yet_run_scales_its_protocols_runs_by_cpu_time(pm):
+    def rec(case, rate, approach, cpu=None, wall=100.0):
+        r = _rec(pm, case, 1, rate, 0.35, approach)
+        r["wall_s"] = wall
+        if cpu is not None:
+            r["cpu_s"] = cpu
+        return r
+
+    recs = [rec("SAR 1.5", 10.0, None, cpu=100.0), rec("SAR 3.5", 10.0, None, cpu=300.0),
+            # a run without a CPU time, on a loaded machine: 10x its cost, left out of the mean
+            rec("SAR 2.5", 10.0, None, cpu=None, wall=2000.0),
+            rec("SAR 2.5", 10.0, None, cpu=200.0, wall=210.0),
+            rec("SAR 1.5", 1.0, pm.SLOW_APPROACH, cpu=1200.0),
+            rec("SAR 3.5", 1.0, pm.SLOW_APPROACH, cpu=2000.0),
+            rec("SAR 1.5", 1.0, None, cpu=9000.0)]  # another protocol at the same rate
+    data = {"records": {str(i): r for i, r in enumerate(recs)}}
+    job = ("triaxial", "SAR 2.5", "AC-20", 2, 1.0, pm.SLOW_APPROACH)
+    # (1200 + 2000) / 2 x 200 / ((100 + 300) / 2)
+    assert pm.cost_s(data, job) == pytest.approx(1600.0)
+    assert pm.cost_s(data, ("triaxial", "SAR 1.5", "AC-20", 2, 1.0, pm.SLOW_APPROACH)) == 1200.0
+    # no run of the kind under that protocol: unknown, not the other protocol's cost
+    assert pm.cost_s(data, ("triaxial", "SAR 2.5", "AC-20", 2, 1.0, 0.4)) is None
