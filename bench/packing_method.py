@@ -270,17 +270,23 @@ def run_one(*job: Any) -> dict:
                            time.perf_counter() - t0)
 
 
+def _mean_cost(sel: list[dict], *, wall: bool = False) -> float:
+    """Mean cost (s) of finished records: their CPU times where any were recorded (a wall
+    time on the shared machine was up to 10 times the CPU time), else their wall times; with
+    ``wall``, their wall times."""
+    if wall:
+        return float(np.mean([r["wall_s"] for r in sel]))
+    timed = [r for r in sel if "cpu_s" in r] or sel
+    return float(np.mean([r.get("cpu_s", r["wall_s"]) for r in timed]))
+
+
 def _cost_basis(data: dict, job: tuple) -> tuple[list[dict], float]:
     """The finished records a job's cost is measured on, and the factor on their mean: its
     case's at its rate and approach (factor 1), else its kind's there scaled by the case's
     cost over the kind's at the study's rate (a SAR 3.5 run at 1 /s from SAR 1.5's: about 3
     times its cost), else its kind's there; none: the cost is unknown."""
     recs = [r for r in data["records"].values() if r.get("status") == "ok"]
-
-    def mean(sel: list[dict]) -> float:  # CPU times where any were recorded: a wall time
-        timed = [r for r in sel if "cpu_s" in r] or sel  # on the shared machine was up to 10x
-        return float(np.mean([r.get("cpu_s", r["wall_s"]) for r in timed]))
-
+    mean = _mean_cost
     at_rate = [r for r in recs if r["servo_strain_rate_per_s"] == job[4]]
     same = [r for r in at_rate if r["scene"] == job[0] and r["case"] == job[1]
             and r.get("approach_solid_fraction") == job[5]]
@@ -298,20 +304,20 @@ def _cost_basis(data: dict, job: tuple) -> tuple[list[dict], float]:
 
 
 def cost_s(data: dict, job: tuple, *, wall: bool = False) -> float | None:
-    """Measured cost (s) of a job: the mean CPU time (wall time for records without it) of
-    :func:`_cost_basis`, times its factor; with ``wall``, the mean wall time (what a deadline
+    """Measured cost (s) of a job: :func:`_mean_cost` of :func:`_cost_basis`, times its
+    factor (the same mean as the factor's); with ``wall``, the mean wall time (what a deadline
     needs on a shared machine)."""
     same, factor = _cost_basis(data, job)
     if not same:
         return None
-    return factor * float(np.mean([r["wall_s"] if wall else r.get("cpu_s", r["wall_s"])
-                                   for r in same]))
+    return factor * _mean_cost(same, wall=wall)
 
 
 def cost_from_wall(data: dict, job: tuple) -> bool:
     """Whether :func:`cost_s` of a job rests on a wall time (runs that recorded no CPU time:
-    on a shared machine an upper bound, up to 10x the CPU time)."""
-    return any("cpu_s" not in r for r in _cost_basis(data, job)[0])
+    on a shared machine an upper bound, up to 10x the CPU time): none of its basis has one."""
+    basis = _cost_basis(data, job)[0]
+    return bool(basis) and not any("cpu_s" in r for r in basis)
 
 
 def _recorded(data: dict, job: tuple, steps: dict, retry_failed: bool) -> bool:

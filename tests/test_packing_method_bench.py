@@ -139,3 +139,13 @@ def test_cost_of_a_case_not_yet_run_scales_its_protocols_runs_by_cpu_time(pm):
     assert pm.cost_s(data, ("triaxial", "SAR 1.5", "AC-20", 2, 1.0, pm.SLOW_APPROACH)) == 1200.0
     # no run of the kind under that protocol: unknown, not the other protocol's cost
     assert pm.cost_s(data, ("triaxial", "SAR 2.5", "AC-20", 2, 1.0, 0.4)) is None
+    # a case already run: the same mean as the factor's, the loaded wall time left out ...
+    at_used = ("triaxial", "SAR 2.5", "AC-20", 2, 10.0, None)
+    assert pm.cost_s(data, at_used) == pytest.approx(200.0)
+    assert not pm.cost_from_wall(data, at_used)
+    # ... but a deadline needs the wall times of all of them
+    assert pm.cost_s(data, at_used, wall=True) == pytest.approx((2000.0 + 210.0) / 2)
+    # a basis with no CPU time at all rests on wall times
+    walled = {"records": {"w": rec("SAR 2", 10.0, None, cpu=None, wall=500.0)}}
+    job2 = ("triaxial", "SAR 2", "AC-20", 2, 10.0, None)
+    assert pm.cost_s(walled, job2) == 500.0 and pm.cost_from_wall(walled, job2)
