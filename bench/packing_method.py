@@ -286,7 +286,6 @@ def _cost_basis(data: dict, job: tuple) -> tuple[list[dict], float]:
     cost over the kind's at the study's rate (a SAR 3.5 run at 1 /s from SAR 1.5's: about 3
     times its cost), else its kind's there; none: the cost is unknown."""
     recs = [r for r in data["records"].values() if r.get("status") == "ok"]
-    mean = _mean_cost
     at_rate = [r for r in recs if r["servo_strain_rate_per_s"] == job[4]]
     same = [r for r in at_rate if r["scene"] == job[0] and r["case"] == job[1]
             and r.get("approach_solid_fraction") == job[5]]
@@ -299,7 +298,7 @@ def _cost_basis(data: dict, job: tuple) -> tuple[list[dict], float]:
     kind_used = [r for r in at_used if r["kind"] == kind(job[0], job[1])
                  and r["case"] in {q["case"] for q in kinds}]
     if kinds and case_used and kind_used:
-        return kinds, mean(case_used) / mean(kind_used)
+        return kinds, _mean_cost(case_used) / _mean_cost(kind_used)
     return kinds, 1.0
 
 
