@@ -798,7 +798,7 @@ def markdown(summary: dict, cur: list[dict]) -> str:
             sci = v["seeds_ci95_at_slow_rate"]
             lad.append(f"| {name}, minus {SLOW_RATE:g} /s | {len(ch['changes'])} | {rate} | "
                        f"porosity: {change(ch)}; global: {change(gl)} (slow protocol's CI: "
-                       f"{'under two seeds' if sci != sci else f'{sci:.4f}'}) | | | | |")
+                       f"{'under two seeds' if math.isnan(sci) else f'{sci:.4f}'}) | | | | |")
     verdicts = _verdict_rows(summary["trends"], f"{RATE:g} /s")
     slow = summary["slow_protocol"]
     label = f"{SLOW_RATE:g} /s, approach {RATE:g} /s to {SLOW_APPROACH:g}"
