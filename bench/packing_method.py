@@ -26,7 +26,8 @@ over). After each finished run it writes the run's record into ``bench/packing_m
 (under a lock, atomically, keeping the other lane's records) and, with ``--commit``, commits
 that file alone. A rerun skips every recorded job (``--retry-failed`` reruns the failed ones),
 so an interrupted study carries on where it stopped. ``--deadline HH:MM`` (local time) starts
-no job whose measured wall time (same case, else same kind) would end after it. Run folders go
+no job whose wall time would end after it: its measured wall time (same case, else same kind),
+or its sphere-steps at the pace of the last runs finished, whichever is slower. Run folders go
 under ``runs/packing_method/`` (not committed); ``touch runs/packing_method/STOP`` ends every
 lane after its current job (a STOP older than a lane's start is ignored, so it needs no
 cleaning up).
@@ -59,6 +60,10 @@ SUMMARY = HERE / "packing_method_summary.json"
 RUNS = Path("runs/packing_method")
 CLAIMS = RUNS / "claims"    # one file per job a lane is running (bench/common.claim)
 STOP = RUNS / "STOP"  # `touch` it: every lane ends after its current job
+# the deadline's pace: sphere-steps per wall second of the last PACE_RUNS runs finished within
+# PACE_WINDOW_S (on the shared machine the pace of one case's runs varied 2.3-fold)
+PACE_RUNS = 2
+PACE_WINDOW_S = 6 * 3600.0
 GRADATIONS = ("AC-16", "AC-20", "AC-25")
 SARS = (1.5, 2.0, 2.5, 3.0, 3.5)
 PGFS = (4, 5, 6, 7, 8)
@@ -248,6 +253,7 @@ def finished_record(rec: dict, res: Any, cpu_s: float, wall_s: float) -> dict:
                **{k: v[k] for k in VALUES if k in v and k != "global_porosity"})
     rec["simulated_time_s"] = rec["steps"] * rec["timestep_s"]
     rec["atom_steps_per_s"] = rec["n_spheres"] * rec["steps"] / rec["lammps_s"]
+    rec["finished_unix_s"] = time.time()  # when: the deadline follows the recent runs' pace
     return rec
 
 
@@ -319,6 +325,36 @@ def cost_from_wall(data: dict, job: tuple) -> bool:
     return bool(basis) and not any("cpu_s" in r for r in basis)
 
 
+def recent_pace(data: dict, now: float) -> float | None:
+    """Sphere-steps per wall second of the last :data:`PACE_RUNS` finished runs that ended
+    within :data:`PACE_WINDOW_S` before ``now`` (their totals' ratio, so a long run weighs
+    more than a short one); None when none did."""
+    recent = sorted((r for r in data["records"].values() if r.get("status") == "ok"
+                     and now - r.get("finished_unix_s", -math.inf) <= PACE_WINDOW_S),
+                    key=lambda r: r["finished_unix_s"])[-PACE_RUNS:]
+    if not recent:
+        return None
+    return (sum(r["n_spheres"] * r["steps"] for r in recent)
+            / sum(r["wall_s"] for r in recent))
+
+
+def deadline_wall_s(data: dict, job: tuple, now: float) -> tuple[float, float | None] | None:
+    """The wall time (s) a deadline reckons for a job, and the recent pace it used (None:
+    none): the slower of its measured wall time (:func:`cost_s` with ``wall``) and its basis's
+    mean sphere-steps (times the case factor) at :func:`recent_pace`. A run measured when the
+    machine was fast is not taken at that pace when it is slow now. None: the cost is
+    unknown."""
+    basis, factor = _cost_basis(data, job)
+    if not basis:
+        return None
+    measured = factor * _mean_cost(basis, wall=True)
+    pace = recent_pace(data, now)
+    if pace is None:
+        return measured, None
+    work = factor * float(np.mean([r["n_spheres"] * r["steps"] for r in basis]))
+    return max(measured, work / pace), pace
+
+
 def _recorded(data: dict, job: tuple, steps: dict, retry_failed: bool) -> bool:
     """Whether a job's record stands: made with today's parameters and step, and finished
     (or failed, unless failed runs are retried)."""
@@ -366,11 +402,14 @@ def cmd_run(args: argparse.Namespace) -> None:
             if _recorded(data, job, steps, args.retry_failed):
                 continue
             est = cost_s(data, job)
-            est_wall = cost_s(data, job, wall=True)
-            if deadline is not None and est_wall is not None and (time.time() + 1.1 * est_wall
-                                                                  > deadline):
-                logging.warning("skip %s: its measured wall time %.0f s would end after the "
-                                "deadline", k, est_wall)
+            reckoned = deadline_wall_s(data, job, time.time())
+            if deadline is not None and reckoned is not None and (
+                    time.time() + 1.1 * reckoned[0] > deadline):
+                pace = reckoned[1]
+                logging.warning("skip %s: its wall time %.0f s (%s) would end after the "
+                                "deadline", k, reckoned[0], "measured" if pace is None else
+                                f"at the recent pace of {pace / 1e6:.2f} M sphere-steps/s "
+                                "or as measured, the slower")
                 continue
             logging.warning("lane %s: run %s (measured cost of its kind: %s s)", args.lane, k,
                             "unknown" if est is None else f"{est:.0f}")

@@ -149,3 +149,35 @@ def test_cost_of_a_case_not_yet_run_scales_its_protocols_runs_by_cpu_time(pm):
     walled = {"records": {"w": rec("SAR 2", 10.0, None, cpu=None, wall=500.0)}}
     job2 = ("triaxial", "SAR 2", "AC-20", 2, 10.0, None)
     assert pm.cost_s(walled, job2) == 500.0 and pm.cost_from_wall(walled, job2)
+
+
+def test_deadline_takes_a_job_at_the_recent_pace_when_that_is_slower_than_measured(pm):
+    now = 1e9
+    job = ("triaxial", "SAR 3.5", "AC-20", 2, pm.SLOW_RATE, pm.SLOW_APPROACH)
+
+    def rec(case, seed, wall, ago=None):
+        r = _rec(pm, case, seed, pm.SLOW_RATE, 0.35, pm.SLOW_APPROACH)
+        r["wall_s"] = wall  # 6400 spheres x 100,000 steps = 6.4e8 sphere-steps
+        if ago is not None:
+            r["finished_unix_s"] = now - ago
+        return r
+
+    data = {"records": {"a": rec("SAR 3.5", 1, 1000.0)}}
+    # no run has finished lately: the measured wall time, no pace
+    assert pm.recent_pace(data, now) is None
+    assert pm.deadline_wall_s(data, job, now) == (1000.0, None)
+    # the two runs finished last (3,000 s and 1,000 s: 1.28e9 sphere-steps in 4,000 s) set the
+    # pace; one finished before them and one 7 h ago (both fast) do not count
+    data["records"].update(b=rec("SAR 1.5", 1, 100.0, ago=300.0),
+                           c=rec("SAR 1.5", 2, 3000.0, ago=200.0),
+                           d=rec("SAR 1.5", 3, 1000.0, ago=100.0),
+                           e=rec("SAR 2", 1, 10.0, ago=7 * 3600.0))
+    assert pm.recent_pace(data, now) == pytest.approx(1.28e9 / 4000.0)
+    # the SAR 3.5 run's 6.4e8 sphere-steps at 3.2e5 /s: 2,000 s, slower than its 1,000 s
+    wall, pace = pm.deadline_wall_s(data, job, now)
+    assert wall == pytest.approx(2000.0) and pace == pytest.approx(3.2e5)
+    # a faster pace now does not shorten the measured wall time
+    data["records"]["c"]["wall_s"] = data["records"]["d"]["wall_s"] = 10.0
+    assert pm.deadline_wall_s(data, job, now)[0] == 1000.0
+    # a case never run: unknown
+    assert pm.deadline_wall_s(data, ("triaxial", "SAR 2.5", "AC-20", 2, 0.3, 0.3), now) is None
