@@ -25,9 +25,10 @@ takes the next job that has no record and no other lane's claim
 over). After each finished run it writes the run's record into ``bench/packing_method.json``
 (under a lock, atomically, keeping the other lane's records) and, with ``--commit``, commits
 that file alone. A rerun skips every recorded job (``--retry-failed`` reruns the failed ones),
-so an interrupted study carries on where it stopped. ``--deadline HH:MM`` (local time) starts
-no job whose wall time would end after it: its measured wall time (same case, else same kind),
-or its sphere-steps at the pace of the last runs finished, whichever is slower. Run folders go
+so an interrupted study carries on where it stopped. ``--deadline HH:MM`` (local time; the next
+one, so an earlier hour is tomorrow's) starts no job whose wall time would end after it: its
+measured wall time (same case, else same kind), or its sphere-steps at the pace of the last runs
+finished, whichever is slower. Run folders go
 under ``runs/packing_method/`` (not committed); ``touch runs/packing_method/STOP`` ends every
 lane after its current job (a STOP older than a lane's start is ignored, so it needs no
 cleaning up).
@@ -376,13 +377,25 @@ def _record_lock() -> Iterator[None]:
             fcntl.flock(f, fcntl.LOCK_UN)
 
 
+def deadline_unix(hhmm: str, now: float) -> float:
+    """The next HH:MM (local time) after ``now``, as a Unix time: a deadline earlier in the day
+    than ``now`` is tomorrow's (a session that crosses midnight)."""
+    try:
+        hh, mm = (int(x) for x in hhmm.split(":"))
+    except ValueError:
+        raise SystemExit(f"--deadline {hhmm!r}: give HH:MM, e.g. 01:25") from None
+    if not (0 <= hh <= 23 and 0 <= mm <= 59):
+        raise SystemExit(f"--deadline {hhmm!r}: hours 00-23 and minutes 00-59")
+    t = time.localtime(now)
+    at = time.mktime((t.tm_year, t.tm_mon, t.tm_mday, hh, mm, 0, 0, 0, -1))
+    if at <= now:  # mktime normalises a day past the month's end
+        at = time.mktime((t.tm_year, t.tm_mon, t.tm_mday + 1, hh, mm, 0, 0, 0, -1))
+    return at
+
+
 def cmd_run(args: argparse.Namespace) -> None:
     started = time.time()
-    deadline = None
-    if args.deadline:
-        hh, mm = (int(x) for x in args.deadline.split(":"))
-        now = time.localtime()
-        deadline = time.mktime((now.tm_year, now.tm_mon, now.tm_mday, hh, mm, 0, 0, 0, -1))
+    deadline = deadline_unix(args.deadline, started) if args.deadline else None
     steps: dict[tuple[str, str], float] = {}  # the step the scene proposes now, per shape
     for job in jobs():
         if STOP.exists() and STOP.stat().st_mtime >= started:  # one made before it started

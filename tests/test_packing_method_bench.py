@@ -181,3 +181,16 @@ def test_deadline_takes_a_job_at_the_recent_pace_when_that_is_slower_than_measur
     assert pm.deadline_wall_s(data, job, now)[0] == 1000.0
     # a case never run: unknown
     assert pm.deadline_wall_s(data, ("triaxial", "SAR 2.5", "AC-20", 2, 0.3, 0.3), now) is None
+
+
+def test_a_deadline_earlier_in_the_day_than_now_is_tomorrows_and_a_bad_one_is_refused(pm):
+    import time
+    evening = time.mktime((2026, 12, 31, 22, 50, 0, 0, 0, -1))
+    later = pm.deadline_unix("23:30", evening)
+    assert later - evening == pytest.approx(40 * 60)
+    past_midnight = pm.deadline_unix("01:25", evening)  # the next 01:25: New Year's day
+    assert past_midnight - evening == pytest.approx((2 * 60 + 35) * 60, abs=3600)  # DST aside
+    assert time.localtime(past_midnight)[:5] == (2027, 1, 1, 1, 25)
+    for bad in ("25:00", "12:60", "noon", "1"):
+        with pytest.raises(SystemExit, match="--deadline"):
+            pm.deadline_unix(bad, evening)
