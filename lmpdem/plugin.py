@@ -1,4 +1,5 @@
-"""Build and locate lmpdem's LAMMPS plugin (bond style ``burgers``).
+"""Build and locate lmpdem's LAMMPS plugin (bond style ``burgers``, pair style
+``burgers/contact``, compute style ``wall/radial``).
 
 The plugin's C++ sources ship inside the package (``lmpdem.plugin_sources``, the repository's
 ``plugin/burgers/``). :func:`build` compiles them with ``g++`` against the headers the ``lammps``

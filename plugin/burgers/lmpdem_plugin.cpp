@@ -1,10 +1,12 @@
 /* lmpdem: LAMMPS plugin entry point registering bond style burgers, pair style
-   burgers/contact and their internal state fixes. Part of lmpdem, GPL-2.0-or-later.
+   burgers/contact, their internal state fixes and compute style wall/radial. Part of lmpdem,
+   GPL-2.0-or-later.
 
    The wheel does not ship LAMMPS's plugin header, so the registration record is declared
    here with the field order LAMMPS's plugin loader expects. */
 
 #include "bond_burgers.h"
+#include "compute_wall_radial.h"
 #include "fix_burgers_state.h"
 #include "fix_contact_state.h"
 #include "pair_burgers_contact.h"
@@ -39,6 +41,11 @@ static Bond *make_bond_burgers(LAMMPS *lmp)
 static Pair *make_pair_burgers_contact(LAMMPS *lmp)
 {
   return new PairBurgersContact(lmp);
+}
+
+static Compute *make_compute_wall_radial(LAMMPS *lmp, int narg, char **arg)
+{
+  return new ComputeWallRadial(lmp, narg, arg);
 }
 
 static Fix *make_fix_contact_state(LAMMPS *lmp, int narg, char **arg)
@@ -90,4 +97,11 @@ extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *l
   cfix.info = "lmpdem internal per-contact state store of pair style burgers/contact";
   cfix.creator.three_arg = reinterpret_cast<lmpdem_factory2 *>(&make_fix_contact_state);
   reg(&cfix, lmp);
+
+  lmpdem_plugin_record wall = fix;
+  wall.style = "compute";
+  wall.name = "wall/radial";
+  wall.info = "lmpdem radial force on a cylindrical wall from a wall fix's per-atom forces";
+  wall.creator.three_arg = reinterpret_cast<lmpdem_factory2 *>(&make_compute_wall_radial);
+  reg(&wall, lmp);
 }
