@@ -33,9 +33,12 @@ def test_golden_decks(scene, params, golden_name, golden):
     prep = get_scene(scene).prepare(params)
     golden(golden_name, prep.deck)
     assert "{" not in prep.deck and "}" not in prep.deck
-    # packing decks: no bonds, no plugin, no gravity; rigid only for clumps
-    for absent in ("bond_style", "plugin", "gravity", "burgers"):
+    # packing decks: no bonds, no Burger's styles, no gravity; rigid only for clumps; of the
+    # plugin only the triaxial side wall's compute wall/radial
+    for absent in ("bond_style", "gravity", "burgers"):
         assert absent not in prep.deck
+    assert ("compute         f_side all wall/radial side 0.0 0.0" in prep.deck) == (
+        scene == "triaxial")
     rigid = params.particle in ("ellipsoid", "polygon")
     assert ("fix             integrate all rigid/small" in prep.deck) == rigid
     assert ("bodies_rigid.txt" in prep.files) == rigid

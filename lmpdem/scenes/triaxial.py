@@ -114,11 +114,6 @@ class TriaxialScene(Scene):
             "box_zlo_m": -margin, "box_zhi_m": h0 + margin,
             "comm_cutoff_m": extent + 0.4 * r_max_sphere,
             "skin_m": 0.2 * r_max_sphere,
-            # the side wall's radial force sums the spheres this close to it: a contact needs
-            # the centre within one radius of the wall (the group and the force see the same
-            # step's positions and wall), 5 % over the largest against round-off. A sphere
-            # further in adds an exact zero, so the band sets the cost, never the sum
-            "near_wall_m": 1.05 * r_max_sphere,
             # the walls' power on the bodies: the side wall's inward force times its inward
             # speed, the top platen's z force times its z speed (the floor is fixed)
             "wall_power": "-c_f_side*v_vel_r+c_f_top*v_vel_z",
