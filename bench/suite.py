@@ -38,6 +38,8 @@ SUITE: dict[str, tuple[str, list[str], str]] = {
     "atomstep_scaling": ("atomstep_scaling.py", [], "atomstep_scaling.json"),
     "viscoelastic_ladder": ("viscoelastic_ladder.py", [], "viscoelastic_ladder.json"),
     "idt_ladder": ("idt_ladder.py", [], "idt_ladder.json"),
+    # the triaxial side wall's compute wall/radial against the variable it replaced (4 minutes)
+    "wall_radial": ("wall_radial.py", [], "wall_radial.json"),
     "mpi_comm": ("mpi_comm.py", ["--specimen", str(BENCH / "out" / "speedup" / "spec_drop_seed1"),
                                  "--work", str(BENCH / "out" / "mpi")], "mpi_comm.json"),
 }
@@ -77,6 +79,9 @@ def headline(name: str, rec: dict) -> str:
     if name == "idt_ladder":
         return (f"recommended rate_speedup {rec['recommended_rate_speedup']} against "
                 f"{rec['reference_rate_speedup']} (tolerance {rec['tolerance']:.0%})")
+    if name == "wall_radial":
+        return (f"compute wall/radial {rec['speedup']:.2f}x the variable on {rec['atoms']} "
+                f"spheres, final dumps {'identical' if rec['final_dump_identical'] else 'differ'}")
     if name == "scenes":
         return "; ".join(f"{k} {r['wall_s']:.0f} s, "
                          f"{r['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s"
