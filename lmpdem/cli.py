@@ -139,10 +139,11 @@ def build_parser() -> argparse.ArgumentParser:
     p_demo.add_argument("--stats", metavar="JSON",
                         help="shape statistics from `lmpdem shape analyze` (default: published)")
     p_demo.add_argument("--np", type=int, default=1, help="MPI ranks per run")
-    p_plug = sub.add_parser("plugin", help="build or locate the Burger's bond plugin",
-                            description="The Burger's bond plugin is built on first use into a "
-                                        "user cache folder; `lmpdem plugin build` does it ahead "
-                                        "(e.g. on a cluster's login node).")
+    p_plug = sub.add_parser("plugin", help="build or locate lmpdem's plugin",
+                            description="lmpdem's plugin (Burger's bond and contact, compute "
+                                        "wall/radial) is built on first use into a user cache "
+                                        "folder; `lmpdem plugin build` does it ahead (e.g. on a "
+                                        "cluster's login node).")
     p_plug.add_argument("action", choices=("build", "path"))
     p_plug.add_argument("--force", action="store_true", help="rebuild even if up to date")
     return ap

@@ -105,7 +105,7 @@ def launcher_command(name: str, np: int) -> list[str]:
 
 
 def _ensure_plugin() -> None:
-    """Build the Burger's bond plugin on first use; a failed build is remembered for the error a
+    """Build lmpdem's plugin on first use; a failed build is remembered for the error a
     deck that needs the plugin then gets (decks without it run on)."""
     if PLUGIN_PROBLEM:
         return
@@ -113,7 +113,7 @@ def _ensure_plugin() -> None:
         ensure_built()
     except PluginError as exc:
         PLUGIN_PROBLEM.append(str(exc))
-        log.warning("the Burger's bond plugin is not available: %s", exc)
+        log.warning("lmpdem's plugin is not available: %s", exc)
 
 
 def _environment() -> dict[str, str]:

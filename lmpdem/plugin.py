@@ -148,7 +148,7 @@ def ensure_built() -> Path:
     """
     if is_built():
         return plugin_path()
-    log.warning("lmpdem: building the Burger's bond plugin for this LAMMPS into %s "
+    log.warning("lmpdem: building lmpdem's plugin for this LAMMPS into %s "
                 "(once per LAMMPS version, about a minute; `lmpdem plugin build` does it ahead)",
                 build_dir())
     return build(force=True)
@@ -235,7 +235,7 @@ def build(force: bool = False) -> Path:
     if res.returncode != 0:
         tmp.unlink(missing_ok=True)
         raise PluginError(
-            f"building the Burger's bond plugin failed (exit {res.returncode}).\n"
+            f"building lmpdem's plugin failed (exit {res.returncode}).\n"
             f"command: {' '.join(cmd)}\n{res.stdout}{res.stderr}")
     from .runfolder import write_atomic
 

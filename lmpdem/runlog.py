@@ -20,8 +20,11 @@ from .errors import EngineError
 from .logparse import LogSummary, parse_log
 
 LOG_NAME = "log.lammps"
-#: why the Burger's bond plugin could not be built (set by the engine), for the error hint
+#: why lmpdem's plugin could not be built (set by the engine), for the error hint
 PLUGIN_PROBLEM: list[str] = []
+#: the styles lmpdem's plugin registers (a deck that names one needs the plugin)
+PLUGIN_STYLES = (("bond", "burgers"), ("pair", "burgers/contact"),
+                 ("compute", "wall/radial"))
 
 
 @dataclass
@@ -129,10 +132,11 @@ def _hint(msg: str) -> str:
                 "(timestep_factor, or a timestep_s below the manifest's proposal) or the loading "
                 "rate (rate_speedup / mass_scale of the tests, servo_strain_rate_per_s of the "
                 "packing scenes), and rerun.")
-    if "unrecognized bond style" in low and "burgers" in low:
+    if "unrecognized" in low and any(f"{kind} style '{name}'" in low
+                                     for kind, name in PLUGIN_STYLES):
         why = (f" (building it failed: {PLUGIN_PROBLEM[0].splitlines()[0]})"
                if PLUGIN_PROBLEM else "")
-        return (f"the Burger's bond plugin is missing{why}: run `lmpdem plugin build` "
+        return (f"lmpdem's plugin is missing{why}: run `lmpdem plugin build` "
                 "(or `python -m lmpdem.plugin build`).")
     if "unrecognized" in low:
         return "this LAMMPS build lacks the style; check `lmpdem.engine.lammps_info()`."

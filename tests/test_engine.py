@@ -85,6 +85,20 @@ def test_lammps_error_names_deck_line_and_quotes_lammps(tmp_path, mode):
     assert "Unrecognized pair style" in msg and ei.value.run_dir == str(d)
 
 
+@pytest.mark.parametrize("message", [
+    "ERROR: Unrecognized compute style 'wall/radial' (src/src/modify.cpp:1298)",
+    "ERROR: Unrecognized bond style 'burgers' (src/src/force.cpp:380)",
+    "ERROR: Unrecognized pair style 'burgers/contact' (src/src/force.cpp:275)",
+])
+def test_a_missing_plugin_style_says_to_build_the_plugin(message):
+    from lmpdem.runlog import _hint
+
+    assert "lmpdem plugin build" in _hint(message)
+    # a style lmpdem does not ship gets the general hint, not the plugin's
+    other = message.replace("wall/radial", "wall/bogus").replace("'burgers", "'bogus")
+    assert "lmpdem plugin build" not in _hint(other) and "lacks the style" in _hint(other)
+
+
 @pytest.mark.engine
 def test_lost_atoms_is_an_engine_error(tmp_path):
     deck = SMALL.format(steps=10).replace("boundary p p f", "boundary f f f").replace(

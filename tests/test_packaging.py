@@ -104,7 +104,7 @@ def test_wheel_installs_and_runs_from_an_empty_folder(wheel_env):
                           "--set", "strain_max=0.002"],
                          cwd=work, env=env, capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-3000:]
-    assert "building the Burger's bond plugin" in run.stderr
+    assert "building lmpdem's plugin" in run.stderr
     result = json.loads((work / "u" / "result.json").read_text())
     assert result["values"]["peak_stress_Pa"] > 0
     assert (tmp / "cache" / "lmpdem" / "plugin").is_dir()
