@@ -84,7 +84,11 @@ LADDER = (3.0, 1.0, 0.3)        # the rate ladder's slower rungs
 #: meet, where the mean wall stress first reaches 10 kPa: SAR 1.5 at 0.43-0.49 of the initial
 #: volume at 3 /s (seeds 1-3), 0.40 at 1 /s (seed 1); SAR 3.5 at 0.52 at 3 /s (seed 1; its
 #: elongated bodies jam looser). So 0.4 (the hand-over at volume 0.5) and 0.3 (volume 0.67)
-APPROACH = {"SAR 1.5": 0.4, "SAR 3.5": 0.3}
+#: In 2D (eleventh session), PGF 6 seed 1 at 3 /s: the mean wall stress stays above 10 kPa
+#: only from area fraction 0.716 (bursts of a few hundred Pa from single bodies before, the
+#: first at 0.40), reached at step 452,800 of 560,800: 81 % of the run is the loose approach.
+#: So 0.5 (area 0.41 of the initial), well before the bodies meet
+APPROACH = {"SAR 1.5": 0.4, "SAR 3.5": 0.3, "PGF 6": 0.5}
 #: a job: scene, case, gradation, seed, servo rate, approach stage's hand-over fraction or None
 Job = tuple[str, str, str, int, float, float | None]
 #: the ladder's runs: (scene, case, gradation, seeds, rates, approach), each seed at each rate,
@@ -100,7 +104,8 @@ Job = tuple[str, str, str, int, float, float | None]
 #: with the same seed's plain run at RATE, and its rungs with the plain runs at their rate
 #: (does the cheaper protocol give the slow rate's porosity?). SAR 1.5 at 1 /s lay 0.024 below
 #: 10 /s, so it runs 0.3 /s too (approach stage only: about 1.8 M steps a seed): is 1 /s
-#: converged?
+#: converged? PGF 6 seeds 1-3 at 1 /s after an approach stage to 0.5 (eleventh session): does
+#: the cheaper protocol give 1 /s's porosity in 2D too, and at what cost, for the 2D grid?
 LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], float | None],
                    ...] = (
     ("triaxial", "sphere", "AC-20", (1,), (3.0, 1.0), None),
@@ -112,7 +117,8 @@ LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], floa
     ("triaxial", "SAR 1.5", "AC-20", (2, 3), (1.0,), None),
     ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,), APPROACH["SAR 3.5"]),
     ("triaxial", "SAR 3.5", "AC-20", (3,), (3.0,), None),
-    ("triaxial", "SAR 1.5", "AC-20", (1, 2, 3), (0.3,), APPROACH["SAR 1.5"]))
+    ("triaxial", "SAR 1.5", "AC-20", (1, 2, 3), (0.3,), APPROACH["SAR 1.5"]),
+    ("biaxial", "PGF 6", "AC-20", (1, 2, 3), (1.0,), APPROACH["PGF 6"]))
 #: the 3D points again under a slower protocol (eighth session), since the ladder shows the
 #: ellipsoids' porosity not converged at 10 /s: the servo at SLOW_RATE after an approach stage
 #: at RATE up to solid fraction SLOW_APPROACH, one hand-over for every shape (0.3: volume 0.67,
