@@ -38,7 +38,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from .errors import EngineError, InputError, PluginError
-from .plugin import ensure_built, plugin_dir
+from .plugin import cache_root, ensure_built, plugin_dir
 from .progress import LogProgress
 from .runlog import LOG_NAME, PLUGIN_PROBLEM, RunOutput, read_output
 
@@ -117,9 +117,16 @@ def _ensure_plugin() -> None:
 
 
 def _environment() -> dict[str, str]:
+    """The environment a run gets: LAMMPS_PLUGIN_PATH starts with this install's plugin folder
+    and keeps the user's folders, but no other build of lmpdem's plugin (an earlier run in this
+    process put its folder there: after a source change it would load after the new build and
+    put its older styles back)."""
     _ensure_plugin()
     env = dict(os.environ)
-    paths = [plugin_dir()] + [p for p in env.get("LAMMPS_PLUGIN_PATH", "").split(":") if p]
+    own = plugin_dir()
+    builds = cache_root()
+    paths = [own] + [p for p in env.get("LAMMPS_PLUGIN_PATH", "").split(":")
+                     if p and Path(p).parent != builds]
     env["LAMMPS_PLUGIN_PATH"] = ":".join(dict.fromkeys(paths))
     env.setdefault("OMP_NUM_THREADS", "1")
     return env

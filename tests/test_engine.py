@@ -150,3 +150,19 @@ def test_engine_knows_its_styles():
     info = lammps_info()
     assert info["styles"]["pair granular"] and info["styles"]["fix rigid/small"]
     assert has_style("bond", "bpm/rotational") and not has_style("bond", "no/such/style")
+
+
+def test_plugin_path_holds_this_build_and_the_users_folders_not_older_builds(monkeypatch,
+                                                                              tmp_path):
+    """A long-lived process (a study lane) that ran before a plugin source change has the old
+    build's folder in LAMMPS_PLUGIN_PATH; loaded after the new one, it would put back its
+    styles. The run's path drops it and keeps the user's own folders."""
+    from lmpdem import engine, plugin
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.delenv("LMPDEM_PLUGIN_DIR", raising=False)
+    monkeypatch.setattr(engine, "_ensure_plugin", lambda: None)
+    old = plugin.cache_root() / "lammps-0-000000000000"
+    mine = tmp_path / "my_plugins"
+    monkeypatch.setenv("LAMMPS_PLUGIN_PATH", f"{old}:{mine}:{plugin.plugin_dir()}")
+    assert engine._environment()["LAMMPS_PLUGIN_PATH"] == f"{plugin.plugin_dir()}:{mine}"
