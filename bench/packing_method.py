@@ -5,9 +5,11 @@ seeds per point, and a rate ladder (servo strain rate 10, 3, 1, 0.3 /s) on four 
 3D spheres (seed 1), 2D PGF 6 polygon clumps (seeds 1-3), 3D SAR 1.5 ellipsoid clumps (seeds
 1-3; at 1 /s also with the scenes' approach stage) and SAR 3.5 (seeds 1-3 at 3 /s, seed 1 at
 1 /s with the approach stage; SAR 1.5 also at 0.3 /s): ``LADDER_RUNS``. The ladder shows the
-clumps not converged at 10 /s, so the 3D points run again under a slow protocol (``SLOW_RATE``
-1 /s after an approach stage at 10 /s to solid fraction ``SLOW_APPROACH``, AC-20 first), and
-``summarize`` gives its porosity and the statements' verdicts beside the 10 /s ones.
+clumps not converged at 10 /s, so the points run again under a slow protocol (``SLOW_RATE``
+1 /s after an approach stage at 10 /s to solid fraction ``SLOW_APPROACH`` in 3D and area
+fraction ``SLOW_APPROACH_2D`` in 2D, AC-20 first; PGF 6's ladder at 1 and 0.3 /s with the 2D
+hand-over), and ``summarize`` gives its porosity and the statements' verdicts beside the 10 /s
+ones.
 
 Not part of the test suite. Resumable, in one lane or two (one per core):
 
@@ -105,7 +107,8 @@ Job = tuple[str, str, str, int, float, float | None]
 #: (does the cheaper protocol give the slow rate's porosity?). SAR 1.5 at 1 /s lay 0.024 below
 #: 10 /s, so it runs 0.3 /s too (approach stage only: about 1.8 M steps a seed): is 1 /s
 #: converged? PGF 6 seeds 1-3 at 1 /s after an approach stage to 0.5 (eleventh session): does
-#: the cheaper protocol give 1 /s's porosity in 2D too, and at what cost, for the 2D grid?
+#: the cheaper protocol give 1 /s's porosity in 2D too, and at what cost, for the 2D grid? And
+#: 0.3 /s with it: is 1 /s converged in 2D? (run after the 2D slow grid's first curve)
 LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], float | None],
                    ...] = (
     ("triaxial", "sphere", "AC-20", (1,), (3.0, 1.0), None),
@@ -118,7 +121,8 @@ LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], floa
     ("triaxial", "SAR 3.5", "AC-20", (1,), (1.0,), APPROACH["SAR 3.5"]),
     ("triaxial", "SAR 3.5", "AC-20", (3,), (3.0,), None),
     ("triaxial", "SAR 1.5", "AC-20", (1, 2, 3), (0.3,), APPROACH["SAR 1.5"]),
-    ("biaxial", "PGF 6", "AC-20", (1, 2, 3), (1.0,), APPROACH["PGF 6"]))
+    ("biaxial", "PGF 6", "AC-20", (1, 2, 3), (1.0,), APPROACH["PGF 6"]),
+    ("biaxial", "PGF 6", "AC-20", (1, 2, 3), (0.3,), APPROACH["PGF 6"]))
 #: the 3D points again under a slower protocol (eighth session), since the ladder shows the
 #: ellipsoids' porosity not converged at 10 /s: the servo at SLOW_RATE after an approach stage
 #: at RATE up to solid fraction SLOW_APPROACH, one hand-over for every shape (0.3: volume 0.67,
@@ -127,6 +131,18 @@ LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], floa
 SLOW_RATE, SLOW_APPROACH = 1.0, 0.3
 SLOW_CASES = ("sphere", *(f"SAR {x:g}" for x in SARS))
 SLOW_GRADATIONS = ("AC-20",)
+#: the 2D points under the same slow rate (eleventh session): PGF 6 at 10 /s lay 0.010 above
+#: 1 /s in global porosity, and 81 % of a 2D run is the loose approach, so the 2D hand-over is
+#: at area fraction SLOW_APPROACH_2D (APPROACH["PGF 6"]: the bodies meet from about 0.7).
+#: Disks too, for the same reason as the spheres. AC-20, five seeds, a curve over PGF per seed
+SLOW_APPROACH_2D = 0.5
+SLOW_CASES_2D = ("disk", *(f"PGF {k}" for k in PGFS))
+
+
+def slow_approach(scene: str) -> float:
+    """The slow protocol's hand-over fraction in ``scene``: 0.3 of the volume in 3D, 0.5 of
+    the area in 2D."""
+    return SLOW_APPROACH_2D if scene == "biaxial" else SLOW_APPROACH
 T95 = {2: 12.71, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306, 10: 2.262}
 VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fraction",
           "equilibrated", "pressure_error", "unbalanced_force_ratio", "equilibrium_time_s",
@@ -181,7 +197,15 @@ def jobs() -> list[Job]:
     out += [("biaxial", "disk", g, s, RATE, None) for g in GRADATIONS for s in SEEDS]
     # each clump shape's AC-20 curve and its ladder, then the other gradations
     out += [("biaxial", f"PGF {k}", "AC-20", s, RATE, None) for s in SEEDS for k in PGFS]
-    out += _ladder_jobs("biaxial", "PGF")
+    # the 2D slow protocol: the PGF 6 ladder's 1 /s approach runs, one curve over PGF (seed 1),
+    # the ladder's 0.3 /s rung, then seeds 2-5 (a 2D run costs a tenth of a 3D one)
+    slow_2d = [("biaxial", c, "AC-20", s, SLOW_RATE, SLOW_APPROACH_2D) for s in SEEDS
+               for c in SLOW_CASES_2D]
+    ladder_2d = _ladder_jobs("biaxial", "PGF")
+    out += [j for j in ladder_2d if j[4] >= SLOW_RATE]
+    out += slow_2d[:len(SLOW_CASES_2D)]
+    out += [j for j in ladder_2d if j[4] < SLOW_RATE]
+    out += slow_2d[len(SLOW_CASES_2D):]
     out += [("triaxial", f"SAR {x:g}", "AC-20", s, RATE, None) for s in SEEDS for x in SARS]
     out += _ladder_jobs("triaxial", "SAR")
     out += [("triaxial", c, g, s, SLOW_RATE, SLOW_APPROACH) for g in SLOW_GRADATIONS
@@ -492,7 +516,8 @@ def summarize(data: dict, cur: list[dict]) -> dict:
     scenes again: one call serves the summary and its tables)."""
     recs = _of_protocol(cur, RATE, None)
     out = _points(recs)
-    slow_recs = _of_protocol(cur, SLOW_RATE, SLOW_APPROACH)
+    slow_recs = [r for r in cur if r["servo_strain_rate_per_s"] == SLOW_RATE
+                 and r.get("approach_solid_fraction") == slow_approach(r["scene"])]
     slow = _points(slow_recs)
     ladder = {}
     planned: dict[tuple[str, str, str, float | None], set[tuple[int, float]]] = {}
@@ -575,7 +600,8 @@ def summarize(data: dict, cur: list[dict]) -> dict:
     return {"by_gradation": out, "rate_ladder": ladder, "failed": failed, "trends": res,
             "slow_protocol": {"servo_strain_rate_per_s": SLOW_RATE,
                               "approach_strain_rate_per_s": RATE,
-                              "approach_solid_fraction": SLOW_APPROACH,
+                              "approach_solid_fraction": {"triaxial": SLOW_APPROACH,
+                                                          "biaxial": SLOW_APPROACH_2D},
                               "by_gradation": slow, "trends": slow_res}}
 
 
@@ -731,6 +757,17 @@ def plot(summary: dict, path: Path) -> None:
                         yerr=[0 if q["n"] < 2 else q["ci95"] for q in m], fmt="D--",
                         mfc="white", capsize=3, color=f"C{i}",
                         label=f"{g} at {SLOW_RATE:g} /s (approach; sphere at SAR 1)")
+        ks = [k for k in PGFS if f"PGF {k}" in cases]
+        m = [cases[f"PGF {k}"]["porosity"] for k in ks]
+        if ks:
+            a2.errorbar(np.array(ks) + 0.1, [q["mean"] for q in m],
+                        yerr=[0 if q["n"] < 2 else q["ci95"] for q in m], fmt="D--",
+                        mfc="white", capsize=3, color=f"C{i}",
+                        label=f"{g} at {SLOW_RATE:g} /s (approach)")
+        if "disk" in cases:
+            q = cases["disk"]["porosity"]
+            a2.errorbar([9.1], [q["mean"]], yerr=[0 if q["n"] < 2 else q["ci95"]], fmt="D",
+                        capsize=3, color=f"C{i}", mfc="white")
     a1.set_xlabel("SAR")
     a1.set_ylabel("porosity (measurement region)")
     a1.set_title("triaxial, 3D, 10 MPa, 100 x 200 mm (mean +- 95 % CI)")
@@ -859,7 +896,8 @@ def markdown(summary: dict, cur: list[dict]) -> str:
                        f"{'under two seeds' if math.isnan(sci) else f'{sci:.4f}'}) | | | | |")
     verdicts = _verdict_rows(summary["trends"], f"{RATE:g} /s")
     slow = summary["slow_protocol"]
-    label = f"{SLOW_RATE:g} /s, approach {RATE:g} /s to {SLOW_APPROACH:g}"
+    label = (f"{SLOW_RATE:g} /s, approach {RATE:g} /s to {SLOW_APPROACH:g} in 3D, "
+             f"{SLOW_APPROACH_2D:g} in 2D")
     tables = [rows, cost, lad, verdicts]
     if slow["by_gradation"]:
         tables += [[f"Slow protocol ({label}):"], _porosity_rows(slow["by_gradation"]),

@@ -39,7 +39,8 @@ def test_jobs_are_unique_and_the_slow_protocol_comes_before_the_other_gradations
     jobs = pm.jobs()
     keys = [pm.key(*j) for j in jobs]
     assert len(keys) == len(set(keys))
-    slow = [i for i, j in enumerate(jobs) if (j[4], j[5]) == (pm.SLOW_RATE, pm.SLOW_APPROACH)]
+    slow = [i for i, j in enumerate(jobs) if (j[4], j[5]) == (pm.SLOW_RATE, pm.SLOW_APPROACH)
+            and j[0] == "triaxial"]
     # five seeds of spheres and every SAR at AC-20; seed by seed (a whole curve per seed)
     assert len(slow) == len(pm.SEEDS) * len(pm.SLOW_CASES)
     assert [jobs[i][3] for i in slow] == sorted(jobs[i][3] for i in slow)
@@ -48,8 +49,22 @@ def test_jobs_are_unique_and_the_slow_protocol_comes_before_the_other_gradations
     assert max(slow) < min(later)
     # the SAR 3.5 ladder's 1 /s run (approach to 0.3) is the slow grid's seed 1: one job
     assert keys.count(pm.key("triaxial", "SAR 3.5", "AC-20", 1, 1.0, 0.3)) == 1
-    # the 0.3 /s rung only on SAR 1.5 with its ladder's approach
-    assert {(j[1], j[5]) for j in jobs if j[4] == 0.3} == {("SAR 1.5", pm.APPROACH["SAR 1.5"])}
+    # the 0.3 /s rung only on SAR 1.5 and PGF 6, each with its ladder's approach
+    assert {(j[1], j[5]) for j in jobs if j[4] == 0.3} == {("SAR 1.5", pm.APPROACH["SAR 1.5"]),
+                                                          ("PGF 6", pm.APPROACH["PGF 6"])}
+    # the 2D slow grid: five seeds of disks and every PGF at AC-20 with the 2D hand-over (PGF
+    # 6's seeds 1-3 are its ladder's 1 /s runs); its first curve before PGF 6's 0.3 /s rung,
+    # the other seeds after it (but those ladder runs), all before the 3D grid
+    slow2 = [i for i, j in enumerate(jobs) if j[0] == "biaxial" and j[4] == pm.SLOW_RATE
+             and j[5] == pm.SLOW_APPROACH_2D]
+    ladder_03 = [i for i, j in enumerate(jobs) if j[1] == "PGF 6" and j[4] == 0.3]
+    curve = [i for i in slow2 if jobs[i][3] == 1]
+    rest = [i for i in slow2 if jobs[i][3] > 1 and not (jobs[i][1] == "PGF 6"
+                                                        and jobs[i][3] <= 3)]
+    assert {jobs[i][1] for i in curve} == set(pm.SLOW_CASES_2D)
+    assert max(curve) < min(ladder_03) and max(ladder_03) < min(rest)
+    assert len({keys[i] for i in slow2}) == len(pm.SEEDS) * len(pm.SLOW_CASES_2D)
+    assert max(slow2) < min(slow)
     p = pm.job_params("SAR 1.5", "AC-20", 1, 0.3, 0.4)
     assert p["max_time_s"] == pytest.approx(pm.MAX_TIME_S * pm.RATE / 0.3)
     assert p["approach_strain_rate_per_s"] == pm.RATE and p["approach_solid_fraction"] == 0.4
@@ -113,7 +128,7 @@ def test_statements_at_the_slow_protocol_get_their_own_verdicts(pm):
     assert fast["verdict"] == pm.NOT_RESOLVED and fast["fit_over_runs"]["slope"] == \
         pytest.approx(0.0, abs=1e-12)
     table = pm.markdown(summary, recs)
-    assert "Slow protocol (1 /s, approach 10 /s to 0.3):" in table
+    assert "Slow protocol (1 /s, approach 10 /s to 0.3 in 3D, 0.5 in 2D):" in table
     assert "| AC-20 | porosity_rises_with_SAR | reproduced | slope +0.0300" in table
 
 
@@ -194,3 +209,16 @@ def test_a_deadline_earlier_in_the_day_than_now_is_tomorrows_and_a_bad_one_is_re
     for bad in ("25:00", "12:60", "noon", "1"):
         with pytest.raises(SystemExit, match="--deadline"):
             pm.deadline_unix(bad, evening)
+
+
+def test_the_slow_protocol_takes_each_scene_at_its_own_hand_over(pm):
+    recs = [_rec(pm, "PGF 6", s, pm.SLOW_RATE, 0.20 + 0.001 * s, pm.SLOW_APPROACH_2D)
+            for s in pm.SEEDS]
+    recs += [_rec(pm, "PGF 5", 1, pm.SLOW_RATE, 0.25, pm.SLOW_APPROACH)]  # the 3D hand-over
+    recs += [_rec(pm, "sphere", 1, pm.SLOW_RATE, 0.33, pm.SLOW_APPROACH),
+             _rec(pm, "sphere", 2, pm.SLOW_RATE, 0.34, pm.SLOW_APPROACH_2D)]
+    slow = pm.summarize({"records": {}}, recs)["slow_protocol"]["by_gradation"]["AC-20"]
+    assert slow["PGF 6"]["porosity"]["n"] == 5
+    assert slow["PGF 6"]["porosity"]["mean"] == pytest.approx(0.203)
+    assert "PGF 5" not in slow  # a 2D run at the 3D hand-over is not the protocol's
+    assert slow["sphere"]["porosity"]["n"] == 1 and slow["sphere"]["seeds"] == [1]
