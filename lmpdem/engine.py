@@ -26,6 +26,7 @@ import ctypes
 import importlib.metadata as metadata
 import logging
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -116,12 +117,64 @@ def _ensure_plugin() -> None:
         log.warning("lmpdem's plugin is not available: %s", exc)
 
 
+#: where mpich keeps its node-local shared memory: ``mpich_shm_<creator's pid, hex>_<n>``
+SHM_DIR = Path("/dev/shm")
+_SHM_NAME = re.compile(r"mpich_shm_([0-9a-f]+)_\d+")
+
+
+def clear_stale_mpich_shm(folder: Path = SHM_DIR) -> list[Path]:
+    """Remove this user's mpich shared-memory segments whose creating process is gone; return
+    them.
+
+    mpich names a segment by its creator's pid and leaves it behind when the process is killed
+    (a stopped batch task, an interrupted test). Once the pids wrap (``pid_max``, often 32768) a
+    new rank with that pid opens the old segment and MPI_Init fails (UCX "failed to unpack
+    address", or "Message ... truncated"), and a job under srun then hangs to its time limit.
+    A segment of a live process is left alone; unlinking one that another process still maps
+    would not disturb it either.
+    """
+    removed: list[Path] = []
+    try:
+        entries = list(folder.iterdir())
+    except OSError:
+        return removed
+    for f in entries:
+        m = _SHM_NAME.fullmatch(f.name)
+        if m is None:
+            continue
+        try:
+            if f.stat().st_uid != os.getuid() or _pid_alive(int(m.group(1), 16)):
+                continue
+            f.unlink()
+        except OSError:
+            continue
+        removed.append(f)
+    if removed:
+        log.info("removed %d stale mpich shared-memory segment(s) from %s", len(removed),
+                 folder)
+    return removed
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:  # a zombie (killed, not yet reaped) holds no segment
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except (OSError, IndexError):
+        return True
+
+
 def _environment() -> dict[str, str]:
     """The environment a run gets: LAMMPS_PLUGIN_PATH starts with this install's plugin folder
     and keeps the user's folders, but no other build of lmpdem's plugin (an earlier run in this
     process put its folder there: after a source change it would load after the new build and
     put its older styles back)."""
     _ensure_plugin()
+    clear_stale_mpich_shm()
     env = dict(os.environ)
     own = plugin_dir()
     builds = cache_root()

@@ -166,3 +166,24 @@ def test_plugin_path_holds_this_build_and_the_users_folders_not_older_builds(mon
     mine = tmp_path / "my_plugins"
     monkeypatch.setenv("LAMMPS_PLUGIN_PATH", f"{old}:{mine}:{plugin.plugin_dir()}")
     assert engine._environment()["LAMMPS_PLUGIN_PATH"] == f"{plugin.plugin_dir()}:{mine}"
+
+
+def test_stale_mpich_segments_of_dead_processes_are_removed_live_ones_kept(tmp_path):
+    """mpich names its /dev/shm segment by the creator's pid and leaves it when the process is
+    killed; a later rank that gets the pid opens it and MPI_Init fails. Removed before a run."""
+    import os
+    import subprocess
+
+    from lmpdem.engine import clear_stale_mpich_shm
+
+    gone = subprocess.Popen(["true"])
+    gone.wait()  # its pid is free now (and reaped)
+    live = os.getpid()
+    dead_seg = tmp_path / f"mpich_shm_{gone.pid:x}_0"
+    live_seg = tmp_path / f"mpich_shm_{live:x}_0"
+    other = tmp_path / "not_mpich_1234_0"
+    for f in (dead_seg, live_seg, other):
+        f.write_bytes(b"\0" * 16)
+    assert clear_stale_mpich_shm(tmp_path) == [dead_seg]
+    assert not dead_seg.exists() and live_seg.exists() and other.exists()
+    assert clear_stale_mpich_shm(tmp_path / "missing") == []
