@@ -41,6 +41,7 @@ from pathlib import Path
 from .errors import EngineError, InputError, PluginError
 from .plugin import cache_root, ensure_built, plugin_dir
 from .progress import LogProgress
+from .runfolder import pid_alive
 from .runlog import LOG_NAME, PLUGIN_PROBLEM, RunOutput, read_output
 
 log = logging.getLogger(__name__)
@@ -143,7 +144,7 @@ def clear_stale_mpich_shm(folder: Path = SHM_DIR) -> list[Path]:
         if m is None:
             continue
         try:
-            if f.stat().st_uid != os.getuid() or _pid_alive(int(m.group(1), 16)):
+            if f.stat().st_uid != os.getuid() or pid_alive(int(m.group(1), 16)):
                 continue
             f.unlink()
         except OSError:
@@ -153,19 +154,6 @@ def clear_stale_mpich_shm(folder: Path = SHM_DIR) -> list[Path]:
         log.info("removed %d stale mpich shared-memory segment(s) from %s", len(removed),
                  folder)
     return removed
-
-
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:  # a zombie (killed, not yet reaped) holds no segment
-        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
-    except (OSError, IndexError):
-        return True
 
 
 def _environment() -> dict[str, str]:

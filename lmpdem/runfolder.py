@@ -231,9 +231,8 @@ class RunFolder:
         return json.loads((self.path / RESULT).read_text())
 
 
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():  # a requeued job may get the dead run's pid: that is us, not it
-        return False
+def pid_alive(pid: int) -> bool:
+    """Whether a process of that number lives on this host (a zombie does not)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -244,6 +243,12 @@ def _alive(pid: int) -> bool:
         return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
     except (OSError, IndexError):
         return True
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():  # a requeued job may get the dead run's pid: that is us, not it
+        return False
+    return pid_alive(pid)
 
 
 def _status_of(p: Path) -> str:
