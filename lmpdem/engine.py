@@ -120,6 +120,8 @@ def _ensure_plugin() -> None:
 
 #: where mpich keeps its node-local shared memory: ``mpich_shm_<creator's pid, hex>_<n>``
 SHM_DIR = Path("/dev/shm")
+#: Linux's largest pid_max (2^22): a larger number in a segment's name is no pid
+PID_MAX_LIMIT = 1 << 22
 _SHM_NAME = re.compile(r"mpich_shm_([0-9a-f]+)_\d+")
 
 
@@ -143,8 +145,11 @@ def clear_stale_mpich_shm(folder: Path = SHM_DIR) -> list[Path]:
         m = _SHM_NAME.fullmatch(f.name)
         if m is None:
             continue
+        pid = int(m.group(1), 16)
+        if pid > PID_MAX_LIMIT:  # not a pid (under srun the name holds another number)
+            continue
         try:
-            if f.stat().st_uid != os.getuid() or pid_alive(int(m.group(1), 16)):
+            if f.stat().st_uid != os.getuid() or pid_alive(pid):
                 continue
             f.unlink()
         except OSError:

@@ -182,8 +182,9 @@ def test_stale_mpich_segments_of_dead_processes_are_removed_live_ones_kept(tmp_p
     dead_seg = tmp_path / f"mpich_shm_{gone.pid:x}_0"
     live_seg = tmp_path / f"mpich_shm_{live:x}_0"
     other = tmp_path / "not_mpich_1234_0"
-    for f in (dead_seg, live_seg, other):
+    big = tmp_path / "mpich_shm_7fffffffffff_0"  # not a pid: left alone
+    for f in (dead_seg, live_seg, other, big):
         f.write_bytes(b"\0" * 16)
     assert clear_stale_mpich_shm(tmp_path) == [dead_seg]
-    assert not dead_seg.exists() and live_seg.exists() and other.exists()
+    assert not dead_seg.exists() and live_seg.exists() and other.exists() and big.exists()
     assert clear_stale_mpich_shm(tmp_path / "missing") == []
