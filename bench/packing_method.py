@@ -135,7 +135,7 @@ SLOW_GRADATIONS = ("AC-20",)
 #: 1 /s in global porosity, and 81 % of a 2D run is the loose approach, so the 2D hand-over is
 #: at area fraction SLOW_APPROACH_2D (APPROACH["PGF 6"]: the bodies meet from about 0.7).
 #: Disks too, for the same reason as the spheres. AC-20, five seeds, a curve over PGF per seed
-SLOW_APPROACH_2D = 0.5
+SLOW_APPROACH_2D = APPROACH["PGF 6"]
 SLOW_CASES_2D = ("disk", *(f"PGF {k}" for k in PGFS))
 
 
@@ -600,8 +600,8 @@ def summarize(data: dict, cur: list[dict]) -> dict:
     return {"by_gradation": out, "rate_ladder": ladder, "failed": failed, "trends": res,
             "slow_protocol": {"servo_strain_rate_per_s": SLOW_RATE,
                               "approach_strain_rate_per_s": RATE,
-                              "approach_solid_fraction": {"triaxial": SLOW_APPROACH,
-                                                          "biaxial": SLOW_APPROACH_2D},
+                              "approach_solid_fraction": {sc: slow_approach(sc) for sc in
+                                                          ("triaxial", "biaxial")},
                               "by_gradation": slow, "trends": slow_res}}
 
 
