@@ -130,11 +130,12 @@ LADDER_RUNS: tuple[tuple[str, str, str, tuple[int, ...], tuple[float, ...], floa
 #: compare runs of one protocol. AC-20 first, five seeds, a whole curve over SAR per seed.
 SLOW_RATE, SLOW_APPROACH = 1.0, 0.3
 SLOW_CASES = ("sphere", *(f"SAR {x:g}" for x in SARS))
-SLOW_GRADATIONS = ("AC-20",)
+SLOW_GRADATIONS = ("AC-20", "AC-16", "AC-25")  # AC-20 first: its grids before the others
 #: the 2D points under the same slow rate (eleventh session): PGF 6 at 10 /s lay 0.010 above
 #: 1 /s in global porosity, and 81 % of a 2D run is the loose approach, so the 2D hand-over is
 #: at area fraction SLOW_APPROACH_2D (APPROACH["PGF 6"]: the bodies meet from about 0.7).
-#: Disks too, for the same reason as the spheres. AC-20, five seeds, a curve over PGF per seed
+#: Disks too, for the same reason as the spheres. AC-20, five seeds, a curve over PGF per seed.
+#: Both grids for AC-16 and AC-25 too (twelfth session), after AC-20's: ``jobs``.
 SLOW_APPROACH_2D = APPROACH["PGF 6"]
 SLOW_CASES_2D = ("disk", *(f"PGF {k}" for k in PGFS))
 
@@ -199,8 +200,12 @@ def jobs() -> list[Job]:
     out += [("biaxial", f"PGF {k}", "AC-20", s, RATE, None) for s in SEEDS for k in PGFS]
     # the 2D slow protocol: the PGF 6 ladder's 1 /s approach runs, one curve over PGF (seed 1),
     # the ladder's 0.3 /s rung, then seeds 2-5 (a 2D run costs a tenth of a 3D one)
-    slow_2d = [("biaxial", c, "AC-20", s, SLOW_RATE, SLOW_APPROACH_2D) for s in SEEDS
-               for c in SLOW_CASES_2D]
+    def slow_grid(scene: str, g: str) -> list[Job]:  # seed by seed: a whole curve per seed
+        cases = SLOW_CASES if scene == "triaxial" else SLOW_CASES_2D
+        return [(scene, c, g, s, SLOW_RATE, slow_approach(scene)) for s in SEEDS for c in cases]
+
+    first, *others = SLOW_GRADATIONS
+    slow_2d = slow_grid("biaxial", first)
     ladder_2d = _ladder_jobs("biaxial", "PGF")
     out += [j for j in ladder_2d if j[4] >= SLOW_RATE]
     out += slow_2d[:len(SLOW_CASES_2D)]
@@ -208,12 +213,17 @@ def jobs() -> list[Job]:
     out += slow_2d[len(SLOW_CASES_2D):]
     out += [("triaxial", f"SAR {x:g}", "AC-20", s, RATE, None) for s in SEEDS for x in SARS]
     out += _ladder_jobs("triaxial", "SAR")
-    out += [("triaxial", c, g, s, SLOW_RATE, SLOW_APPROACH) for g in SLOW_GRADATIONS
-            for s in SEEDS for c in SLOW_CASES]
+    out += slow_grid("triaxial", first)
+    # the other gradations: the 2D slow grids (a tenth of a 3D run's cost), the 10 /s grids,
+    # then the 3D slow grids (some 19 core-hours each)
+    for g in others:
+        out += slow_grid("biaxial", g)
     for g in ("AC-16", "AC-25"):
         out += [("biaxial", f"PGF {k}", g, s, RATE, None) for s in SEEDS for k in PGFS]
     for g in ("AC-16", "AC-25"):
         out += [("triaxial", f"SAR {x:g}", g, s, RATE, None) for s in SEEDS for x in SARS]
+    for g in others:
+        out += slow_grid("triaxial", g)
     unique: dict[str, Job] = {}
     for j in out:  # the probes come again in their sets: keep the first place
         unique.setdefault(key(*j), j)
