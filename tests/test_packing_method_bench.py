@@ -39,8 +39,12 @@ def test_jobs_are_unique_and_the_slow_protocol_comes_before_the_other_gradations
     jobs = pm.jobs()
     keys = [pm.key(*j) for j in jobs]
     assert len(keys) == len(set(keys))
-    slow = [i for i, j in enumerate(jobs) if (j[4], j[5]) == (pm.SLOW_RATE, pm.SLOW_APPROACH)
-            and j[0] == "triaxial" and j[2] == "AC-20"]
+
+    def grid(scene, g):  # a slow grid's jobs: the slow rate at its scene's hand-over
+        return [i for i, j in enumerate(jobs) if j[0] == scene and j[2] == g
+                and j[4] == pm.SLOW_RATE and j[5] == pm.slow_approach(scene)]
+
+    slow = grid("triaxial", "AC-20")
     # five seeds of spheres and every SAR at AC-20; seed by seed (a whole curve per seed)
     assert len(slow) == len(pm.SEEDS) * len(pm.SLOW_CASES)
     assert [jobs[i][3] for i in slow] == sorted(jobs[i][3] for i in slow)
@@ -55,8 +59,7 @@ def test_jobs_are_unique_and_the_slow_protocol_comes_before_the_other_gradations
     # the 2D slow grid: five seeds of disks and every PGF at AC-20 with the 2D hand-over (PGF
     # 6's seeds 1-3 are its ladder's 1 /s runs); its first curve before PGF 6's 0.3 /s rung,
     # the other seeds after it (but those ladder runs), all before the 3D grid
-    slow2 = [i for i, j in enumerate(jobs) if j[0] == "biaxial" and j[4] == pm.SLOW_RATE
-             and j[5] == pm.SLOW_APPROACH_2D and j[2] == "AC-20"]
+    slow2 = grid("biaxial", "AC-20")
     ladder_03 = [i for i, j in enumerate(jobs) if j[1] == "PGF 6" and j[4] == 0.3]
     curve = [i for i in slow2 if jobs[i][3] == 1]
     rest = [i for i in slow2 if jobs[i][3] > 1 and not (jobs[i][1] == "PGF 6"
@@ -67,10 +70,6 @@ def test_jobs_are_unique_and_the_slow_protocol_comes_before_the_other_gradations
     assert max(slow2) < min(slow)
     # then the other gradations: their 2D slow grids, the 10 /s grids, their 3D slow grids,
     # each a whole grid (five seeds, every case) at its scene's hand-over
-    def grid(scene, g):
-        return [i for i, j in enumerate(jobs) if j[0] == scene and j[2] == g
-                and j[4] == pm.SLOW_RATE and j[5] == pm.slow_approach(scene)]
-
     for g in ("AC-16", "AC-25"):
         g2, g3 = grid("biaxial", g), grid("triaxial", g)
         assert len(g2) == len(pm.SEEDS) * len(pm.SLOW_CASES_2D)
