@@ -30,7 +30,7 @@ that file alone. A rerun skips every recorded job (``--retry-failed`` reruns the
 so an interrupted study carries on where it stopped. ``--deadline HH:MM`` (local time; the next
 one, so an earlier hour is tomorrow's) starts no job whose wall time would end after it: its
 measured wall time (same case, else same kind), or its sphere-steps at the pace of the last runs
-finished, whichever is slower. Run folders go
+of its kind finished, whichever is slower. Run folders go
 under ``runs/packing_method/`` (not committed); ``touch runs/packing_method/STOP`` ends every
 lane after its current job (a STOP older than a lane's start is ignored, so it needs no
 cleaning up).
@@ -366,11 +366,14 @@ def cost_from_wall(data: dict, job: tuple) -> bool:
     return bool(basis) and not any("cpu_s" in r for r in basis)
 
 
-def recent_pace(data: dict, now: float) -> float | None:
-    """Sphere-steps per wall second of the last :data:`PACE_RUNS` finished runs that ended
-    within :data:`PACE_WINDOW_S` before ``now`` (their totals' ratio, so a long run weighs
-    more than a short one); None when none did."""
+def recent_pace(data: dict, now: float, of_kind: str) -> float | None:
+    """Sphere-steps per wall second of the last :data:`PACE_RUNS` finished runs of the kind
+    ``of_kind`` that ended within :data:`PACE_WINDOW_S` before ``now`` (their totals' ratio,
+    so a long run weighs more than a short one); None when none did. Only the kind's own runs
+    count: a 47-disk run spends most of its 20 s setting up, at a fifth of a polygon run's
+    pace, and two of them would make every polygon job look five times its cost."""
     recent = sorted((r for r in data["records"].values() if r.get("status") == "ok"
+                     and r["kind"] == of_kind
                      and now - r.get("finished_unix_s", -math.inf) <= PACE_WINDOW_S),
                     key=lambda r: r["finished_unix_s"])[-PACE_RUNS:]
     if not recent:
@@ -382,14 +385,14 @@ def recent_pace(data: dict, now: float) -> float | None:
 def deadline_wall_s(data: dict, job: tuple, now: float) -> tuple[float, float | None] | None:
     """The wall time (s) a deadline reckons for a job, and the recent pace it used (None:
     none): the slower of its measured wall time (:func:`cost_s` with ``wall``) and its basis's
-    mean sphere-steps (times the case factor) at :func:`recent_pace`. A run measured when the
-    machine was fast is not taken at that pace when it is slow now. None: the cost is
-    unknown."""
+    mean sphere-steps (times the case factor) at :func:`recent_pace` of its kind. A run
+    measured when the machine was fast is not taken at that pace when it is slow now. None:
+    the cost is unknown."""
     basis, factor = _cost_basis(data, job)
     if not basis:
         return None
     measured = factor * _mean_cost(basis, wall=True)
-    pace = recent_pace(data, now)
+    pace = recent_pace(data, now, kind(job[0], job[1]))
     if pace is None:
         return measured, None
     work = factor * float(np.mean([r["n_spheres"] * r["steps"] for r in basis]))

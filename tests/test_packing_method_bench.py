@@ -189,7 +189,7 @@ def test_deadline_takes_a_job_at_the_recent_pace_when_that_is_slower_than_measur
 
     data = {"records": {"a": rec("SAR 3.5", 1, 1000.0)}}
     # no run has finished lately: the measured wall time, no pace
-    assert pm.recent_pace(data, now) is None
+    assert pm.recent_pace(data, now, "3D ellipsoid clumps") is None
     assert pm.deadline_wall_s(data, job, now) == (1000.0, None)
     # the two runs finished last (3,000 s and 1,000 s: 1.28e9 sphere-steps in 4,000 s) set the
     # pace; one finished before them and one 7 h ago (both fast) do not count
@@ -197,7 +197,7 @@ def test_deadline_takes_a_job_at_the_recent_pace_when_that_is_slower_than_measur
                            c=rec("SAR 1.5", 2, 3000.0, ago=200.0),
                            d=rec("SAR 1.5", 3, 1000.0, ago=100.0),
                            e=rec("SAR 2", 1, 10.0, ago=7 * 3600.0))
-    assert pm.recent_pace(data, now) == pytest.approx(1.28e9 / 4000.0)
+    assert pm.recent_pace(data, now, "3D ellipsoid clumps") == pytest.approx(1.28e9 / 4000.0)
     # the SAR 3.5 run's 6.4e8 sphere-steps at 3.2e5 /s: 2,000 s, slower than its 1,000 s
     wall, pace = pm.deadline_wall_s(data, job, now)
     assert wall == pytest.approx(2000.0) and pace == pytest.approx(3.2e5)
@@ -206,6 +206,35 @@ def test_deadline_takes_a_job_at_the_recent_pace_when_that_is_slower_than_measur
     assert pm.deadline_wall_s(data, job, now)[0] == 1000.0
     # a case never run: unknown
     assert pm.deadline_wall_s(data, ("triaxial", "SAR 2.5", "AC-20", 2, 0.3, 0.3), now) is None
+
+
+def test_short_runs_of_another_kind_do_not_slow_the_reckoning_of_a_job(pm):
+    """Two 47-disk runs (set-up bound: a fifth of a polygon run's pace) finished last must not
+    make a polygon job look five times its cost; the polygon runs' own pace counts."""
+    now = 1e9
+    job = ("biaxial", "PGF 8", "AC-25", 3, pm.SLOW_RATE, pm.SLOW_APPROACH)
+
+    def rec(case, seed, n_spheres, steps, wall, ago):
+        r = _rec(pm, case, seed, pm.SLOW_RATE, 0.18, pm.SLOW_APPROACH, gradation="AC-25")
+        r.update(n_spheres=n_spheres, steps=steps, wall_s=wall, finished_unix_s=now - ago)
+        return r
+
+    # the polygon runs: 1,000 spheres x 500,000 steps in 200 s and 250 s (2.5 M and 2.0 M /s)
+    data = {"records": {"p1": rec("PGF 8", 1, 1000, 500_000, 200.0, ago=900.0),
+                        "p2": rec("PGF 6", 1, 1000, 500_000, 250.0, ago=600.0)}}
+    wall, pace = pm.deadline_wall_s(data, job, now)
+    assert pace == pytest.approx(1e9 / 450.0)
+    assert wall == pytest.approx(225.0)  # PGF 8's 5e8 sphere-steps at that pace: 225 s > 200 s
+    # two disk runs finish after them: 47 spheres x 250,000 steps in 25 s (0.47 M /s)
+    data["records"].update(d1=rec("disk", 1, 47, 250_000, 25.0, ago=300.0),
+                           d2=rec("disk", 2, 47, 250_000, 25.0, ago=100.0))
+    assert pm.recent_pace(data, now, "2D disks") == pytest.approx(47 * 250_000 / 25.0)
+    assert pm.deadline_wall_s(data, job, now) == (pytest.approx(225.0),
+                                                  pytest.approx(1e9 / 450.0))
+    # with no polygon run lately, the measured wall time, no pace (not the disks')
+    for k in ("p1", "p2"):
+        data["records"][k]["finished_unix_s"] = now - 7 * 3600.0
+    assert pm.deadline_wall_s(data, job, now) == (200.0, None)
 
 
 def test_a_deadline_earlier_in_the_day_than_now_is_tomorrows_and_a_bad_one_is_refused(pm):
