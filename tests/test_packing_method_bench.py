@@ -212,10 +212,10 @@ def test_short_runs_of_another_kind_do_not_slow_the_reckoning_of_a_job(pm):
     """Two 47-disk runs (set-up bound: a fifth of a polygon run's pace) finished last must not
     make a polygon job look five times its cost; the polygon runs' own pace counts."""
     now = 1e9
-    job = ("biaxial", "PGF 8", "AC-25", 3, pm.SLOW_RATE, pm.SLOW_APPROACH)
+    job = ("biaxial", "PGF 8", "AC-25", 3, pm.SLOW_RATE, pm.slow_approach("biaxial"))
 
     def rec(case, seed, n_spheres, steps, wall, ago):
-        r = _rec(pm, case, seed, pm.SLOW_RATE, 0.18, pm.SLOW_APPROACH, gradation="AC-25")
+        r = _rec(pm, case, seed, pm.SLOW_RATE, 0.18, job[5], gradation="AC-25")
         r.update(n_spheres=n_spheres, steps=steps, wall_s=wall, finished_unix_s=now - ago)
         return r
 
