@@ -27,7 +27,9 @@ takes the next job that has no record and no other lane's claim
 over). After each finished run it writes the run's record into ``bench/packing_method.json``
 (under a lock, atomically, keeping the other lane's records) and, with ``--commit``, commits
 that file alone. A rerun skips every recorded job (``--retry-failed`` reruns the failed ones),
-so an interrupted study carries on where it stopped. ``--deadline HH:MM`` (local time; the next
+so an interrupted study carries on where it stopped. A run that stalls (the scenes' stall
+check: on target, never balanced) runs again at half its step (``run_one``); its record keeps
+the stalled runs. ``--deadline HH:MM`` (local time; the next
 one, so an earlier hour is tomorrow's) starts no job whose wall time would end after it: its
 measured wall time (same case, else same kind), or its sphere-steps at the pace of the last runs
 of its kind finished, whichever is slower. Run folders go
@@ -150,7 +152,12 @@ VALUES = ("porosity", "global_porosity", "coordination_number", "rattler_fractio
           "steps", "n_bodies", "n_spheres", "max_overlap_over_d", "mean_overlap_over_d",
           "inertial_number_loaded_max", "inertial_number_final", "inertial_number_servo_limit",
           "kinetic_over_work_max", "kinetic_energy_max_J", "wall_work_J",
-          "inertial_number_d_m")
+          "inertial_number_d_m", "stalled")
+#: a run that stalls (the scenes' stall check: both stresses on target for ``stall_time_s``,
+#: the bodies never balanced) runs again at half its step, at most this many times; a record
+#: made before the check existed that ended at the cap on target and unbalanced counts as one
+#: (AC-25 PGF 8 seed 2: a dashpot cycle at the Rayleigh step, docs/packing.md)
+MAX_HALVINGS = 2
 
 
 def shape(case: str) -> dict:
@@ -257,8 +264,9 @@ def job_params(case: str, gradation: str, seed: int, rate: float,
 
 def stale_step(rec: dict, job: tuple, cache: dict[tuple[str, str], float]) -> bool:
     """A polygon record run at another time step than the scene proposes today (the clumps'
-    dashpot limit changed on 2026-12-16 for PGF 4, 5 and 7: docs/packing.md) is run again.
-    The step depends on the shape and the gradation, not the seed: one ``prepare`` each."""
+    dashpot limit changed on 2026-12-16 for PGF 4, 5 and 7: docs/packing.md), halved
+    ``step_halvings`` times after a stall, is run again. The step depends on the shape and the
+    gradation, not the seed: one ``prepare`` each."""
     scene, case, gradation = job[0], job[1], job[2]
     if not case.startswith("PGF") or "timestep_s" not in rec:
         return False
@@ -268,7 +276,30 @@ def stale_step(rec: dict, job: tuple, cache: dict[tuple[str, str], float]) -> bo
         sc = get_scene(scene)
         prep = sc.prepare(sc.Params.from_mapping(job_params(*job[1:])))
         cache[(case, gradation)] = float(prep.timestep.dt_s)
-    return abs(rec["timestep_s"] / cache[(case, gradation)] - 1.0) > 1e-6
+    proposed = cache[(case, gradation)] / 2 ** rec.get("step_halvings", 0)
+    return abs(rec["timestep_s"] / proposed - 1.0) > 1e-6
+
+
+def stalled(rec: dict) -> bool:
+    """Whether a finished run stalled: the deck's stall check stopped it, or (a record made
+    before that check) it reached the cap with both stresses within the scenes' tolerance and
+    the unbalanced force above its bound, the same signature."""
+    if rec.get("status") != "ok" or rec["equilibrated"]:
+        return False
+    if "stalled" in rec:
+        return bool(rec["stalled"])
+    from lmpdem.scenes.packing import PackingParams
+
+    p = PackingParams()
+    return (rec["pressure_error"] < p.pressure_tolerance
+            and rec["unbalanced_force_ratio"] > p.unbalanced_force_ratio)
+
+
+def _attempt(rec: dict) -> dict:
+    """What a stalled run's record keeps of it once the job runs again at half its step."""
+    return {k: rec[k] for k in ("timestep_s", "steps", "wall_s", "cpu_s", "porosity",
+                                "pressure_error", "unbalanced_force_ratio", "finished_unix_s")
+            if k in rec}
 
 
 def new_record(job: Job, out: Path) -> dict:
@@ -298,23 +329,43 @@ def finished_record(rec: dict, res: Any, cpu_s: float, wall_s: float) -> dict:
     return rec
 
 
-def run_one(*job: Any) -> dict:
+def run_one(*job: Any, before: dict | None = None) -> dict:
+    """Run a job and return its record. A run that stalls (:func:`stalled`) runs again at
+    half its step, up to :data:`MAX_HALVINGS` times; ``before``, the job's stalled record (of
+    today's parameters and step), makes the first run one at half of that record's step. The
+    record keeps the halvings (``step_halvings``) and the stalled runs (``attempts``); its
+    cost is that of its last run."""
     from lmpdem import runner
 
     out = RUNS / key(*job).replace("|", "_").replace(" ", "")
-    rec = new_record(job, out)
-    t0 = time.perf_counter()
-    # the run is in-process (one rank): this process's CPU time is the run's, whatever else the
-    # shared machine is doing (its wall time is not)
-    c0 = resource.getrusage(resource.RUSAGE_SELF)
-    try:
-        res = runner.run(job[0], rec["params"], out=out, overwrite=True)
-    except Exception as exc:  # noqa: BLE001 - a failed replicate is recorded with its message
-        rec.update(status="failed", error=str(exc), wall_s=time.perf_counter() - t0)
-        return rec
-    c1 = resource.getrusage(resource.RUSAGE_SELF)
-    return finished_record(rec, res, (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime),
-                           time.perf_counter() - t0)
+    attempts = [] if before is None else [*before.get("attempts", []), _attempt(before)]
+    halvings = len(attempts)
+    while True:
+        rec = new_record(job, out)
+        params = rec["params"]
+        if attempts:  # the job's own parameters stay its record's: the step is the stall's
+            params = {**params, "timestep_s": attempts[-1]["timestep_s"] / 2.0}
+        t0 = time.perf_counter()
+        # the run is in-process (one rank): this process's CPU time is the run's, whatever
+        # else the shared machine is doing (its wall time is not)
+        c0 = resource.getrusage(resource.RUSAGE_SELF)
+        try:
+            res = runner.run(job[0], params, out=out, overwrite=True)
+        except Exception as exc:  # noqa: BLE001 - a failed replicate is recorded with its message
+            rec.update(status="failed", error=str(exc), wall_s=time.perf_counter() - t0)
+            break
+        c1 = resource.getrusage(resource.RUSAGE_SELF)
+        rec = finished_record(rec, res, (c1.ru_utime - c0.ru_utime)
+                              + (c1.ru_stime - c0.ru_stime), time.perf_counter() - t0)
+        if not stalled(rec) or halvings >= MAX_HALVINGS:
+            break
+        logging.warning("%s stalled at the step %.4g s: again at half of it", key(*job),
+                        rec["timestep_s"])
+        attempts.append(_attempt(rec))
+        halvings += 1
+    if attempts:
+        rec.update(step_halvings=halvings, attempts=attempts)
+    return rec
 
 
 def _mean_cost(sel: list[dict], *, wall: bool = False) -> float:
@@ -405,7 +456,18 @@ def _recorded(data: dict, job: tuple, steps: dict, retry_failed: bool) -> bool:
     rec = data["records"].get(key(*job))
     if rec is None or rec["params"] != job_params(*job[1:]) or stale_step(rec, job, steps):
         return False
+    if stalled(rec) and rec.get("step_halvings", 0) < MAX_HALVINGS:
+        return False  # runs again at half its step
     return rec["status"] == "ok" or not retry_failed
+
+
+def _stalled_before(data: dict, job: tuple, steps: dict) -> dict | None:
+    """The job's record if it stands but for a stall: its run again starts at half its step."""
+    rec = data["records"].get(key(*job))
+    if (rec is None or rec["params"] != job_params(*job[1:]) or stale_step(rec, job, steps)
+            or not stalled(rec)):
+        return None
+    return rec
 
 
 @contextlib.contextmanager
@@ -469,7 +531,7 @@ def cmd_run(args: argparse.Namespace) -> None:
                 continue
             logging.warning("lane %s: run %s (measured cost of its kind: %s s)", args.lane, k,
                             "unknown" if est is None else f"{est:.0f}")
-            rec = run_one(*job)
+            rec = run_one(*job, before=_stalled_before(data, job, steps))
             with _record_lock():
                 data = load()  # records written by another lane meanwhile are kept
                 data["records"][k] = rec
@@ -481,6 +543,9 @@ def cmd_run(args: argparse.Namespace) -> None:
                     what = (f"porosity {rec['porosity']:.4f}, Z {rec['coordination_number']:.2f}"
                             f", I {rec['inertial_number_loaded_max']:.2g}, {rec['n_bodies']} "
                             f"bodies, {rec['steps']} steps, {rec['wall_s']:.0f} s"
+                            + (f", step halved {rec['step_halvings']}x after a stall"
+                               if rec.get("step_halvings") else "")
+                            + ("" if rec["equilibrated"] else ", NOT equilibrated")
                             if rec["status"] == "ok" else f"failed: {rec['error'][:200]}")
                     git_commit(HERE.parent, RECORD, f"packing study record {k}: {what}")
         finally:
@@ -520,7 +585,9 @@ def _points(recs: list[dict]) -> dict:
                    ("porosity", "global_porosity", "coordination_number",
                     "inertial_number_loaded_max", "wall_s", "n_bodies")},
                 "all_equilibrated": all(r["equilibrated"] for r in sel),
-                "seeds": sorted(r["seed"] for r in sel)}
+                "seeds": sorted(r["seed"] for r in sel),
+                # the seeds run again at half the step after a stall (the step it took)
+                "seeds_step_halved": sorted(r["seed"] for r in sel if r.get("step_halvings"))}
     return out
 
 

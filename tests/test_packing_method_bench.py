@@ -261,3 +261,78 @@ def test_the_slow_protocol_takes_each_scene_at_its_own_hand_over(pm):
     assert slow["PGF 6"]["porosity"]["mean"] == pytest.approx(0.203)
     assert "PGF 5" not in slow  # a 2D run at the 3D hand-over is not the protocol's
     assert slow["sphere"]["porosity"]["n"] == 1 and slow["sphere"]["seeds"] == [1]
+
+
+class _FakeResult:
+    """What ``finished_record`` reads of a :class:`lmpdem.runner.Result`."""
+
+    def __init__(self, dt: float, stalled: bool):
+        self.manifest = {"timestep": {"dt_s": dt}, "timings_s": {"lammps": 10.0}}
+        self.values = {"porosity": 0.2, "global_area_fraction": 0.75, "equilibrated": not stalled,
+                       "stalled": stalled, "pressure_error": 0.001,
+                       "unbalanced_force_ratio": 0.55 if stalled else 0.005, "steps": 1000,
+                       "n_bodies": 47, "n_spheres": 1000, "coordination_number": 3.0}
+
+
+def _fake_runner(monkeypatch, stalls_above: float):
+    """``runner.run`` stand-in: the step is the scene's 4e-7 s unless ``timestep_s`` is given;
+    a run at a step above ``stalls_above`` stalls. Returns the list of the steps run."""
+    from lmpdem import runner
+
+    ran: list[float] = []
+
+    def run(scene, params, out, overwrite):
+        dt = params.get("timestep_s", 4e-7)
+        ran.append(dt)
+        return _FakeResult(dt, stalled=dt > stalls_above)
+
+    monkeypatch.setattr(runner, "run", run)
+    return ran
+
+
+JOB = ("biaxial", "PGF 8", "AC-25", 2, 1.0, 0.5)
+
+
+def test_a_stalled_run_runs_again_at_half_its_step_and_keeps_the_stalled_one(pm, monkeypatch):
+    ran = _fake_runner(monkeypatch, stalls_above=3e-7)
+    rec = pm.run_one(*JOB)
+    assert ran == [4e-7, 2e-7]
+    assert rec["equilibrated"] and not pm.stalled(rec)
+    assert rec["timestep_s"] == 2e-7 and rec["step_halvings"] == 1
+    assert [a["timestep_s"] for a in rec["attempts"]] == [4e-7]
+    assert rec["attempts"][0]["unbalanced_force_ratio"] == 0.55
+    assert rec["params"] == pm.job_params(*JOB[1:])  # the job's own: the record stands
+    # the halved step is the record's step, not a stale one; without the halving it would be
+    assert not pm.stale_step(rec, JOB, {("PGF 8", "AC-25"): 4e-7})
+    assert pm.stale_step({**rec, "step_halvings": 0}, JOB, {("PGF 8", "AC-25"): 4e-7})
+
+
+def test_a_run_that_stalls_at_every_step_stops_after_the_last_halving(pm, monkeypatch):
+    ran = _fake_runner(monkeypatch, stalls_above=0.0)
+    rec = pm.run_one(*JOB)
+    assert ran == [4e-7, 2e-7, 1e-7] and pm.MAX_HALVINGS == 2
+    assert pm.stalled(rec) and not rec["equilibrated"] and rec["step_halvings"] == 2
+    data = {"records": {pm.key(*JOB): rec}}
+    steps = {("PGF 8", "AC-25"): 4e-7}
+    assert pm._recorded(data, JOB, steps, retry_failed=True)  # it stands, flagged
+
+
+def test_a_record_from_before_the_stall_check_that_stalled_runs_again_at_half_its_step(
+        pm, monkeypatch):
+    """AC-25 PGF 8 seed 2: on target (pressure error 4e-5), unbalanced (0.55) at the cap."""
+    old = {**pm.new_record(JOB, Path("x")), "status": "ok", "equilibrated": False,
+           "pressure_error": 4.3e-5, "unbalanced_force_ratio": 0.555, "timestep_s": 4e-7,
+           "steps": 6_470_000, "wall_s": 3090.0, "porosity": 0.1748}
+    assert pm.stalled(old)
+    assert not pm.stalled({**old, "unbalanced_force_ratio": 0.005})  # balanced: the cap
+    assert not pm.stalled({**old, "pressure_error": 0.05})  # off target: the cap
+    steps = {("PGF 8", "AC-25"): 4e-7}
+    data = {"records": {pm.key(*JOB): old}}
+    assert not pm._recorded(data, JOB, steps, retry_failed=False)
+    before = pm._stalled_before(data, JOB, steps)
+    assert before is old
+    ran = _fake_runner(monkeypatch, stalls_above=3e-7)
+    rec = pm.run_one(*JOB, before=before)
+    assert ran == [2e-7]
+    assert rec["step_halvings"] == 1 and rec["attempts"][0]["wall_s"] == 3090.0
+    assert pm._recorded({"records": {pm.key(*JOB): rec}}, JOB, steps, retry_failed=False)

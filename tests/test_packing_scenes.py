@@ -253,6 +253,36 @@ def test_biaxial_pgf4_squares_reach_equilibrium(tmp_path):
     assert res["pressure_error"] < BiaxialParams().pressure_tolerance
 
 
+@pytest.mark.engine
+def test_a_dashpot_cycle_stalls_the_run_early_and_says_to_halve_the_step(tmp_path, caplog):
+    # the same squares at their Rayleigh step (6.3 x the dashpot-limited step): on target
+    # from about 0.027 s, then a cycle at an unbalanced-force ratio of 2.34; the stall check
+    # stops the run stall_time_s later, long before the 0.04 s cap, not in equilibrium
+    scene = get_scene("biaxial")
+    ts = scene.prepare(BiaxialParams(**TINY_PGF4)).timestep
+    rayleigh = next(lim for lim in ts.limits if lim.name == "rayleigh").dt_s
+    res = runner.run("biaxial", {**TINY_PGF4, "timestep_s": rayleigh, "stall_time_s": 0.002},
+                     out=tmp_path / "cycle")
+    assert res["stalled"] and not res["equilibrated"], res.values
+    assert res["pressure_error"] < BiaxialParams().pressure_tolerance
+    assert res["unbalanced_force_ratio"] > 100 * BiaxialParams().unbalanced_force_ratio
+    assert res["equilibrium_time_s"] < 0.8 * TINY_PGF4["max_time_s"]
+    assert f"timestep_s = {rayleigh / 2:.4g}" in caplog.text
+
+
+def test_stall_window_is_the_stall_time_in_checks_and_on_target_is_required():
+    p = BiaxialParams(**TINY_PGF4)
+    stops = pk.servo_stops(p, 1e-7)
+    assert stops == {"max_steps": 400_000, "stall_checks": 2500}
+    deck = get_scene("biaxial").prepare(BiaxialParams(**{**TINY_PGF4, "timestep_s": 1e-7})).deck
+    assert "v_on_target ave window 2500" in deck and "(step>=500000)" in deck
+    assert "fix             stall all halt 200 v_stalled > 0.5 error continue" in deck
+    # a line at the cap is neither; one stopped by the equilibrium check is equilibrated
+    line = {"Step": np.array([400_000]), "v_stalled": np.array([0.0])}
+    assert pk.servo_end(line, 400_000) == {"equilibrated": False, "stalled": False}
+    assert pk.servo_end({**line, "Step": np.array([3000])}, 400_000)["equilibrated"]
+
+
 def test_approach_stage_is_refused_when_it_cannot_hand_over(tmp_path):
     """The approach runs from the initial solid fraction up to its hand-over fraction, faster
     than the servo: anything else is refused before the assembly is built."""

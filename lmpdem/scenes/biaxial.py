@@ -25,7 +25,6 @@ Example:
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -116,8 +115,7 @@ class BiaxialScene(Scene):
             "wall_power": "v_vel_x*(c_f_right-c_f_left)+v_vel_y*(c_f_top-c_f_bottom)",
             "work_floor_J": 1e-6 * p.confining_pressure_Pa * 4.0 * xw * yw * thickness,
             "wall_modulus_Pa": wall_gran_modulus(p.youngs_modulus_Pa, p.poisson),
-            # a multiple of check_every: the run's last thermo line must fall on a window output
-            "max_steps": p.check_every * int(math.ceil(p.max_time_s / ts.dt_s / p.check_every)),
+            **pk.servo_stops(p, ts.dt_s),
         }
         deck = render("biaxial.lmp.j2", context)
         derived = {
@@ -171,7 +169,7 @@ class BiaxialScene(Scene):
         pairs, ov = measure.body_contacts(np.column_stack([xy, np.zeros(len(r))]), r, mol)
         z_mean, rattlers = measure.coordination(pairs, in_region)
         steps = int(last["Step"][-1])
-        equilibrated = steps < prepared.derived["max_steps"]
+        end = pk.servo_end(last, prepared.derived["max_steps"])
         sx, sy = float(last["f_window[1]"][-1]), float(last["f_window[2]"][-1])
         result = {
             "n_bodies": int(len(ids)),
@@ -191,7 +189,7 @@ class BiaxialScene(Scene):
             "pressure_error": max(abs(sx / p.confining_pressure_Pa - 1),
                                   abs(sy / p.confining_pressure_Pa - 1)),
             "unbalanced_force_ratio": float(last["v_ufr"][-1]),
-            "equilibrated": equilibrated,
+            **end,
             "equilibrium_criterion": (f"|sigma/target - 1| < {p.pressure_tolerance:g} on both wall "
                                       f"pairs, rms unbalanced force < {p.unbalanced_force_ratio:g}"
                                       " x mean contact force"),
@@ -206,8 +204,5 @@ class BiaxialScene(Scene):
                                                  prepared.derived["volume_shares"],
                                                  strict=True))),
         }
-        if not equilibrated:
-            log.warning("biaxial run in %s reached max_time_s = %g s before equilibrium "
-                        "(pressure error %.3g, unbalanced force ratio %.3g)", run_dir,
-                        p.max_time_s, result["pressure_error"], result["unbalanced_force_ratio"])
+        pk.warn_unsettled(self.name, run_dir, p, result, prepared.timestep.dt_s)
         return Outcome(result)

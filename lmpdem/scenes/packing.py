@@ -97,6 +97,11 @@ class PackingParams(Params):
                                           hi=1.0)
     max_time_s: float = param(0.3, unit="s", doc="cap on the simulated time", lo=0.0,
                               lo_open=True, hi=100.0)
+    stall_time_s: float = param(
+        0.05, unit="s", doc="stalled: both stresses within tolerance this long (simulated) "
+        "without the unbalanced force falling below its bound stops the run, not in "
+        "equilibrium; at the proposed step of polygon clumps the signature of a dashpot cycle "
+        "(docs/packing.md): run again at half the step", lo=0.0, lo_open=True, hi=100.0)
     check_every: int = param(200, doc="steps between equilibrium checks and thermo lines",
                              lo=1, hi=1_000_000)
     wall_margin: float = param(2.0, doc="measurement region inset from the walls, in largest "
@@ -232,6 +237,48 @@ def check_sizes(p: PackingParams, d_max: float, extent: float, span: float, what
                          f"{span * 1e3:.0f} mm (allowed up to {LENGTH_OVER_SPAN:g} of it, "
                          f"{LENGTH_OVER_SPAN * span * 1e3:.1f} mm, the span after compaction); "
                          "use smaller bodies or a larger specimen.")
+
+
+def servo_stops(p: PackingParams, dt_s: float) -> dict[str, int]:
+    """The servo stage's step counts at the step ``dt_s``: ``max_steps``, the cap
+    ``max_time_s`` (a multiple of ``check_every``: the run's last thermo line falls on a window
+    output), and ``stall_checks``, the checks in ``stall_time_s`` (at least one).
+
+    >>> servo_stops(PackingParams(max_time_s=0.3, stall_time_s=0.05, check_every=200), 1e-6)
+    {'max_steps': 300000, 'stall_checks': 250}
+    """
+    return {"max_steps": p.check_every * int(math.ceil(p.max_time_s / dt_s / p.check_every)),
+            "stall_checks": max(1, math.ceil(round(p.stall_time_s / dt_s / p.check_every, 6)))}
+
+
+def servo_end(thermo: dict[str, np.ndarray], max_steps: int) -> dict[str, bool]:
+    """How the servo stage ended, from its last thermo line: ``equilibrated`` (stopped by the
+    equilibrium check before the cap) or ``stalled`` (stopped by the stall check: both stresses
+    on target for ``stall_time_s`` without balance); neither: it reached the cap. A log
+    without the stall column (written before it existed) did not stall.
+
+    >>> servo_end({"Step": np.array([400]), "v_stalled": np.array([1.0])}, 1000)
+    {'equilibrated': False, 'stalled': True}
+    """
+    stalled = "v_stalled" in thermo and bool(thermo["v_stalled"][-1] > 0.5)
+    return {"equilibrated": not stalled and int(thermo["Step"][-1]) < max_steps,
+            "stalled": stalled}
+
+
+def warn_unsettled(scene: str, run_dir: Any, p: PackingParams, result: dict[str, Any],
+                   dt_s: float) -> None:
+    """Log why a packing run did not reach equilibrium and what to do about it."""
+    if result["stalled"]:
+        log.warning(
+            "%s run in %s stalled: both stresses on target for stall_time_s = %g s without "
+            "balance (unbalanced force ratio %.3g, bound %g); with polygon clumps the signature "
+            "of a dashpot cycle at this step (docs/packing.md): run it again with timestep_s = "
+            "%.4g (half the %.4g s used)", scene, run_dir, p.stall_time_s,
+            result["unbalanced_force_ratio"], p.unbalanced_force_ratio, dt_s / 2.0, dt_s)
+    elif not result["equilibrated"]:
+        log.warning("%s run in %s reached max_time_s = %g s before equilibrium (pressure error "
+                    "%.3g, unbalanced force ratio %.3g)", scene, run_dir, p.max_time_s,
+                    result["pressure_error"], result["unbalanced_force_ratio"])
 
 
 def servo_inertial_numbers(thermo: dict[str, np.ndarray], walls: list[str], p: PackingParams,

@@ -119,8 +119,7 @@ class TriaxialScene(Scene):
             "wall_power": "-c_f_side*v_vel_r+c_f_top*v_vel_z",
             "work_floor_J": 1e-6 * p.confining_pressure_Pa * math.pi * r0**2 * h0,
             "wall_modulus_Pa": wall_gran_modulus(p.youngs_modulus_Pa, p.poisson),
-            # a multiple of check_every: the run's last thermo line must fall on a window output
-            "max_steps": p.check_every * int(math.ceil(p.max_time_s / ts.dt_s / p.check_every)),
+            **pk.servo_stops(p, ts.dt_s),
         }
         deck = render("triaxial.lmp.j2", context)
         derived = {
@@ -174,7 +173,7 @@ class TriaxialScene(Scene):
         union = prepared.derived["template_union_over_solid"]
         sr, sz = float(last["f_window[1]"][-1]), float(last["f_window[2]"][-1])
         steps = int(last["Step"][-1])
-        equilibrated = steps < prepared.derived["max_steps"]
+        end = pk.servo_end(last, prepared.derived["max_steps"])
         dt = prepared.timestep.dt_s
         class_solid = [n * (math.pi / 6 * d**3)
                        for n, d in zip(prepared.derived["bodies_per_class"],
@@ -195,7 +194,7 @@ class TriaxialScene(Scene):
             "pressure_error": max(abs(sr / p.confining_pressure_Pa - 1),
                                   abs(sz / p.confining_pressure_Pa - 1)),
             "unbalanced_force_ratio": float(last["v_ufr"][-1]),
-            "equilibrated": equilibrated,
+            **end,
             "equilibrium_criterion": (f"|sigma/target - 1| < {p.pressure_tolerance:g} on side and "
                                       f"top, rms unbalanced force < {p.unbalanced_force_ratio:g} "
                                       "x mean contact force"),
@@ -210,8 +209,5 @@ class TriaxialScene(Scene):
                                                  prepared.derived["volume_shares"],
                                                  strict=True))),
         }
-        if not equilibrated:
-            log.warning("triaxial run in %s reached max_time_s = %g s before equilibrium "
-                        "(pressure error %.3g, unbalanced force ratio %.3g)", run_dir,
-                        p.max_time_s, result["pressure_error"], result["unbalanced_force_ratio"])
+        pk.warn_unsettled(self.name, run_dir, p, result, prepared.timestep.dt_s)
         return Outcome(result)
