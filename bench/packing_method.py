@@ -878,10 +878,9 @@ def cmd_plan(args: argparse.Namespace) -> None:
     missing = 0
     per_kind: dict[str, list[float]] = {}
     from_wall: set[str] = set()
+    steps: dict[tuple[str, str], float] = {}
     for job in jobs():
-        k = key(*job)
-        rec = data["records"].get(k)
-        if rec is not None and rec["status"] == "ok":
+        if _recorded(data, job, steps, retry_failed=True):  # what `run --retry-failed` skips
             continue
         missing += 1
         est = cost_s(data, job)
