@@ -24,7 +24,6 @@ Example:
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,8 +38,6 @@ from ..logparse import read_dump_frames
 from ..params import param
 from . import packing as pk
 from .base import AnyParams, Outcome, Prepared, Results, Scene, main_output
-
-log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,6 @@ Example:
 
 from __future__ import annotations
 
-import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,7 +47,6 @@ from ..params import param
 from . import packing as pk
 from .base import AnyParams, Outcome, Prepared, Results, Scene, main_output
 
-log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class TriaxialParams(pk.PackingParams):
