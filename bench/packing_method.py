@@ -906,7 +906,10 @@ def _porosity_rows(by_g: dict) -> list[str]:
         for c, v in cases.items():
             p, gl = v["porosity"], v["global_porosity"]
             ci = "" if p["n"] < 2 else f" +- {p['ci95']:.4f}"
-            rows.append(f"| {g} | {c} | {p['n']} | {p['mean']:.4f}{ci} | {gl['mean']:.4f} | "
+            halved = v.get("seeds_step_halved")  # a summary written before the field had none
+            n = (f"{p['n']}" + (" (not all equilibrated)" if not v["all_equilibrated"] else "")
+                 + (f" (seed {', '.join(map(str, halved))} at a halved step)" if halved else ""))
+            rows.append(f"| {g} | {c} | {n} | {p['mean']:.4f}{ci} | {gl['mean']:.4f} | "
                         f"{v['coordination_number']['mean']:.2f} | "
                         f"{v['inertial_number_loaded_max']['mean']:.2g} |")
     return rows

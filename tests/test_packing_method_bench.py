@@ -139,6 +139,11 @@ def test_statements_at_the_slow_protocol_get_their_own_verdicts(pm):
         pytest.approx(0.0, abs=1e-12)
     table = pm.markdown(summary, recs)
     assert "Slow protocol (1 /s, approach 10 /s to 0.3 in 3D, 0.5 in 2D):" in table
+    assert "| AC-20 | SAR 2 | 5 | 0.3600 +- " in table  # all equilibrated, none halved
+    recs[1] = {**recs[1], "step_halvings": 1, "equilibrated": False}  # SAR 1.5 seed 1
+    table = pm.markdown(pm.summarize({"records": {}}, recs), recs)
+    assert ("| AC-20 | SAR 1.5 | 5 (not all equilibrated) (seed 1 at a halved step) | "
+            in table), table
     assert "| AC-20 | porosity_rises_with_SAR | reproduced | slope +0.0300" in table
 
 
