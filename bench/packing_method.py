@@ -48,9 +48,10 @@ import logging
 import math
 import os
 import resource
+import shutil
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -329,18 +330,29 @@ def finished_record(rec: dict, res: Any, cpu_s: float, wall_s: float) -> dict:
     return rec
 
 
-def run_one(*job: Any, before: dict | None = None) -> dict:
+def run_one(*job: Any, before: dict | None = None,
+            may_go_on: Callable[[float], bool] = lambda wall_s: True) -> dict:
     """Run a job and return its record. A run that stalls (:func:`stalled`) runs again at
-    half its step, up to :data:`MAX_HALVINGS` times; ``before``, the job's stalled record (of
-    today's parameters and step), makes the first run one at half of that record's step. The
-    record keeps the halvings (``step_halvings``) and the stalled runs (``attempts``); its
-    cost is that of its last run."""
+    half its step, up to :data:`MAX_HALVINGS` times, while ``may_go_on(wall_s)`` (the stalled
+    run's wall time: the lane's deadline and STOP) allows; else its stalled record is
+    returned, to go on from in a later lane. ``before``, the job's record that stalled (or
+    failed after halving) at today's parameters and step, makes the first run one at half of
+    its last stalled step. The record keeps the halvings (``step_halvings``) and the stalled
+    runs (``attempts``, each with its run folder, moved aside); its cost is that of its last
+    run."""
     from lmpdem import runner
 
     out = RUNS / key(*job).replace("|", "_").replace(" ", "")
-    attempts = [] if before is None else [*before.get("attempts", []), _attempt(before)]
-    halvings = len(attempts)
+    attempts = [] if before is None else [*before.get("attempts", [])]
+    if before is not None and stalled(before):
+        attempts.append(_attempt(before))
     while True:
+        halvings = len(attempts)
+        if attempts and "run_dir" not in attempts[-1] and out.exists():
+            aside = out.with_name(f"{out.name}_stalled_at_step_halving_{halvings - 1}")
+            shutil.rmtree(aside, ignore_errors=True)
+            out.rename(aside)  # the stalled run's log stays
+            attempts[-1]["run_dir"] = str(aside)
         rec = new_record(job, out)
         params = rec["params"]
         if attempts:  # the job's own parameters stay its record's: the step is the stall's
@@ -357,14 +369,13 @@ def run_one(*job: Any, before: dict | None = None) -> dict:
         c1 = resource.getrusage(resource.RUSAGE_SELF)
         rec = finished_record(rec, res, (c1.ru_utime - c0.ru_utime)
                               + (c1.ru_stime - c0.ru_stime), time.perf_counter() - t0)
-        if not stalled(rec) or halvings >= MAX_HALVINGS:
+        if not stalled(rec) or halvings >= MAX_HALVINGS or not may_go_on(rec["wall_s"]):
             break
         logging.warning("%s stalled at the step %.4g s: again at half of it", key(*job),
                         rec["timestep_s"])
         attempts.append(_attempt(rec))
-        halvings += 1
     if attempts:
-        rec.update(step_halvings=halvings, attempts=attempts)
+        rec.update(step_halvings=len(attempts), attempts=attempts)
     return rec
 
 
@@ -462,12 +473,16 @@ def _recorded(data: dict, job: tuple, steps: dict, retry_failed: bool) -> bool:
 
 
 def _stalled_before(data: dict, job: tuple, steps: dict) -> dict | None:
-    """The job's record if it stands but for a stall: its run again starts at half its step."""
+    """The job's record if it stands but for a stall (or failed in a run at a halved step):
+    its run again starts at half its last stalled step."""
     rec = data["records"].get(key(*job))
-    if (rec is None or rec["params"] != job_params(*job[1:]) or stale_step(rec, job, steps)
-            or not stalled(rec)):
+    if rec is None or rec["params"] != job_params(*job[1:]) or stale_step(rec, job, steps):
         return None
-    return rec
+    if stalled(rec):
+        return rec if rec.get("step_halvings", 0) < MAX_HALVINGS else None
+    if rec["status"] == "failed" and rec.get("attempts"):
+        return rec  # it failed at a halved step: that step again
+    return None
 
 
 @contextlib.contextmanager
@@ -502,9 +517,16 @@ def cmd_run(args: argparse.Namespace) -> None:
     started = time.time()
     deadline = deadline_unix(args.deadline, started) if args.deadline else None
     steps: dict[tuple[str, str], float] = {}  # the step the scene proposes now, per shape
+
+    def stop_made() -> bool:  # a STOP made before the lane started is an old one's
+        return STOP.exists() and STOP.stat().st_mtime >= started
+
+    def may_go_on(wall_s: float) -> bool:  # a stalled run's rerun at half the step: twice it
+        return not stop_made() and (deadline is None or time.time() + 2.0 * wall_s < deadline)
+
     for job in jobs():
-        if STOP.exists() and STOP.stat().st_mtime >= started:  # one made before it started
-            logging.warning("%s made: stopping before the next job", STOP)  # is an old one's
+        if stop_made():
+            logging.warning("%s made: stopping before the next job", STOP)
             return
         k = key(*job)
         if args.only and not any(s in k for s in args.only):
@@ -531,7 +553,7 @@ def cmd_run(args: argparse.Namespace) -> None:
                 continue
             logging.warning("lane %s: run %s (measured cost of its kind: %s s)", args.lane, k,
                             "unknown" if est is None else f"{est:.0f}")
-            rec = run_one(*job, before=_stalled_before(data, job, steps))
+            rec = run_one(*job, before=_stalled_before(data, job, steps), may_go_on=may_go_on)
             with _record_lock():
                 data = load()  # records written by another lane meanwhile are kept
                 data["records"][k] = rec

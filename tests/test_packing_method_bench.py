@@ -279,16 +279,23 @@ class _FakeResult:
                        "n_bodies": 47, "n_spheres": 1000, "coordination_number": 3.0}
 
 
-def _fake_runner(monkeypatch, stalls_above: float):
-    """``runner.run`` stand-in: the step is the scene's 4e-7 s unless ``timestep_s`` is given;
-    a run at a step above ``stalls_above`` stalls. Returns the list of the steps run."""
+def _fake_runner(pm, monkeypatch, tmp_path, stalls_above: float, fails_at: float = 0.0):
+    """``runner.run`` stand-in, with the study's run folders under ``tmp_path``: the step is
+    the scene's 4e-7 s unless ``timestep_s`` is given; a run at a step above ``stalls_above``
+    stalls, one at ``fails_at`` raises. Each run writes its step into its folder. Returns the
+    list of the steps run."""
     from lmpdem import runner
 
+    monkeypatch.setattr(pm, "RUNS", tmp_path / "runs")
     ran: list[float] = []
 
     def run(scene, params, out, overwrite):
         dt = params.get("timestep_s", 4e-7)
         ran.append(dt)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "step").write_text(repr(dt))
+        if dt == fails_at:
+            raise RuntimeError("LAMMPS failed")
         return _FakeResult(dt, stalled=dt > stalls_above)
 
     monkeypatch.setattr(runner, "run", run)
@@ -296,48 +303,75 @@ def _fake_runner(monkeypatch, stalls_above: float):
 
 
 JOB = ("biaxial", "PGF 8", "AC-25", 2, 1.0, 0.5)
+STEPS = {("PGF 8", "AC-25"): 4e-7}  # the step the scene proposes, as stale_step caches it
 
 
-def test_a_stalled_run_runs_again_at_half_its_step_and_keeps_the_stalled_one(pm, monkeypatch):
-    ran = _fake_runner(monkeypatch, stalls_above=3e-7)
+def test_a_stalled_run_runs_again_at_half_its_step_and_keeps_the_stalled_one(
+        pm, monkeypatch, tmp_path):
+    ran = _fake_runner(pm, monkeypatch, tmp_path, stalls_above=3e-7)
     rec = pm.run_one(*JOB)
     assert ran == [4e-7, 2e-7]
     assert rec["equilibrated"] and not pm.stalled(rec)
     assert rec["timestep_s"] == 2e-7 and rec["step_halvings"] == 1
     assert [a["timestep_s"] for a in rec["attempts"]] == [4e-7]
     assert rec["attempts"][0]["unbalanced_force_ratio"] == 0.55
+    # the stalled run's folder is kept aside, the record's own holds the last run
+    assert Path(rec["attempts"][0]["run_dir"], "step").read_text() == "4e-07"
+    assert Path(rec["run_dir"], "step").read_text() == "2e-07"
     assert rec["params"] == pm.job_params(*JOB[1:])  # the job's own: the record stands
     # the halved step is the record's step, not a stale one; without the halving it would be
-    assert not pm.stale_step(rec, JOB, {("PGF 8", "AC-25"): 4e-7})
-    assert pm.stale_step({**rec, "step_halvings": 0}, JOB, {("PGF 8", "AC-25"): 4e-7})
+    assert not pm.stale_step(rec, JOB, STEPS)
+    assert pm.stale_step({**rec, "step_halvings": 0}, JOB, STEPS)
 
 
-def test_a_run_that_stalls_at_every_step_stops_after_the_last_halving(pm, monkeypatch):
-    ran = _fake_runner(monkeypatch, stalls_above=0.0)
+def test_a_run_that_stalls_at_every_step_stops_after_the_last_halving(pm, monkeypatch, tmp_path):
+    ran = _fake_runner(pm, monkeypatch, tmp_path, stalls_above=0.0)
     rec = pm.run_one(*JOB)
     assert ran == [4e-7, 2e-7, 1e-7] and pm.MAX_HALVINGS == 2
     assert pm.stalled(rec) and not rec["equilibrated"] and rec["step_halvings"] == 2
     data = {"records": {pm.key(*JOB): rec}}
-    steps = {("PGF 8", "AC-25"): 4e-7}
-    assert pm._recorded(data, JOB, steps, retry_failed=True)  # it stands, flagged
+    assert pm._recorded(data, JOB, STEPS, retry_failed=True)  # it stands, flagged
+    assert pm._stalled_before(data, JOB, STEPS) is None
+
+
+def test_a_stall_near_the_deadline_is_left_to_go_on_from_later(pm, monkeypatch, tmp_path):
+    ran = _fake_runner(pm, monkeypatch, tmp_path, stalls_above=3e-7)
+    rec = pm.run_one(*JOB, may_go_on=lambda wall_s: False)  # no time left for a rerun
+    assert ran == [4e-7] and pm.stalled(rec) and "attempts" not in rec
+    data = {"records": {pm.key(*JOB): rec}}
+    assert not pm._recorded(data, JOB, STEPS, retry_failed=False)  # the next lane goes on
+    rec = pm.run_one(*JOB, before=pm._stalled_before(data, JOB, STEPS))
+    assert ran == [4e-7, 2e-7] and rec["equilibrated"] and rec["step_halvings"] == 1
+
+
+def test_a_run_that_fails_at_a_halved_step_is_retried_at_that_step(pm, monkeypatch, tmp_path):
+    ran = _fake_runner(pm, monkeypatch, tmp_path, stalls_above=3e-7, fails_at=2e-7)
+    rec = pm.run_one(*JOB)
+    assert ran == [4e-7, 2e-7] and rec["status"] == "failed" and rec["step_halvings"] == 1
+    data = {"records": {pm.key(*JOB): rec}}
+    assert pm._recorded(data, JOB, STEPS, retry_failed=False)  # failed runs stand unless retried
+    assert not pm._recorded(data, JOB, STEPS, retry_failed=True)
+    _fake_runner(pm, monkeypatch, tmp_path, stalls_above=3e-7)  # the failure mended
+    again = pm.run_one(*JOB, before=pm._stalled_before(data, JOB, STEPS))
+    assert again["status"] == "ok" and again["timestep_s"] == 2e-7
+    assert again["attempts"] == rec["attempts"] and again["step_halvings"] == 1
 
 
 def test_a_record_from_before_the_stall_check_that_stalled_runs_again_at_half_its_step(
-        pm, monkeypatch):
+        pm, monkeypatch, tmp_path):
     """AC-25 PGF 8 seed 2: on target (pressure error 4e-5), unbalanced (0.55) at the cap."""
+    ran = _fake_runner(pm, monkeypatch, tmp_path, stalls_above=3e-7)
     old = {**pm.new_record(JOB, Path("x")), "status": "ok", "equilibrated": False,
            "pressure_error": 4.3e-5, "unbalanced_force_ratio": 0.555, "timestep_s": 4e-7,
            "steps": 6_470_000, "wall_s": 3090.0, "porosity": 0.1748}
     assert pm.stalled(old)
     assert not pm.stalled({**old, "unbalanced_force_ratio": 0.005})  # balanced: the cap
     assert not pm.stalled({**old, "pressure_error": 0.05})  # off target: the cap
-    steps = {("PGF 8", "AC-25"): 4e-7}
     data = {"records": {pm.key(*JOB): old}}
-    assert not pm._recorded(data, JOB, steps, retry_failed=False)
-    before = pm._stalled_before(data, JOB, steps)
+    assert not pm._recorded(data, JOB, STEPS, retry_failed=False)
+    before = pm._stalled_before(data, JOB, STEPS)
     assert before is old
-    ran = _fake_runner(monkeypatch, stalls_above=3e-7)
     rec = pm.run_one(*JOB, before=before)
     assert ran == [2e-7]
     assert rec["step_halvings"] == 1 and rec["attempts"][0]["wall_s"] == 3090.0
-    assert pm._recorded({"records": {pm.key(*JOB): rec}}, JOB, steps, retry_failed=False)
+    assert pm._recorded({"records": {pm.key(*JOB): rec}}, JOB, STEPS, retry_failed=False)

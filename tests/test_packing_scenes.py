@@ -270,17 +270,24 @@ def test_a_dashpot_cycle_stalls_the_run_early_and_says_to_halve_the_step(tmp_pat
     assert f"timestep_s = {rayleigh / 2:.4g}" in caplog.text
 
 
-def test_stall_window_is_the_stall_time_in_checks_and_on_target_is_required():
-    p = BiaxialParams(**TINY_PGF4)
+def test_stall_window_is_the_stall_time_in_checks_and_needs_every_one_on_target():
+    p = BiaxialParams(**{**TINY_PGF4, "max_time_s": 0.2})
     stops = pk.servo_stops(p, 1e-7)
-    assert stops == {"max_steps": 400_000, "stall_checks": 2500}
-    deck = get_scene("biaxial").prepare(BiaxialParams(**{**TINY_PGF4, "timestep_s": 1e-7})).deck
-    assert "v_on_target ave window 2500" in deck and "(step>=500000)" in deck
+    cap = stops["max_steps"]  # 0.2 s over the step, up to a whole check (round-off)
+    assert stops["stall_checks"] == 2500 and 2_000_000 <= cap <= 2_000_200 and cap % 200 == 0
+    deck = get_scene("biaxial").prepare(BiaxialParams(**{**TINY_PGF4, "max_time_s": 0.2,
+                                                         "timestep_s": 1e-7})).deck
+    assert "fix             held all ave/time 200 1 200 v_on_target ave window 2500" in deck
+    # the window's sum, not its mean against a tolerance: one check off target in 2500 is
+    # a sum of 2499, below the threshold (a mean above 0.999 would let two through)
+    assert "(f_held*2500>2499.5)*(v_equilibrium<0.5)*(step>=500000)" in deck
     assert "fix             stall all halt 200 v_stalled > 0.5 error continue" in deck
     # a line at the cap is neither; one stopped by the equilibrium check is equilibrated
-    line = {"Step": np.array([400_000]), "v_stalled": np.array([0.0])}
-    assert pk.servo_end(line, 400_000) == {"equilibrated": False, "stalled": False}
-    assert pk.servo_end({**line, "Step": np.array([3000])}, 400_000)["equilibrated"]
+    line = {"Step": np.array([cap]), "v_stalled": np.array([0.0])}
+    assert pk.servo_end(line, cap) == {"equilibrated": False, "stalled": False}
+    assert pk.servo_end({**line, "Step": np.array([3000])}, cap)["equilibrated"]
+    assert pk.servo_end({"Step": np.array([3000]), "v_stalled": np.array([1.0])},
+                        cap) == {"equilibrated": False, "stalled": True}
 
 
 def test_approach_stage_is_refused_when_it_cannot_hand_over(tmp_path):
