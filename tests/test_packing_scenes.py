@@ -280,14 +280,19 @@ def test_stall_window_is_the_stall_time_in_checks_and_needs_every_one_on_target(
     assert "fix             held all ave/time 200 1 200 v_on_target ave window 2500" in deck
     # the window's sum, not its mean against a tolerance: one check off target in 2500 is
     # a sum of 2499, below the threshold (a mean above 0.999 would let two through)
-    assert "(f_held*2500>2499.5)*(v_equilibrium<0.5)*(step>=500000)" in deck
+    assert "variable        stalled equal (f_held*2500>2499.5)*(step>=500000)" in deck
     assert "fix             stall all halt 200 v_stalled > 0.5 error continue" in deck
     # a line at the cap is neither; one stopped by the equilibrium check is equilibrated
-    line = {"Step": np.array([cap]), "v_stalled": np.array([0.0])}
+    line = {"Step": np.array([cap]), "v_stalled": np.array([0.0]),
+            "v_equilibrium": np.array([0.0])}
     assert pk.servo_end(line, cap) == {"equilibrated": False, "stalled": False}
-    assert pk.servo_end({**line, "Step": np.array([3000])}, cap)["equilibrated"]
-    assert pk.servo_end({"Step": np.array([3000]), "v_stalled": np.array([1.0])},
+    early = {**line, "Step": np.array([3000])}
+    assert pk.servo_end({**early, "v_equilibrium": np.array([1.0])}, cap)["equilibrated"]
+    assert pk.servo_end({**early, "v_stalled": np.array([1.0])},
                         cap) == {"equilibrated": False, "stalled": True}
+    # both checks met on one line: the equilibrium check stopped it first
+    assert pk.servo_end({**early, "v_stalled": np.array([1.0]),
+                         "v_equilibrium": np.array([1.0])}, cap)["equilibrated"]
 
 
 def test_approach_stage_is_refused_when_it_cannot_hand_over(tmp_path):

@@ -254,13 +254,20 @@ def servo_stops(p: PackingParams, dt_s: float) -> dict[str, int]:
 def servo_end(thermo: dict[str, np.ndarray], max_steps: int) -> dict[str, bool]:
     """How the servo stage ended, from its last thermo line: ``equilibrated`` (stopped by the
     equilibrium check before the cap) or ``stalled`` (stopped by the stall check: both stresses
-    on target for ``stall_time_s`` without balance); neither: it reached the cap. A log
-    without the stall column (written before it existed) did not stall.
+    on target for ``stall_time_s`` without balance); neither: it reached the cap. The deck's
+    stall variable leaves the equilibrium out (the equilibrium check comes first and stops the
+    run), so a line that meets both is equilibrated. A log without the stall column (written
+    before it existed) did not stall.
 
-    >>> servo_end({"Step": np.array([400]), "v_stalled": np.array([1.0])}, 1000)
+    >>> line = {"Step": np.array([400]), "v_stalled": np.array([1.0]),
+    ...         "v_equilibrium": np.array([0.0])}
+    >>> servo_end(line, 1000)
     {'equilibrated': False, 'stalled': True}
+    >>> servo_end({**line, "v_equilibrium": np.array([1.0])}, 1000)
+    {'equilibrated': True, 'stalled': False}
     """
-    stalled = "v_stalled" in thermo and bool(thermo["v_stalled"][-1] > 0.5)
+    stalled = ("v_stalled" in thermo and bool(thermo["v_stalled"][-1] > 0.5)
+               and not bool(thermo["v_equilibrium"][-1] > 0.5))
     return {"equilibrated": not stalled and int(thermo["Step"][-1]) < max_steps,
             "stalled": stalled}
 
